@@ -1,0 +1,150 @@
+//! One throw: the arm winds up, swings, releases the object at `release_s`, and the object
+//! flies ballistically to the ground plane. This is the one place the throw model lives;
+//! the dataset, solver, recordings, workbench and videos all call [`throw`] or [`throw_observed`].
+
+use crate::actuation::{Actuation, ElementCouples, TimeProfile};
+use crate::rod::{Rod, RodModel};
+use crate::scenario::Scenario;
+use crate::Result;
+use serde::Serialize;
+
+/// The object's state when it leaves the tip.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReleaseState {
+    /// Release time from the start of the run-up.
+    pub time_s: f64,
+    pub position_m: [f64; 3],
+    pub velocity_m_s: [f64; 3],
+}
+
+/// How long to simulate the rod.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Extent {
+    /// Stop at the release: enough for the landing point.
+    ToRelease,
+    /// Go on to the end of the forward phase (for display and the arm's own reach).
+    ToEnd,
+}
+
+/// What one throw gives.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ThrowOutcome {
+    pub release: ReleaseState,
+    /// Where the object meets the ground plane.
+    pub landing_point_m: [f64; 3],
+    /// Time from release to landing.
+    pub flight_time_s: f64,
+    /// The tip at the end of the forward phase (with [`Extent::ToEnd`]).
+    pub tip_end_m: Option<[f64; 3]>,
+    /// Steps simulated.
+    pub steps: usize,
+}
+
+/// The ballistic flight from `release` to the plane z = `ground_z_m` under gravity g along -z:
+/// t_f = (v_z + sqrt(v_z^2 + 2 g (z_0 - z_ground))) / g. Returns (landing point, t_f).
+pub fn landing_point(
+    release: &ReleaseState,
+    gravity_m_s2: f64,
+    ground_z_m: f64,
+) -> ([f64; 3], f64) {
+    let [x0, y0, z0] = release.position_m;
+    let [vx, vy, vz] = release.velocity_m_s;
+    let g = gravity_m_s2;
+    let flight = (vz + (vz * vz + 2.0 * g * (z0 - ground_z_m)).sqrt()) / g;
+    ([x0 + vx * flight, y0 + vy * flight, ground_z_m], flight)
+}
+
+/// The object's position on its flight `t_s` seconds after release.
+pub fn flight_position(release: &ReleaseState, gravity_m_s2: f64, t_s: f64) -> [f64; 3] {
+    let [x0, y0, z0] = release.position_m;
+    let [vx, vy, vz] = release.velocity_m_s;
+    [
+        x0 + vx * t_s,
+        y0 + vy * t_s,
+        z0 + vz * t_s - 0.5 * gravity_m_s2 * t_s * t_s,
+    ]
+}
+
+/// Simulates one throw. The scenario must be valid ([`Scenario::validate`]).
+pub fn throw(scenario: &Scenario, actuation: &Actuation, extent: Extent) -> Result<ThrowOutcome> {
+    run(scenario, actuation, extent, usize::MAX, |_| {})
+}
+
+/// Simulates one throw and shows the rod to `observer` at about `frame_rate_hz` of simulated
+/// time (every round(1 / (rate dt)) steps, from step 0). The outcome equals [`throw`]'s.
+pub fn throw_observed(
+    scenario: &Scenario,
+    actuation: &Actuation,
+    extent: Extent,
+    frame_rate_hz: f64,
+    observer: &mut dyn FnMut(&Rod),
+) -> Result<ThrowOutcome> {
+    let every = frame_interval_steps(scenario, frame_rate_hz);
+    run(scenario, actuation, extent, every, observer)
+}
+
+/// Steps between observed frames for a frame rate.
+pub fn frame_interval_steps(scenario: &Scenario, frame_rate_hz: f64) -> usize {
+    ((1.0 / (frame_rate_hz * scenario.time_step_s)).round() as usize).max(1)
+}
+
+fn run<O: FnMut(&Rod)>(
+    scenario: &Scenario,
+    actuation: &Actuation,
+    extent: Extent,
+    frame_every: usize,
+    mut observe: O,
+) -> Result<ThrowOutcome> {
+    let n = scenario.rod.elements;
+    let dt = scenario.time_step_s;
+    let profile = TimeProfile::new(scenario);
+    let run_up = ElementCouples::new(scenario, &actuation.run_up);
+    let forward = ElementCouples::new(scenario, &actuation.forward);
+    let mut couple_d1 = vec![0.0; n];
+    let mut couple_d2 = vec![0.0; n];
+    let mut rod = Rod::new(RodModel::new(scenario));
+
+    let release_step = scenario.release_step();
+    let last_step = match extent {
+        Extent::ToRelease => release_step,
+        Extent::ToEnd => scenario.end_step().max(release_step),
+    };
+    let mut release = None;
+    let mut weights = (f64::NAN, f64::NAN);
+    for step in 0..=last_step {
+        if step % frame_every == 0 {
+            observe(&rod);
+        }
+        if step == release_step {
+            release = Some(ReleaseState {
+                time_s: rod.time_s(),
+                position_m: rod.tip_position(),
+                velocity_m_s: rod.tip_velocity(),
+            });
+        }
+        if step == last_step {
+            break;
+        }
+        // Loads are evaluated at the middle of the step, as position Verlet does.
+        let now = profile.weights((step as f64 + 0.5) * dt);
+        if now != weights {
+            weights = now;
+            let (w_ru, w_fw) = now;
+            for e in 0..n {
+                couple_d1[e] = w_ru * run_up.d1[e] + w_fw * forward.d1[e];
+                couple_d2[e] = w_ru * run_up.d2[e] + w_fw * forward.d2[e];
+            }
+        }
+        rod.step(&couple_d1, &couple_d2)?;
+    }
+    let release = release.expect("the release step is within the simulated steps");
+    let (landing_point_m, flight_time_s) =
+        landing_point(&release, scenario.gravity_m_s2, scenario.ground_z_m);
+    Ok(ThrowOutcome {
+        release,
+        landing_point_m,
+        flight_time_s,
+        tip_end_m: (extent == Extent::ToEnd).then(|| rod.tip_position()),
+        steps: last_step,
+    })
+}
