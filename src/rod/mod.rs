@@ -16,6 +16,7 @@
 //! State is stored component by component (structure of arrays) so the per-element loops
 //! vectorise; nothing allocates while stepping.
 
+mod kernels;
 pub mod rotation;
 
 use crate::scenario::Scenario;
@@ -93,11 +94,14 @@ type Soa3 = [Vec<f64>; 3];
 #[derive(Debug, Clone)]
 pub struct Rod {
     model: RodModel,
+    /// dt / m_i per node.
+    step_over_mass: Vec<f64>,
     steps_done: usize,
     position: Soa3,
     velocity: Soa3,
-    /// Directors half a step ahead of the positions (see the module docs), row-major.
-    directors: [Vec<f64>; 9],
+    /// Directors half a step ahead of the positions (see the module docs): entry k of the
+    /// row-major frame of element e at `directors[k * n + e]`.
+    directors: Vec<f64>,
     omega: Soa3,
     // Scratch, per element.
     length: Vec<f64>,
@@ -107,6 +111,8 @@ pub struct Rod {
     // Scratch, per Voronoi region: Delta and Average terms of the bending torque.
     bend_difference: Soa3,
     bend_average: Soa3,
+    /// Scratch: the rotation vector between neighbouring elements (kappa * D_hat).
+    rotation_vector: Soa3,
 }
 
 impl Rod {
@@ -119,8 +125,16 @@ impl Rod {
         for (i, z) in position[2].iter_mut().enumerate() {
             *z = -(i as f64) * l_hat;
         }
-        let directors = std::array::from_fn(|k| vec![REST_DIRECTORS[k]; n]);
+        let directors = REST_DIRECTORS
+            .iter()
+            .flat_map(|&value| std::iter::repeat_n(value, n))
+            .collect();
         Rod {
+            step_over_mass: model
+                .node_mass_kg
+                .iter()
+                .map(|m| model.time_step_s / m)
+                .collect(),
             model,
             steps_done: 0,
             position,
@@ -133,6 +147,7 @@ impl Rod {
             torque: soa(n),
             bend_difference: soa(n - 1),
             bend_average: soa(n - 1),
+            rotation_vector: soa(n - 1),
         }
     }
 
@@ -198,7 +213,7 @@ impl Rod {
     }
 
     fn leading_directors(&self, e: usize) -> [f64; 9] {
-        std::array::from_fn(|k| self.directors[k][e])
+        std::array::from_fn(|k| self.directors[k * self.model.elements + e])
     }
 
     /// The director frame of element `e` at the current step (rows d1, d2, d3).
@@ -232,8 +247,9 @@ impl Rod {
         for k in 0..3 {
             self.omega[k][e] = w[k];
         }
+        let n = self.model.elements;
         for (k, value) in lead.into_iter().enumerate() {
-            self.directors[k][e] = value;
+            self.directors[k * n + e] = value;
         }
     }
 
@@ -327,164 +343,115 @@ impl Rod {
         let n = model.elements;
         let dt = model.time_step_s;
         let half_dt = 0.5 * dt;
-        let l_hat = model.element_length_m;
-        let inv_l_hat = 1.0 / l_hat;
         let damping = (-model.damping_per_s * dt).exp();
-        let [s0, s1, s2] = model.shear_stiffness;
-        let [b0, b1, b2] = model.bend_stiffness;
-        let [j0, j1, j2] = model.inertia;
-
-        let [px, py, pz] = &mut self.position;
-        let [vx, vy, vz] = &mut self.velocity;
-        let (px, py, pz) = (&mut px[..=n], &mut py[..=n], &mut pz[..=n]);
-        let (vx, vy, vz) = (&mut vx[..=n], &mut vy[..=n], &mut vz[..=n]);
-        let [wx, wy, wz] = &mut self.omega;
-        let (wx, wy, wz) = (&mut wx[..n], &mut wy[..n], &mut wz[..n]);
-        let q = &mut self.directors;
-        let length = &mut self.length[..n];
-        let dilatation = &mut self.dilatation[..n];
-        let [fx, fy, fz] = &mut self.force;
-        let (fx, fy, fz) = (&mut fx[..n], &mut fy[..n], &mut fz[..n]);
-        let [tx, ty, tz] = &mut self.torque;
-        let (tx, ty, tz) = (&mut tx[..n], &mut ty[..n], &mut tz[..n]);
-        let (couple_d1, couple_d2) = (&couple_d1[..n], &couple_d2[..n]);
 
         // 1. Half-step drift of the positions (the directors already lead by half a step).
-        for i in 0..=n {
-            px[i] += half_dt * vx[i];
-            py[i] += half_dt * vy[i];
-            pz[i] += half_dt * vz[i];
+        for k in 0..3 {
+            kernels::drift(&mut self.position[k], &self.velocity[k], half_dt);
         }
 
-        // 2a. Per element: stretch and shear, their force, and the torques local to the element.
-        for e in 0..n {
-            let (q0, q1, q2) = (q[0][e], q[1][e], q[2][e]);
-            let (q3, q4, q5) = (q[3][e], q[4][e], q[5][e]);
-            let (q6, q7, q8) = (q[6][e], q[7][e], q[8][e]);
-            let (ex, ey, ez) = (px[e + 1] - px[e], py[e + 1] - py[e], pz[e + 1] - pz[e]);
-            let l = (ex * ex + ey * ey + ez * ez).sqrt();
-            let dil = l * inv_l_hat;
-            length[e] = l;
-            dilatation[e] = dil;
-            // Edge in the element frame.
-            let (a0, a1, a2) = (
-                q0 * ex + q1 * ey + q2 * ez,
-                q3 * ex + q4 * ey + q5 * ez,
-                q6 * ex + q7 * ey + q8 * ez,
-            );
-            let (n0, n1, n2) = (
-                s0 * (a0 * inv_l_hat),
-                s1 * (a1 * inv_l_hat),
-                s2 * (a2 * inv_l_hat - 1.0),
-            );
-            let inv_dil = 1.0 / dil;
-            fx[e] = (q0 * n0 + q3 * n1 + q6 * n2) * inv_dil;
-            fy[e] = (q1 * n0 + q4 * n1 + q7 * n2) * inv_dil;
-            fz[e] = (q2 * n0 + q5 * n1 + q8 * n2) * inv_dil;
-            // (Q t / l x n) l_hat
-            let c = l_hat / l;
-            let (u0, u1, u2) = (a0 * c, a1 * c, a2 * c);
-            let mut t0 = u1 * n2 - u2 * n1;
-            let mut t1 = u2 * n0 - u0 * n2;
-            let mut t2 = u0 * n1 - u1 * n0;
-            // (J w / e) x w + (J w / e^2) de/dt
-            let (w0, w1, w2) = (wx[e], wy[e], wz[e]);
-            let (k0, k1, k2) = (j0 * w0 * inv_dil, j1 * w1 * inv_dil, j2 * w2 * inv_dil);
-            t0 += k1 * w2 - k2 * w1;
-            t1 += k2 * w0 - k0 * w2;
-            t2 += k0 * w1 - k1 * w0;
-            let (dvx, dvy, dvz) = (vx[e + 1] - vx[e], vy[e + 1] - vy[e], vz[e + 1] - vz[e]);
-            let dil_rate = (ex * dvx + ey * dvy + ez * dvz) / (l * l_hat);
-            let r = dil_rate * inv_dil;
-            tx[e] = t0 + k0 * r + couple_d1[e];
-            ty[e] = t1 + k1 * r + couple_d2[e];
-            tz[e] = t2 + k2 * r;
-        }
+        // 2. Loads at t + dt/2: per element, then bending per Voronoi region.
+        let constants = kernels::ElementConstants {
+            element_length_m: model.element_length_m,
+            shear_stiffness: model.shear_stiffness,
+            inertia: model.inertia,
+        };
+        let [fx, fy, fz] = &mut self.force;
+        let [tx, ty, tz] = &mut self.torque;
+        kernels::element_loads(
+            &constants,
+            frames(&self.directors, n),
+            soa3(&self.position),
+            soa3(&self.velocity),
+            soa3(&self.omega),
+            couple_d1,
+            couple_d2,
+            &mut self.length,
+            &mut self.dilatation,
+            fx,
+            fy,
+            fz,
+            tx,
+            ty,
+            tz,
+        );
+        let [kx, ky, kz] = &mut self.rotation_vector;
+        kernels::neighbour_rotations(frames(&self.directors, n), kx, ky, kz);
+        let [dx, dy, dz] = &mut self.bend_difference;
+        let [ax, ay, az] = &mut self.bend_average;
+        kernels::bending_terms(
+            model.element_length_m,
+            model.bend_stiffness,
+            soa3(&self.rotation_vector),
+            &self.length,
+            dx,
+            dy,
+            dz,
+            ax,
+            ay,
+            az,
+        );
+        kernels::spread_onto_elements(dx, ax, tx);
+        kernels::spread_onto_elements(dy, ay, ty);
+        kernels::spread_onto_elements(dz, az, tz);
 
-        // 2b. Per Voronoi region: bending and twist.
-        {
-            let [dx, dy, dz] = &mut self.bend_difference;
-            let (dx, dy, dz) = (&mut dx[..n - 1], &mut dy[..n - 1], &mut dz[..n - 1]);
-            let [ax, ay, az] = &mut self.bend_average;
-            let (ax, ay, az) = (&mut ax[..n - 1], &mut ay[..n - 1], &mut az[..n - 1]);
-            for j in 0..n - 1 {
-                let prev: [f64; 9] = std::array::from_fn(|k| q[k][j]);
-                let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
-                let phi = relative_rotation_vector(&prev, &next);
-                let (k0, k1, k2) = (phi[0] * inv_l_hat, phi[1] * inv_l_hat, phi[2] * inv_l_hat);
-                let (c0, c1, c2) = (b0 * k0, b1 * k1, b2 * k2);
-                let eps = 0.5 * (length[j] + length[j + 1]) * inv_l_hat;
-                let inv_eps3 = 1.0 / (eps * eps * eps);
-                dx[j] = c0 * inv_eps3;
-                dy[j] = c1 * inv_eps3;
-                dz[j] = c2 * inv_eps3;
-                let g = l_hat * inv_eps3;
-                ax[j] = 0.5 * (k1 * c2 - k2 * c1) * g;
-                ay[j] = 0.5 * (k2 * c0 - k0 * c2) * g;
-                az[j] = 0.5 * (k0 * c1 - k1 * c0) * g;
-            }
-            // Delta and Average onto elements, with zero beyond the ends.
-            tx[0] += dx[0] + ax[0];
-            ty[0] += dy[0] + ay[0];
-            tz[0] += dz[0] + az[0];
-            for e in 1..n - 1 {
-                tx[e] += (dx[e] - dx[e - 1]) + (ax[e] + ax[e - 1]);
-                ty[e] += (dy[e] - dy[e - 1]) + (ay[e] + ay[e - 1]);
-                tz[e] += (dz[e] - dz[e - 1]) + (az[e] + az[e - 1]);
-            }
-            tx[n - 1] += -dx[n - 2] + ax[n - 2];
-            ty[n - 1] += -dy[n - 2] + ay[n - 2];
-            tz[n - 1] += -dz[n - 2] + az[n - 2];
-        }
-
-        // 3. Kick, clamp, damp. Element 0 and node 0 are clamped at rest.
-        let mut sum = 0.0;
-        let (ij0, ij1, ij2) = (dt / j0, dt / j1, dt / j2);
-        wx[0] = 0.0;
-        wy[0] = 0.0;
-        wz[0] = 0.0;
-        for e in 1..n {
-            let d = dilatation[e];
-            wx[e] = (wx[e] + ij0 * d * tx[e]) * damping;
-            wy[e] = (wy[e] + ij1 * d * ty[e]) * damping;
-            wz[e] = (wz[e] + ij2 * d * tz[e]) * damping;
-            sum += wx[e] + wy[e] + wz[e];
-        }
-        let mass = &model.node_mass_kg[..=n];
-        let gravity = model.gravity_m_s2;
-        vx[0] = 0.0;
-        vy[0] = 0.0;
-        vz[0] = 0.0;
-        for i in 1..=n {
-            let (gx, gy, gz) = if i < n {
-                (fx[i] - fx[i - 1], fy[i] - fy[i - 1], fz[i] - fz[i - 1])
-            } else {
-                (-fx[i - 1], -fy[i - 1], -fz[i - 1])
-            };
-            let step = dt / mass[i];
-            vx[i] = (vx[i] + step * gx) * damping;
-            vy[i] = (vy[i] + step * gy) * damping;
-            vz[i] = (vz[i] + step * (gz - mass[i] * gravity)) * damping;
-            sum += vx[i] + vy[i] + vz[i];
-        }
+        // 3. Kick, clamp and damp.
+        let step_over_inertia = model.inertia.map(|j| dt / j);
+        let [wx, wy, wz] = &mut self.omega;
+        let finite_w = kernels::kick_elements(
+            step_over_inertia,
+            damping,
+            &self.dilatation,
+            soa3(&self.torque),
+            wx,
+            wy,
+            wz,
+        );
+        let [vx, vy, vz] = &mut self.velocity;
+        let finite_v = kernels::kick_nodes(
+            &self.step_over_mass,
+            dt * model.gravity_m_s2,
+            damping,
+            soa3(&self.force),
+            vx,
+            vy,
+            vz,
+        );
 
         // 4. Second half-step drift of the positions; the directors turn a full step,
         //    which is this step's second half and the next step's first.
-        for i in 1..=n {
-            px[i] += half_dt * vx[i];
-            py[i] += half_dt * vy[i];
-            pz[i] += half_dt * vz[i];
+        for k in 0..3 {
+            kernels::drift(&mut self.position[k], &self.velocity[k], half_dt);
         }
-        for e in 1..n {
-            let r = exp_rotation([dt * wx[e], dt * wy[e], dt * wz[e]]);
-            let old: [f64; 9] = std::array::from_fn(|k| q[k][e]);
-            let new = mat_mul(&r, &old);
-            for k in 0..9 {
-                q[k][e] = new[k];
-            }
-        }
-        sum.is_finite()
+        let mut columns = self.directors.chunks_exact_mut(n);
+        let mut column = || columns.next().expect("nine director columns");
+        kernels::turn_directors(
+            dt,
+            soa3(&self.omega),
+            column(),
+            column(),
+            column(),
+            column(),
+            column(),
+            column(),
+            column(),
+            column(),
+            column(),
+        );
+        finite_w && finite_v
     }
+}
+
+fn soa3(v: &Soa3) -> kernels::Vec3s<'_> {
+    kernels::Vec3s {
+        x: &v[0],
+        y: &v[1],
+        z: &v[2],
+    }
+}
+
+fn frames(directors: &[f64], n: usize) -> kernels::Frames<'_> {
+    std::array::from_fn(|k| &directors[k * n..(k + 1) * n])
 }
 
 /// The parts of a rod's mechanical energy, in J.

@@ -15,22 +15,38 @@
 //! the closed forms for larger angles.
 
 /// Below this theta^2 the series of a and b are exact to f64 (truncation < theta^12 / 13!).
-const EXP_SERIES_LIMIT: f64 = 1e-2;
-/// Below this tan^2(theta/2) the atan series is exact to f64 (truncation < 0.09^18 / 37).
-const LOG_SERIES_LIMIT: f64 = 0.09;
+pub const EXP_SERIES_LIMIT: f64 = 1e-2;
+/// Below this tan^2(theta/2) the atan series is exact to f64 (truncation < 0.01^8 / 17).
+pub const LOG_SERIES_LIMIT: f64 = 1e-2;
 
-/// (a, b) = (sin(theta)/theta, (1 - cos(theta))/theta^2) from theta^2.
+/// (a, b) = (sin(theta)/theta, (1 - cos(theta))/theta^2) by their series in theta^2;
+/// exact to f64 below [`EXP_SERIES_LIMIT`]. Branch-free, so loops over elements vectorise.
+#[inline(always)]
+pub fn exp_coefficients_series(theta2: f64) -> (f64, f64) {
+    // Multiplications by constant reciprocals: divisions would dominate the step.
+    let t = theta2;
+    let a = 1.0
+        - t * (1.0 / 6.0)
+            * (1.0
+                - t * (1.0 / 20.0)
+                    * (1.0
+                        - t * (1.0 / 42.0) * (1.0 - t * (1.0 / 72.0) * (1.0 - t * (1.0 / 110.0)))));
+    let b = 0.5
+        * (1.0
+            - t * (1.0 / 12.0)
+                * (1.0
+                    - t * (1.0 / 30.0)
+                        * (1.0
+                            - t * (1.0 / 56.0)
+                                * (1.0 - t * (1.0 / 90.0) * (1.0 - t * (1.0 / 132.0))))));
+    (a, b)
+}
+
+/// (a, b) for any theta^2, by the series when it is exact and the closed forms otherwise.
 #[inline(always)]
 pub fn exp_coefficients(theta2: f64) -> (f64, f64) {
     if theta2 < EXP_SERIES_LIMIT {
-        let t = theta2;
-        let a = 1.0
-            - t / 6.0 * (1.0 - t / 20.0 * (1.0 - t / 42.0 * (1.0 - t / 72.0 * (1.0 - t / 110.0))));
-        let b = 0.5
-            * (1.0
-                - t / 12.0
-                    * (1.0 - t / 30.0 * (1.0 - t / 56.0 * (1.0 - t / 90.0 * (1.0 - t / 132.0)))));
-        (a, b)
+        exp_coefficients_series(theta2)
     } else {
         let theta = theta2.sqrt();
         let (s, c) = theta.sin_cos();
@@ -38,11 +54,10 @@ pub fn exp_coefficients(theta2: f64) -> (f64, f64) {
     }
 }
 
-/// The 3x3 rotation exp(-[phi]x), row-major.
+/// exp(-[phi]x) = I - a [phi]x + b [phi]x^2, row-major, from given (a, b).
 #[inline(always)]
-pub fn exp_rotation(phi: [f64; 3]) -> [f64; 9] {
+pub fn rotation_from_coefficients(phi: [f64; 3], a: f64, b: f64) -> [f64; 9] {
     let [p0, p1, p2] = phi;
-    let (a, b) = exp_coefficients(p0 * p0 + p1 * p1 + p2 * p2);
     [
         1.0 - b * (p1 * p1 + p2 * p2),
         a * p2 + b * p0 * p1,
@@ -56,31 +71,17 @@ pub fn exp_rotation(phi: [f64; 3]) -> [f64; 9] {
     ]
 }
 
-/// atan(t)/t from u = t^2: the alternating series sum (-u)^k / (2k + 1) for small u.
+/// The 3x3 rotation exp(-[phi]x), row-major.
 #[inline(always)]
-fn atan_over_t(u: f64) -> f64 {
-    if u < LOG_SERIES_LIMIT {
-        // Horner from the highest kept term, k = 17.
-        let mut acc = 1.0 / 35.0;
-        let mut k = 17;
-        while k > 0 {
-            k -= 1;
-            acc = 1.0 / (2 * k + 1) as f64 - u * acc;
-        }
-        acc
-    } else {
-        let t = u.sqrt();
-        t.atan() / t
-    }
+pub fn exp_rotation(phi: [f64; 3]) -> [f64; 9] {
+    let (a, b) = exp_coefficients(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]);
+    rotation_from_coefficients(phi, a, b)
 }
 
-/// The rotation vector phi with `next = exp(-[phi]x) prev` for two director frames (rows).
-///
-/// From P = next prev^T: its skew part s = (P21 - P12, P02 - P20, P10 - P01) = -2 sin(theta) u
-/// and 1 + cos(theta) = (1 + tr P) / 2, so with t = tan(theta/2) = sin(theta)/(1 + cos(theta)),
-/// phi = theta u = -s / (1 + cos(theta)) * atan(t) / t.
+/// The skew part s = (P21 - P12, P02 - P20, P10 - P01) and 1 + cos(theta) = (1 + tr P) / 2
+/// of P = next prev^T, for two director frames given as rows.
 #[inline(always)]
-pub fn relative_rotation_vector(prev: &[f64; 9], next: &[f64; 9]) -> [f64; 3] {
+pub fn relative_rotation_parts(prev: &[f64; 9], next: &[f64; 9]) -> ([f64; 3], f64) {
     let row = |m: &[f64; 9], r: usize| [m[3 * r], m[3 * r + 1], m[3 * r + 2]];
     let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let (n0, n1, n2) = (row(next, 0), row(next, 1), row(next, 2));
@@ -90,27 +91,46 @@ pub fn relative_rotation_vector(prev: &[f64; 9], next: &[f64; 9]) -> [f64; 3] {
         dot(n0, p2) - dot(n2, p0),
         dot(n1, p0) - dot(n0, p1),
     ];
-    let one_plus_cos = 0.5 * (1.0 + dot(n0, p0) + dot(n1, p1) + dot(n2, p2));
-    relative_rotation_from_parts(s, one_plus_cos)
+    (s, 0.5 * (1.0 + dot(n0, p0) + dot(n1, p1) + dot(n2, p2)))
 }
 
-/// [`relative_rotation_vector`] from the skew part s and 1 + cos(theta).
+/// The series part of the inverse: with u = tan^2(theta/2) = s^2 / (4 (1 + cos)^2),
+/// phi = -s / (1 + cos) * atan(t)/t and atan(t)/t = sum (-u)^k / (2k + 1).
+/// Returns (phi, u); phi is exact to f64 when u < [`LOG_SERIES_LIMIT`]. Branch-free.
 #[inline(always)]
-pub fn relative_rotation_from_parts(s: [f64; 3], one_plus_cos: f64) -> [f64; 3] {
-    let s2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
-    if one_plus_cos > 0.5 {
-        let u = 0.25 * s2 / (one_plus_cos * one_plus_cos);
-        let f = -atan_over_t(u) / one_plus_cos;
-        [f * s[0], f * s[1], f * s[2]]
+pub fn relative_rotation_series(s: [f64; 3], one_plus_cos: f64) -> ([f64; 3], f64) {
+    let inv = 1.0 / one_plus_cos;
+    let u = 0.25 * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * inv * inv;
+    let atan_over_t = 1.0
+        - u * (1.0 / 3.0
+            - u * (1.0 / 5.0
+                - u * (1.0 / 7.0
+                    - u * (1.0 / 9.0 - u * (1.0 / 11.0 - u * (1.0 / 13.0 - u * (1.0 / 15.0)))))));
+    let f = -atan_over_t * inv;
+    ([f * s[0], f * s[1], f * s[2]], u)
+}
+
+/// The inverse for any angle, from the closed form theta = atan2(sin, cos).
+#[inline(always)]
+pub fn relative_rotation_exact(s: [f64; 3], one_plus_cos: f64) -> [f64; 3] {
+    let sin = 0.5 * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+    if sin == 0.0 {
+        return [0.0; 3];
+    }
+    let theta = sin.atan2(one_plus_cos - 1.0);
+    let f = -theta / (2.0 * sin);
+    [f * s[0], f * s[1], f * s[2]]
+}
+
+/// The rotation vector phi with `next = exp(-[phi]x) prev` for two director frames (rows).
+#[inline(always)]
+pub fn relative_rotation_vector(prev: &[f64; 9], next: &[f64; 9]) -> [f64; 3] {
+    let (s, one_plus_cos) = relative_rotation_parts(prev, next);
+    let (phi, u) = relative_rotation_series(s, one_plus_cos);
+    if one_plus_cos > 0.5 && u < LOG_SERIES_LIMIT {
+        phi
     } else {
-        // Beyond a right angle between neighbours: theta = atan2(sin, cos) directly.
-        let sin = 0.5 * s2.sqrt();
-        if sin == 0.0 {
-            return [0.0; 3];
-        }
-        let theta = sin.atan2(one_plus_cos - 1.0);
-        let f = -theta / (2.0 * sin);
-        [f * s[0], f * s[1], f * s[2]]
+        relative_rotation_exact(s, one_plus_cos)
     }
 }
 
