@@ -42,8 +42,8 @@ impl Actuation {
 
     /// Refuses values outside [-bound, bound]; `flag` names the source in the message.
     pub fn check_bounds(&self, bound: f64) -> Result<()> {
-        check_tau("--tau-ru", &self.run_up, bound)?;
-        check_tau("--tau", &self.forward, bound)
+        check_tau("--tau", &self.forward, bound)?;
+        check_tau("--tau-ru", &self.run_up, bound)
     }
 }
 

@@ -7,11 +7,14 @@
 //! - [`actuation`]: the six-number actuation set, its spline and time profile.
 //! - [`rod`]: the discrete Cosserat rod and its position-Verlet time stepper.
 //! - [`throw`]: one throw: wind-up, swing, release, ballistic flight to the ground.
+//! - [`solve`]: bounded L-BFGS and Basin-Hopping, the optimisers of the inverse.
 
 pub mod actuation;
+pub mod cli;
 pub mod error;
 pub mod rod;
 pub mod scenario;
+pub mod solve;
 pub mod throw;
 
 pub use error::{Error, Result};

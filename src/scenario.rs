@@ -67,8 +67,16 @@ impl Scenario {
 
     /// Parses and validates a scenario; `origin` names the source in messages.
     pub fn from_json(text: &str, origin: &str) -> Result<Scenario> {
-        let scenario: Scenario = serde_json::from_str(text)
-            .map_err(|e| Error::new(format!("scenario {origin}: {e}")))?;
+        let mut json = serde_json::Deserializer::from_str(text);
+        let scenario: Scenario = serde_path_to_error::deserialize(&mut json).map_err(|e| {
+            let path = e.path().to_string();
+            let place = if path == "." {
+                String::new()
+            } else {
+                format!("{path}: ")
+            };
+            Error::new(format!("scenario {origin}: {place}{}", e.inner()))
+        })?;
         scenario
             .validate()
             .map_err(|e| Error::new(format!("scenario {origin}: {e}")))?;

@@ -22,6 +22,12 @@ pub struct Vec3s<'a> {
 /// Nine director components (row-major), read-only.
 pub type Frames<'a> = [&'a [f64]; 9];
 
+/// x < limit, false for NaN: a NaN takes the exact (and then divergence-reporting) path.
+#[inline(always)]
+fn below(x: f64, limit: f64) -> bool {
+    x < limit
+}
+
 /// x += h v.
 #[inline(always)]
 pub fn drift(x: &mut [f64], v: &[f64], h: f64) {
@@ -132,7 +138,7 @@ pub fn neighbour_rotations(q: Frames<'_>, kx: &mut [f64], ky: &mut [f64], kz: &m
         let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
         let (s, one_plus_cos) = relative_rotation_parts(&prev, &next);
         let (phi, u) = relative_rotation_series(s, one_plus_cos);
-        any_large |= !(u < LOG_SERIES_LIMIT && one_plus_cos > 0.5);
+        any_large |= !(below(u, LOG_SERIES_LIMIT) && below(0.5, one_plus_cos));
         kx[j] = phi[0];
         ky[j] = phi[1];
         kz[j] = phi[2];
@@ -295,7 +301,7 @@ pub fn turn_directors(
     for e in 1..n {
         let phi = [h * wx[e], h * wy[e], h * wz[e]];
         let theta2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2];
-        any_large |= !(theta2 < EXP_SERIES_LIMIT);
+        any_large |= !below(theta2, EXP_SERIES_LIMIT);
         let (a, b) = exp_coefficients_series(theta2);
         let r = rotation_from_coefficients(phi, a, b);
         let old = [
@@ -312,7 +318,7 @@ pub fn turn_directors(
     if any_large {
         for e in 1..n {
             let phi = [h * wx[e], h * wy[e], h * wz[e]];
-            if !(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2] < EXP_SERIES_LIMIT) {
+            if !below(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2], EXP_SERIES_LIMIT) {
                 let old = [
                     q0[e], q1[e], q2[e], q3[e], q4[e], q5[e], q6[e], q7[e], q8[e],
                 ];

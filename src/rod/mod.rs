@@ -231,8 +231,8 @@ impl Rod {
         if i == 0 {
             return;
         }
-        for k in 0..3 {
-            self.velocity[k][i] = v[k];
+        for (component, value) in self.velocity.iter_mut().zip(v) {
+            component[i] = value;
         }
     }
 
@@ -244,8 +244,8 @@ impl Rod {
         let current = self.directors(e);
         let h = 0.5 * self.model.time_step_s;
         let lead = mat_mul(&exp_rotation([h * w[0], h * w[1], h * w[2]]), &current);
-        for k in 0..3 {
-            self.omega[k][e] = w[k];
+        for (component, value) in self.omega.iter_mut().zip(w) {
+            component[e] = value;
         }
         let n = self.model.elements;
         for (k, value) in lead.into_iter().enumerate() {
