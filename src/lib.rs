@@ -11,7 +11,11 @@
 
 pub mod actuation;
 pub mod cli;
+pub mod dataset;
 pub mod error;
+pub mod files;
+pub mod interrupt;
+pub mod progress;
 pub mod rod;
 pub mod scenario;
 pub mod solve;

@@ -318,7 +318,10 @@ pub fn turn_directors(
     if any_large {
         for e in 1..n {
             let phi = [h * wx[e], h * wy[e], h * wz[e]];
-            if !below(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2], EXP_SERIES_LIMIT) {
+            if !below(
+                phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2],
+                EXP_SERIES_LIMIT,
+            ) {
                 let old = [
                     q0[e], q1[e], q2[e], q3[e], q4[e], q5[e], q6[e], q7[e], q8[e],
                 ];
