@@ -69,11 +69,9 @@ impl Progress {
             "?".to_string()
         };
         let width = 30;
-        let filled = if self.total == 0 {
-            width
-        } else {
-            (width as u64 * done.min(self.total) / self.total) as usize
-        };
+        let filled = (width as u64 * done.min(self.total))
+            .checked_div(self.total)
+            .map_or(width, |f| f as usize);
         let bar: String = "#".repeat(filled) + &"-".repeat(width - filled);
         let line = format!(
             "{} [{bar}] {done}/{} {}  {rate:.1}/s  {} {}  {}",

@@ -314,7 +314,7 @@ fn shards_merge_into_the_whole_and_merge_refuses_bad_sets() {
             && mismatch.contains("(the levels differ)"),
         "{mismatch}"
     );
-    assert!(refusal(&[whole.clone()]).contains("is not a shard"));
+    assert!(refusal(std::slice::from_ref(&whole)).contains("is not a shard"));
     // A shard whose rows were altered no longer matches its sidecar.
     let text = std::fs::read_to_string(&parts[1])
         .unwrap()
