@@ -35,8 +35,10 @@ fn tip_couple_bends_the_rod_into_an_arc_of_curvature_m_over_ei() {
     let mut rod = Rod::new(model);
     run(&mut rod, (4.0 / dt) as usize, &couple_d1, &zeros);
 
+    let mut worst = 0.0f64;
     for j in 0..n - 1 {
         let kappa = rod.curvature(j);
+        worst = worst.max((kappa[0] - curvature).abs() / curvature);
         assert!(
             (kappa[0] - curvature).abs() < 0.01 * curvature,
             "Voronoi {j}: kappa = {kappa:?}, expected {curvature} about d1"
@@ -58,6 +60,23 @@ fn tip_couple_bends_the_rod_into_an_arc_of_curvature_m_over_ei() {
         + (tip[1] - expected[1]).powi(2)
         + (tip[2] - expected[2]).powi(2))
     .sqrt();
+    eprintln!("arc: worst curvature error {worst:.3e} (relative), tip off the arc by {miss:.3e} m");
+    // The tip's 1 % offset is the discretisation's (the clamped element 0 stays straight, so
+    // the turning starts at node 1): the nodes themselves sit on the discrete arc, the polygon
+    // whose element e points at angle e kappa l_hat from -z, to 0.1 mm.
+    let l_hat = length / n as f64;
+    let mut node = [0.0f64; 3];
+    for i in 1..=n {
+        let angle = (i - 1) as f64 * curvature * l_hat;
+        node = [
+            0.0,
+            node[1] + l_hat * angle.sin(),
+            node[2] - l_hat * angle.cos(),
+        ];
+        let p = rod.node_position(i);
+        let off = (p[1] - node[1]).hypot(p[2] - node[2]).hypot(p[0]);
+        assert!(off < 1e-4, "node {i} is {off} m off the discrete arc");
+    }
     assert!(
         miss < 0.01 * length,
         "tip {tip:?} vs the arc's end {expected:?}"

@@ -1,0 +1,233 @@
+//! The paper's Table 2: many goals drawn over the reachable workspace, each solved on the
+//! model, thrown in the simulator and measured; errors by category of distance.
+
+use super::goal::{miss_m, refine, GoalSolver, SolveOptions};
+use crate::actuation::Actuation;
+use crate::dataset::workspace::{category, ReachableRegion};
+use crate::model::Predictor;
+use crate::progress::Progress;
+use crate::scenario::Scenario;
+use crate::throw::{throw, Extent};
+use crate::{Error, Result};
+use rand::SeedableRng;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// What to evaluate.
+#[derive(Debug, Clone)]
+pub struct EvaluateOptions {
+    pub goals: usize,
+    /// Seeds the goals (and the searches).
+    pub seed: u64,
+    /// Refine each throw on the simulator.
+    pub refine: bool,
+    /// Refinement stops below this miss, as a fraction of d (0.01 % by default).
+    pub refine_tolerance_of_d: f64,
+    /// Refinement throws at most.
+    pub refine_max_throws: usize,
+    pub threads: usize,
+    pub solve: SolveOptions,
+}
+
+impl Default for EvaluateOptions {
+    fn default() -> Self {
+        EvaluateOptions {
+            goals: 1502,
+            seed: 0,
+            refine: false,
+            refine_tolerance_of_d: 1e-4,
+            refine_max_throws: 8,
+            threads: 1,
+            solve: SolveOptions::default(),
+        }
+    }
+}
+
+/// One goal's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct GoalResult {
+    pub goal: [f64; 2],
+    pub category: char,
+    pub tau: [f64; 6],
+    pub predicted: [f64; 3],
+    pub landing: [f64; 3],
+    /// Open-loop error: simulated landing minus goal, in mm.
+    pub error_mm: f64,
+    pub solve_ms: f64,
+    /// After refinement, when asked for.
+    pub refined_error_mm: Option<f64>,
+    pub refined_throws: Option<usize>,
+}
+
+/// Errors of one category, in mm and in percent of d.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct CategoryStats {
+    pub throws: usize,
+    pub max_mm: f64,
+    pub mean_mm: f64,
+    pub max_percent: f64,
+    pub mean_percent: f64,
+}
+
+/// The whole evaluation.
+#[derive(Debug, Clone, Serialize)]
+pub struct Evaluation {
+    pub d_m: f64,
+    /// Open loop, by category A, B, C and all.
+    pub categories: BTreeMap<String, CategoryStats>,
+    /// After refinement, when asked for.
+    pub refined_categories: Option<BTreeMap<String, CategoryStats>>,
+    pub solve_ms_median: f64,
+    pub solve_ms_max: f64,
+    pub goals: Vec<GoalResult>,
+}
+
+/// Table-2 statistics of (category, error in mm) pairs.
+pub fn category_stats(errors: &[(char, f64)], d_m: f64) -> BTreeMap<String, CategoryStats> {
+    let mut table = BTreeMap::new();
+    for name in ["A", "B", "C", "all"] {
+        let picked: Vec<f64> = errors
+            .iter()
+            .filter(|(c, _)| name == "all" || name.starts_with(*c))
+            .map(|&(_, e)| e)
+            .collect();
+        let throws = picked.len();
+        let max_mm = picked.iter().fold(0.0f64, |m, &e| m.max(e));
+        let mean_mm = if throws > 0 { picked.iter().sum::<f64>() / throws as f64 } else { 0.0 };
+        let percent = |mm: f64| 100.0 * mm / (1e3 * d_m);
+        table.insert(
+            name.to_string(),
+            CategoryStats {
+                throws,
+                max_mm,
+                mean_mm,
+                max_percent: percent(max_mm),
+                mean_percent: percent(mean_mm),
+            },
+        );
+    }
+    table
+}
+
+/// The median of some values (NaN when empty).
+pub fn median(values: &[f64]) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    match sorted.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => sorted[n / 2],
+        n => 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]),
+    }
+}
+
+/// Draws the goals, then solves, throws (and refines) each, on `options.threads` threads.
+pub fn evaluate(
+    scenario: &Scenario,
+    predictor: &Predictor,
+    region: &ReachableRegion,
+    options: &EvaluateOptions,
+    stop: &AtomicBool,
+) -> Result<Evaluation> {
+    if options.goals == 0 {
+        return Err(Error::new("--goals: must be at least 1"));
+    }
+    let d_m = region.d_m;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(options.seed);
+    let goals = region.sample(options.goals, &mut rng);
+    let results: Mutex<Vec<Option<Result<GoalResult>>>> = Mutex::new(vec![None; goals.len()]);
+    let next = AtomicUsize::new(0);
+    let finished = AtomicUsize::new(0);
+    let progress = Mutex::new(Progress::new("evaluate", "goals", goals.len() as u64, 0));
+    std::thread::scope(|scope| {
+        for _ in 0..options.threads.max(1) {
+            scope.spawn(|| {
+                let mut solver = match GoalSolver::new(predictor, scenario.actuation.tau_bound, &options.solve) {
+                    Ok(solver) => solver,
+                    Err(e) => {
+                        results.lock().unwrap()[0] = Some(Err(e));
+                        return;
+                    }
+                };
+                loop {
+                    if stop.load(Ordering::Relaxed) {
+                        return;
+                    }
+                    let index = next.fetch_add(1, Ordering::Relaxed);
+                    if index >= goals.len() {
+                        return;
+                    }
+                    let result = one_goal(scenario, predictor, &mut solver, goals[index], d_m, options);
+                    results.lock().unwrap()[index] = Some(result);
+                    let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
+                    progress.lock().unwrap().update(done as u64);
+                }
+            });
+        }
+    });
+    progress.lock().unwrap().finish(finished.load(Ordering::Relaxed) as u64);
+    if stop.load(Ordering::Relaxed) {
+        return Err(Error::new("evaluate: interrupted"));
+    }
+    let goals: Vec<GoalResult> = results
+        .into_inner()
+        .unwrap()
+        .into_iter()
+        .map(|r| r.expect("every goal was solved"))
+        .collect::<Result<_>>()?;
+    let open: Vec<(char, f64)> = goals.iter().map(|g| (g.category, g.error_mm)).collect();
+    let refined_categories = options.refine.then(|| {
+        let refined: Vec<(char, f64)> = goals
+            .iter()
+            .map(|g| (g.category, g.refined_error_mm.expect("refined")))
+            .collect();
+        category_stats(&refined, d_m)
+    });
+    let times: Vec<f64> = goals.iter().map(|g| g.solve_ms).collect();
+    Ok(Evaluation {
+        d_m,
+        categories: category_stats(&open, d_m),
+        refined_categories,
+        solve_ms_median: median(&times),
+        solve_ms_max: times.iter().fold(0.0f64, |m, &t| m.max(t)),
+        goals,
+    })
+}
+
+fn one_goal(
+    scenario: &Scenario,
+    predictor: &Predictor,
+    solver: &mut GoalSolver<'_>,
+    goal: [f64; 2],
+    d_m: f64,
+    options: &EvaluateOptions,
+) -> Result<GoalResult> {
+    let solution = solver.solve(goal, &[])?;
+    let outcome = throw(scenario, &Actuation::mirrored(solution.tau), Extent::ToRelease)?;
+    let error_mm = 1e3 * miss_m(&outcome, goal);
+    let refined = if options.refine {
+        Some(refine(
+            scenario,
+            predictor,
+            goal,
+            solution.tau,
+            &outcome,
+            options.refine_tolerance_of_d * d_m,
+            options.refine_max_throws,
+        )?)
+    } else {
+        None
+    };
+    Ok(GoalResult {
+        goal,
+        category: category(goal, d_m),
+        tau: solution.tau,
+        predicted: solution.predicted,
+        landing: outcome.landing_point_m,
+        error_mm,
+        solve_ms: solution.solve_ms,
+        refined_error_mm: refined.as_ref().map(|r| 1e3 * r.miss_m),
+        refined_throws: refined.as_ref().map(|r| r.throws),
+    })
+}

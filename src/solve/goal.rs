@@ -1,0 +1,225 @@
+//! Throwing at a goal: Basin-Hopping on the direct model, then the simulated throw, and
+//! optionally a refinement on the simulator itself.
+//!
+//! The search runs over the forward set tau in [-bound, bound]^6 (tau_ru = -tau) and
+//! minimises f = 1/2 ||x_hat(tau) - x_goal||^2 over the ground plane (x, y): the paper's miss
+//! ||x_goal - x_hat||, squared so it is smooth where the miss is zero.
+//!
+//! Refinement (`--refine`) corrects tau from the simulator's own landing error: Gauss-Newton
+//! steps delta = J^T (J J^T)^-1 (x_goal - x(tau)) with J the 2x6 ground-plane Jacobian, first
+//! the network's and then updated from each step by Broyden's rule, so the model's error is
+//! removed by the true throws.
+
+use super::{
+    distance_from_half_squared, half_squared_from_distance, BasinHopping, BasinHoppingOptions, Bounds,
+    HalfSquaredNorm, LbfgsbOptions, Residuals,
+};
+use crate::actuation::{Actuation, Tau};
+use crate::model::Predictor;
+use crate::scenario::Scenario;
+use crate::throw::{throw, Extent, ThrowOutcome};
+use crate::Result;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Ground-plane residuals of the direct model for one goal: x_hat(tau)[x, y] - goal.
+struct GoalResiduals<'a> {
+    predictor: &'a Predictor,
+    goal: [f64; 2],
+}
+
+impl Residuals<2, 6> for GoalResiduals<'_> {
+    fn residuals_and_jacobian(&mut self, tau: &[f64; 6], r: &mut [f64; 2], jacobian: &mut [[f64; 6]; 2]) {
+        let (landing, jac) = self.predictor.predict_with_jacobian(tau);
+        r[0] = landing[0] - self.goal[0];
+        r[1] = landing[1] - self.goal[1];
+        jacobian[0] = jac[0];
+        jacobian[1] = jac[1];
+    }
+}
+
+/// Settings of the search.
+#[derive(Debug, Clone)]
+pub struct SolveOptions {
+    /// Basin-Hopping iterations at most (SciPy's default is 100).
+    pub iterations: usize,
+    /// Stop as soon as the predicted miss is below this, in metres.
+    pub predicted_miss_tolerance_m: f64,
+    /// Seeds the random hops.
+    pub seed: u64,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            iterations: 100,
+            predicted_miss_tolerance_m: 1e-6,
+            seed: 0,
+        }
+    }
+}
+
+/// The actuation the search found for a goal, and what the model predicts for it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Solution {
+    pub tau: Tau,
+    pub predicted: [f64; 3],
+    /// The model's miss: || x_hat(tau) - goal || on the ground plane.
+    pub predicted_miss_m: f64,
+    pub solve_ms: f64,
+    pub local_minimizations: usize,
+    pub evaluations: usize,
+}
+
+/// Solves goals on one model; reusable (it allocates nothing per goal).
+pub struct GoalSolver<'a> {
+    predictor: &'a Predictor,
+    hopper: BasinHopping<6>,
+    bounds: Bounds<6>,
+}
+
+impl<'a> GoalSolver<'a> {
+    /// A solver on `predictor` for actuation values within [-tau_bound, tau_bound].
+    pub fn new(predictor: &'a Predictor, tau_bound: f64, options: &SolveOptions) -> Result<GoalSolver<'a>> {
+        let hopping = BasinHoppingOptions {
+            niter: options.iterations,
+            f_tol: half_squared_from_distance(options.predicted_miss_tolerance_m),
+            seed: options.seed,
+            ..BasinHoppingOptions::default()
+        };
+        let local = LbfgsbOptions {
+            ftol: 0.0,
+            pgtol: 1e-12,
+            ..LbfgsbOptions::default()
+        };
+        Ok(GoalSolver {
+            predictor,
+            hopper: BasinHopping::new(hopping, local)?,
+            bounds: Bounds::uniform(-tau_bound, tau_bound)?,
+        })
+    }
+
+    /// The forward set whose predicted landing is nearest `goal`, starting from `starts`
+    /// (the centre of the box when empty).
+    pub fn solve(&mut self, goal: [f64; 2], starts: &[Tau]) -> Result<Solution> {
+        let start = Instant::now();
+        let mut objective = HalfSquaredNorm::new(GoalResiduals {
+            predictor: self.predictor,
+            goal,
+        });
+        let centre = [[0.0; 6]];
+        let starts = if starts.is_empty() { &centre[..] } else { starts };
+        let best = self.hopper.minimize(&mut objective, starts, &self.bounds)?;
+        let solve_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(Solution {
+            tau: best.x,
+            predicted: self.predictor.predict_tau(&best.x),
+            predicted_miss_m: distance_from_half_squared(best.f),
+            solve_ms,
+            local_minimizations: best.local_minimizations,
+            evaluations: best.evaluations,
+        })
+    }
+}
+
+/// The miss of a throw on the ground plane.
+pub fn miss_m(outcome: &ThrowOutcome, goal: [f64; 2]) -> f64 {
+    (outcome.landing_point_m[0] - goal[0]).hypot(outcome.landing_point_m[1] - goal[1])
+}
+
+/// What a refinement did.
+#[derive(Debug, Clone, Serialize)]
+pub struct Refinement {
+    pub tau: Tau,
+    pub landing: [f64; 3],
+    pub miss_m: f64,
+    /// Simulated throws it took (the open-loop one not counted).
+    pub throws: usize,
+    /// The miss after each accepted step, in metres.
+    pub misses_m: Vec<f64>,
+}
+
+/// Corrects `tau` (which landed `outcome`) from the simulator's landing error until the miss
+/// is below `tolerance_m` or `max_throws` more throws are spent. Never returns a worse throw.
+pub fn refine(
+    scenario: &Scenario,
+    predictor: &Predictor,
+    goal: [f64; 2],
+    tau: Tau,
+    outcome: &ThrowOutcome,
+    tolerance_m: f64,
+    max_throws: usize,
+) -> Result<Refinement> {
+    let bound = scenario.actuation.tau_bound;
+    let (_, network_jacobian) = predictor.predict_with_jacobian(&tau);
+    let mut jacobian = [network_jacobian[0], network_jacobian[1]];
+    let mut best_tau = tau;
+    let mut best_landing = outcome.landing_point_m;
+    let mut best_miss = miss_m(outcome, goal);
+    let mut misses = Vec::new();
+    let mut throws = 0;
+    let mut scale = 1.0;
+    while best_miss > tolerance_m && throws < max_throws {
+        let r = [goal[0] - best_landing[0], goal[1] - best_landing[1]];
+        let Some(step) = min_norm_step(&jacobian, r) else { break };
+        let mut trial = best_tau;
+        for (t, s) in trial.iter_mut().zip(step) {
+            *t = (*t + scale * s).clamp(-bound, bound);
+        }
+        let landed = throw(scenario, &Actuation::mirrored(trial), Extent::ToRelease)?;
+        throws += 1;
+        let delta: [f64; 6] = std::array::from_fn(|k| trial[k] - best_tau[k]);
+        let moved = [
+            landed.landing_point_m[0] - best_landing[0],
+            landed.landing_point_m[1] - best_landing[1],
+        ];
+        broyden_update(&mut jacobian, &delta, moved);
+        let miss = miss_m(&landed, goal);
+        if miss < best_miss {
+            best_tau = trial;
+            best_landing = landed.landing_point_m;
+            best_miss = miss;
+            misses.push(miss);
+            scale = 1.0;
+        } else {
+            // A step that made things worse: the Jacobian has learned from it; try shorter.
+            scale *= 0.5;
+        }
+    }
+    Ok(Refinement {
+        tau: best_tau,
+        landing: best_landing,
+        miss_m: best_miss,
+        throws,
+        misses_m: misses,
+    })
+}
+
+/// delta = J^T (J J^T)^-1 r, the smallest step that the linear model says lands on the goal.
+fn min_norm_step(jacobian: &[[f64; 6]; 2], r: [f64; 2]) -> Option<[f64; 6]> {
+    let dot = |a: &[f64; 6], b: &[f64; 6]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let (a, b, c) = (dot(&jacobian[0], &jacobian[0]), dot(&jacobian[0], &jacobian[1]), dot(&jacobian[1], &jacobian[1]));
+    let det = a * c - b * b;
+    if !(det.abs() > 1e-18 * (a * c).max(1e-300)) {
+        return None;
+    }
+    // (J J^T)^-1 r
+    let y0 = (c * r[0] - b * r[1]) / det;
+    let y1 = (a * r[1] - b * r[0]) / det;
+    Some(std::array::from_fn(|k| jacobian[0][k] * y0 + jacobian[1][k] * y1))
+}
+
+/// Broyden's rank-one update: J += (dy - J dx) dx^T / (dx . dx).
+fn broyden_update(jacobian: &mut [[f64; 6]; 2], dx: &[f64; 6], dy: [f64; 2]) {
+    let norm2: f64 = dx.iter().map(|v| v * v).sum();
+    if norm2 == 0.0 {
+        return;
+    }
+    for (row, target) in jacobian.iter_mut().zip(dy) {
+        let predicted: f64 = row.iter().zip(dx).map(|(j, d)| j * d).sum();
+        let correction = (target - predicted) / norm2;
+        for (j, d) in row.iter_mut().zip(dx) {
+            *j += correction * d;
+        }
+    }
+}
