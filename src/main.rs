@@ -16,7 +16,7 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   throw      --scenario F --tau a1,a2,a3,b1,b2,b3 [--tau-ru ...]   simulate one throw
   dataset    --scenario F --out D.csv [--levels 0.5,0.3,...] [--shard K/N] [--resume] [--threads N]
   merge      --out D.csv SHARD.csv...                                 join shards
-  workspace  --data D.csv                                             workspace statistics
+  workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
   help     this text
 
 --scenario takes a scenario file, or `paper` for the embedded preset (the default).";
@@ -167,11 +167,17 @@ fn merge_command(args: &[String]) -> Result<()> {
 }
 
 fn workspace_command(args: &[String]) -> Result<()> {
-    let flags = Flags::parse("workspace", args, &["--data"], &["--json"])?;
+    let flags = Flags::parse("workspace", args, &["--data", "--figure"], &["--json"])?;
     let data = Dataset::load(flags.required("--data")?.as_ref())?;
     let stats = workspace::workspace_stats(&data)?;
+    let figure = flags
+        .path("--figure")
+        .unwrap_or_else(|| data.path.with_extension("workspace.png"));
+    workspace::workspace_figure(&data, &stats, &figure)?;
     if flags.switch("--json") {
-        print_json(&serde_json::to_value(stats).expect("stats serialise"));
+        let mut json = serde_json::to_value(stats).expect("stats serialise");
+        json["figure"] = serde_json::json!(figure);
+        print_json(&json);
     } else {
         println!("rows                          {}", stats.rows);
         println!(

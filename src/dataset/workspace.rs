@@ -53,6 +53,17 @@ pub fn workspace_stats(data: &Dataset) -> Result<WorkspaceStats> {
     })
 }
 
+/// The paper's Figure 3c: landings and the arm's own reach on the ground plane, as PNG.
+pub fn workspace_figure(
+    data: &Dataset,
+    stats: &WorkspaceStats,
+    path: &std::path::Path,
+) -> Result<()> {
+    let landings: Vec<[f64; 2]> = data.rows.iter().map(|r| [r[12], r[13]]).collect();
+    let reach: Vec<[f64; 2]> = data.rows.iter().map(|r| [r[21], r[22]]).collect();
+    crate::plot::workspace_figure(path, &landings, &reach, stats.d_m)
+}
+
 /// The region of the ground the dataset's throws cover: the cells of a square grid that hold
 /// at least one landing. Goals are drawn from it, and a goal outside it is unreachable.
 /// Model files carry it (field `workspace`), so a model knows its own reach.
