@@ -15,6 +15,7 @@ pub mod dataset;
 pub mod error;
 pub mod files;
 pub mod interrupt;
+pub mod model;
 pub mod plot;
 pub mod progress;
 pub mod rod;

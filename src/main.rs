@@ -16,6 +16,10 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   throw      --scenario F --tau a1,a2,a3,b1,b2,b3 [--tau-ru ...]   simulate one throw
   dataset    --scenario F --out D.csv [--levels 0.5,0.3,...] [--shard K/N] [--resume] [--threads N]
   merge      --out D.csv SHARD.csv...                                 join shards
+  train      --data D.csv --out M.json [--units 64] [--activation relu|tanh|sigmoid]
+             [--normalization zscore|rescaling] [--seed S] [--max-epochs N] [--patience N] [--sweep]
+  solve      --model M.json --scenario F --target x,y [--refine] [--data D.csv] [--throw-nearest]
+  evaluate   --model M.json --scenario F --data D.csv --goals 1502 --seed S [--refine] [--report DIR]
   workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
   help     this text
 
@@ -42,6 +46,9 @@ fn run(args: &[String]) -> Result<()> {
         "dataset" => dataset_command(rest),
         "merge" => merge_command(rest),
         "workspace" => workspace_command(rest),
+        "train" => train_command(rest),
+        "solve" => solve_command(rest),
+        "evaluate" => evaluate_command(rest),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
             Ok(())
@@ -204,6 +211,390 @@ fn workspace_command(args: &[String]) -> Result<()> {
             "arm's reach from base         {:.4} m",
             stats.reach_from_base_m
         );
+    }
+    Ok(())
+}
+
+fn train_command(args: &[String]) -> Result<()> {
+    use elastoss::model::{self, TrainConfig};
+    let flags = Flags::parse(
+        "train",
+        args,
+        &[
+            "--data",
+            "--out",
+            "--units",
+            "--activation",
+            "--normalization",
+            "--seed",
+            "--max-epochs",
+            "--patience",
+        ],
+        &["--sweep", "--json"],
+    )?;
+    let data = Dataset::load(flags.required("--data")?.as_ref())?;
+    let out = std::path::PathBuf::from(flags.required("--out")?);
+    let defaults = TrainConfig::default();
+    let base = TrainConfig {
+        units: flags.number("--units", defaults.units)?,
+        activation: match flags.value("--activation") {
+            Some(text) => text
+                .parse()
+                .map_err(|e: Error| Error::new(format!("--activation: {e}")))?,
+            None => defaults.activation,
+        },
+        normalization: match flags.value("--normalization") {
+            Some(text) => text
+                .parse()
+                .map_err(|e: Error| Error::new(format!("--normalization: {e}")))?,
+            None => defaults.normalization,
+        },
+        seed: flags.number("--seed", defaults.seed)?,
+        max_epochs: flags.number("--max-epochs", defaults.max_epochs)?,
+        patience: flags.number("--patience", defaults.patience)?,
+        ..defaults
+    };
+    let configs = if flags.switch("--sweep") {
+        model::sweep_configurations(&base)
+    } else {
+        vec![base]
+    };
+    elastoss::interrupt::install_ctrl_c_handler();
+    let stop = elastoss::interrupt::stop_flag();
+    let mut results = Vec::new();
+    let mut best: Option<model::Model> = None;
+    for (k, config) in configs.iter().enumerate() {
+        let label = model::label(config);
+        let mut bar = elastoss::progress::Progress::new(
+            &format!("train {}/{} {label}", k + 1, configs.len()),
+            "epochs",
+            config.max_epochs as u64,
+            0,
+        );
+        let trained = model::fit(
+            &data,
+            config,
+            &mut |p| {
+                bar.note = format!("val {:.3e} best@{}", p.validation_loss, p.best_epoch);
+                bar.update(p.epoch as u64);
+            },
+            stop,
+        )?;
+        let info = trained.training.clone().expect("training info");
+        bar.finish(info.epochs as u64);
+        let metrics = trained.metrics.expect("test metrics");
+        results.push(serde_json::json!({
+            "configuration": label,
+            "units": config.units,
+            "activation": config.activation.name(),
+            "normalization": config.normalization.name(),
+            "test_mean_mm": metrics.test_mean_mm,
+            "test_max_mm": metrics.test_max_mm,
+            "epochs": info.epochs,
+            "best_epoch": info.best_epoch,
+            "seconds": info.seconds,
+            "seconds_per_epoch": info.seconds / info.epochs.max(1) as f64,
+        }));
+        if best
+            .as_ref()
+            .is_none_or(|b| metrics.test_mean_mm < b.metrics.expect("metrics").test_mean_mm)
+        {
+            best = Some(trained);
+        }
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            break;
+        }
+    }
+    let best = best.expect("at least one configuration");
+    best.save(&out)?;
+    if flags.switch("--sweep") {
+        let table = serde_json::to_string_pretty(&results).expect("results serialise");
+        elastoss::files::write_atomically(&out.with_extension("sweep.json"), table.as_bytes())?;
+        let rows: Vec<elastoss::plot::ConfigurationError> = results
+            .iter()
+            .map(|r| elastoss::plot::ConfigurationError {
+                label: r["configuration"].as_str().unwrap_or("").to_string(),
+                mean_mm: r["test_mean_mm"].as_f64().unwrap_or(f64::NAN),
+                max_mm: r["test_max_mm"].as_f64().unwrap_or(f64::NAN),
+            })
+            .collect();
+        elastoss::plot::configuration_errors_figure(&out.with_extension("sweep.png"), &rows)?;
+    }
+    if flags.switch("--json") {
+        if flags.switch("--sweep") {
+            print_json(&serde_json::Value::Array(results));
+        } else {
+            print_json(&results[0]);
+        }
+    } else {
+        for r in &results {
+            println!(
+                "{:<24} test mean {:.3} mm, max {:.3} mm, {} epochs in {:.1} s",
+                r["configuration"].as_str().unwrap_or(""),
+                r["test_mean_mm"].as_f64().unwrap_or(f64::NAN),
+                r["test_max_mm"].as_f64().unwrap_or(f64::NAN),
+                r["epochs"],
+                r["seconds"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
+        println!("model written to {}", out.display());
+    }
+    Ok(())
+}
+
+/// The model, with a warning when it was trained on other data than `data`.
+fn load_model(
+    flags: &Flags,
+    scenario: &Scenario,
+    data: Option<&Dataset>,
+) -> Result<elastoss::model::Model> {
+    let path = flags.value("--model").unwrap_or(DEFAULT_MODEL);
+    let model = elastoss::model::Model::load(path.as_ref())?;
+    if let (Some(data), Some(trained_on)) = (data, &model.trained_on) {
+        if trained_on.checksum != data.checksum {
+            eprintln!(
+                "elastoss: warning: {path} was trained on {} ({}), not on {} ({})",
+                trained_on.data,
+                trained_on.checksum,
+                data.path.display(),
+                data.checksum
+            );
+        }
+        if let Some(sidecar) = &data.sidecar {
+            if &sidecar.scenario != scenario {
+                eprintln!(
+                    "elastoss: warning: {} was made with scenario '{}', not with the scenario in use ('{}')",
+                    data.path.display(),
+                    sidecar.scenario.name,
+                    scenario.name
+                );
+            }
+        }
+    }
+    Ok(model)
+}
+
+/// The model shipped with elastoss, used when --model is not given.
+const DEFAULT_MODEL: &str = "assets/model.json";
+
+fn solve_options(flags: &Flags) -> Result<elastoss::solve::goal::SolveOptions> {
+    let defaults = elastoss::solve::goal::SolveOptions::default();
+    Ok(elastoss::solve::goal::SolveOptions {
+        iterations: flags.number("--iterations", defaults.iterations)?,
+        seed: flags.number("--seed", defaults.seed)?,
+        ..defaults
+    })
+}
+
+fn solve_command(args: &[String]) -> Result<()> {
+    use elastoss::solve::goal::{miss_m, refine, GoalSolver};
+    let flags = Flags::parse(
+        "solve",
+        args,
+        &[
+            "--model",
+            "--scenario",
+            "--target",
+            "--data",
+            "--iterations",
+            "--seed",
+        ],
+        &["--refine", "--throw-nearest", "--json"],
+    )?;
+    let scenario = load_scenario(&flags)?;
+    let target = elastoss::cli::parse_point("--target", flags.required("--target")?)?;
+    let data = flags
+        .path("--data")
+        .map(|p| Dataset::load(&p))
+        .transpose()?;
+    let model = load_model(&flags, &scenario, data.as_ref())?;
+    let region = match (&data, &model.workspace) {
+        (Some(data), _) => workspace::ReachableRegion::of_dataset(data)?,
+        (None, Some(region)) => region.clone(),
+        (None, None) => {
+            return Err(Error::new(
+                "--data: needed, the model file records no workspace",
+            ))
+        }
+    };
+    let mut goal = target;
+    if !region.contains(target) {
+        let (nearest, distance) = region.nearest_reachable(target);
+        if !flags.switch("--throw-nearest") {
+            return Err(Error::new(format!(
+                "--target: ({}, {}) is outside the reachable workspace; the nearest reachable point is ({:.3}, {:.3}), {:.3} m away (add --throw-nearest to throw there)",
+                target[0], target[1], nearest[0], nearest[1], distance
+            )));
+        }
+        eprintln!(
+            "elastoss: ({}, {}) is unreachable; throwing at the nearest reachable point ({:.3}, {:.3}), {:.3} m away",
+            target[0], target[1], nearest[0], nearest[1], distance
+        );
+        goal = nearest;
+    }
+    let predictor = elastoss::model::Predictor::new(&model);
+    let mut solver = GoalSolver::new(
+        &predictor,
+        scenario.actuation.tau_bound,
+        &solve_options(&flags)?,
+    )?;
+    let solution = solver.solve(goal, &[])?;
+    let outcome = throw(
+        &scenario,
+        &Actuation::mirrored(solution.tau),
+        Extent::ToRelease,
+    )?;
+    let open_error_mm = 1e3 * miss_m(&outcome, goal);
+    let refined = if flags.switch("--refine") {
+        Some(refine(
+            &scenario,
+            &predictor,
+            goal,
+            solution.tau,
+            &outcome,
+            1e-4 * region.d_m,
+            8,
+        )?)
+    } else {
+        None
+    };
+    let (tau, landing, error_mm) = match &refined {
+        Some(r) => (r.tau, r.landing, 1e3 * r.miss_m),
+        None => (solution.tau, outcome.landing_point_m, open_error_mm),
+    };
+    if flags.switch("--json") {
+        let mut json = serde_json::json!({
+            "tau": tau,
+            "predicted": solution.predicted,
+            "landing": landing,
+            "error_mm": error_mm,
+            "solve_ms": solution.solve_ms,
+            "goal": goal,
+            "category": workspace::category(goal, region.d_m).to_string(),
+            "predicted_miss_mm": 1e3 * solution.predicted_miss_m,
+        });
+        if let Some(r) = &refined {
+            json["open_loop"] = serde_json::json!({
+                "tau": solution.tau,
+                "landing": outcome.landing_point_m,
+                "error_mm": open_error_mm,
+            });
+            json["refine_throws"] = serde_json::json!(r.throws);
+        }
+        print_json(&json);
+    } else {
+        let fmt = |t: &[f64; 6]| {
+            t.iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        println!(
+            "goal              ({:.4}, {:.4}) m, category {}",
+            goal[0],
+            goal[1],
+            workspace::category(goal, region.d_m)
+        );
+        println!(
+            "tau               ({})  found in {:.2} ms",
+            fmt(&solution.tau),
+            solution.solve_ms
+        );
+        println!(
+            "predicted landing ({:.4}, {:.4}) m",
+            solution.predicted[0], solution.predicted[1]
+        );
+        println!(
+            "simulated landing ({:.4}, {:.4}) m, error {open_error_mm:.3} mm ({:.4} % of d)",
+            outcome.landing_point_m[0],
+            outcome.landing_point_m[1],
+            0.1 * open_error_mm / region.d_m
+        );
+        if let Some(r) = &refined {
+            println!(
+                "refined tau       ({}) after {} throws",
+                fmt(&r.tau),
+                r.throws
+            );
+            println!(
+                "refined landing   ({:.4}, {:.4}) m, error {error_mm:.4} mm ({:.5} % of d)",
+                r.landing[0],
+                r.landing[1],
+                0.1 * error_mm / region.d_m
+            );
+        }
+    }
+    Ok(())
+}
+
+fn evaluate_command(args: &[String]) -> Result<()> {
+    use elastoss::solve::evaluate::{evaluate, table_2, write_figures, EvaluateOptions};
+    let flags = Flags::parse(
+        "evaluate",
+        args,
+        &[
+            "--model",
+            "--scenario",
+            "--data",
+            "--goals",
+            "--seed",
+            "--threads",
+            "--iterations",
+            "--report",
+        ],
+        &["--refine", "--json"],
+    )?;
+    let scenario = load_scenario(&flags)?;
+    let data = Dataset::load(flags.required("--data")?.as_ref())?;
+    let model = load_model(&flags, &scenario, Some(&data))?;
+    let region = workspace::ReachableRegion::of_dataset(&data)?;
+    let options = EvaluateOptions {
+        goals: flags.number("--goals", 1502)?,
+        seed: flags.number("--seed", 0)?,
+        refine: flags.switch("--refine"),
+        threads: threads(&flags)?,
+        solve: solve_options(&flags)?,
+        ..EvaluateOptions::default()
+    };
+    elastoss::interrupt::install_ctrl_c_handler();
+    let predictor = elastoss::model::Predictor::new(&model);
+    let evaluation = evaluate(
+        &scenario,
+        &predictor,
+        &region,
+        &options,
+        elastoss::interrupt::stop_flag(),
+    )?;
+    if let Some(dir) = flags.path("--report") {
+        let json = serde_json::to_string_pretty(&evaluation).expect("an evaluation serialises");
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io("create", &dir, e))?;
+        elastoss::files::write_atomically(&dir.join("evaluation.json"), json.as_bytes())?;
+        write_figures(&evaluation, &dir)?;
+    }
+    if flags.switch("--json") {
+        let mut json = serde_json::json!({
+            "d_m": evaluation.d_m,
+            "categories": evaluation.categories,
+            "solve_ms_median": evaluation.solve_ms_median,
+            "solve_ms_max": evaluation.solve_ms_max,
+        });
+        if let Some(refined) = &evaluation.refined_categories {
+            json["open_loop_categories"] = json["categories"].clone();
+            json["categories"] = serde_json::to_value(refined).expect("stats serialise");
+        }
+        print_json(&json);
+    } else {
+        println!(
+            "d = {:.4} m, {} goals, median solve {:.3} ms (max {:.2} ms)",
+            evaluation.d_m,
+            evaluation.goals.len(),
+            evaluation.solve_ms_median,
+            evaluation.solve_ms_max
+        );
+        print!("{}", table_2("open loop", &evaluation.categories));
+        if let Some(refined) = &evaluation.refined_categories {
+            print!("{}", table_2("refined on the simulator", refined));
+        }
     }
     Ok(())
 }

@@ -95,7 +95,11 @@ pub fn category_stats(errors: &[(char, f64)], d_m: f64) -> BTreeMap<String, Cate
             .collect();
         let throws = picked.len();
         let max_mm = picked.iter().fold(0.0f64, |m, &e| m.max(e));
-        let mean_mm = if throws > 0 { picked.iter().sum::<f64>() / throws as f64 } else { 0.0 };
+        let mean_mm = if throws > 0 {
+            picked.iter().sum::<f64>() / throws as f64
+        } else {
+            0.0
+        };
         let percent = |mm: f64| 100.0 * mm / (1e3 * d_m);
         table.insert(
             name.to_string(),
@@ -143,7 +147,11 @@ pub fn evaluate(
     std::thread::scope(|scope| {
         for _ in 0..options.threads.max(1) {
             scope.spawn(|| {
-                let mut solver = match GoalSolver::new(predictor, scenario.actuation.tau_bound, &options.solve) {
+                let mut solver = match GoalSolver::new(
+                    predictor,
+                    scenario.actuation.tau_bound,
+                    &options.solve,
+                ) {
                     Ok(solver) => solver,
                     Err(e) => {
                         results.lock().unwrap()[0] = Some(Err(e));
@@ -158,7 +166,8 @@ pub fn evaluate(
                     if index >= goals.len() {
                         return;
                     }
-                    let result = one_goal(scenario, predictor, &mut solver, goals[index], d_m, options);
+                    let result =
+                        one_goal(scenario, predictor, &mut solver, goals[index], d_m, options);
                     results.lock().unwrap()[index] = Some(result);
                     let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
                     progress.lock().unwrap().update(done as u64);
@@ -166,7 +175,10 @@ pub fn evaluate(
             });
         }
     });
-    progress.lock().unwrap().finish(finished.load(Ordering::Relaxed) as u64);
+    progress
+        .lock()
+        .unwrap()
+        .finish(finished.load(Ordering::Relaxed) as u64);
     if stop.load(Ordering::Relaxed) {
         return Err(Error::new("evaluate: interrupted"));
     }
@@ -204,7 +216,11 @@ fn one_goal(
     options: &EvaluateOptions,
 ) -> Result<GoalResult> {
     let solution = solver.solve(goal, &[])?;
-    let outcome = throw(scenario, &Actuation::mirrored(solution.tau), Extent::ToRelease)?;
+    let outcome = throw(
+        scenario,
+        &Actuation::mirrored(solution.tau),
+        Extent::ToRelease,
+    )?;
     let error_mm = 1e3 * miss_m(&outcome, goal);
     let refined = if options.refine {
         Some(refine(
@@ -230,4 +246,86 @@ fn one_goal(
         refined_error_mm: refined.as_ref().map(|r| 1e3 * r.miss_m),
         refined_throws: refined.as_ref().map(|r| r.throws),
     })
+}
+
+/// The paper's Table 2 (for comparison columns only): category, throws, max mm, max %,
+/// mean mm, mean %.
+pub const PAPER_TABLE_2: [(&str, usize, f64, f64, f64, f64); 4] = [
+    ("A", 260, 1.36, 0.11, 0.49, 0.04),
+    ("B", 741, 5.97, 0.47, 0.81, 0.06),
+    ("C", 501, 10.47, 0.83, 1.25, 0.10),
+    ("all", 1502, 10.47, 0.83, 0.90, 0.07),
+];
+
+/// Table 2 as text: our numbers with the paper's beside them.
+pub fn table_2(title: &str, ours: &BTreeMap<String, CategoryStats>) -> String {
+    let mut text = format!(
+        "{title}\n{:<4} {:>7} {:>10} {:>8} {:>10} {:>8}   | paper: {:>5} {:>7} {:>6} {:>7} {:>6}\n",
+        "cat",
+        "throws",
+        "max mm",
+        "max %",
+        "mean mm",
+        "mean %",
+        "n",
+        "max mm",
+        "max %",
+        "mean mm",
+        "mean %"
+    );
+    for (name, n, max_mm, max_pc, mean_mm, mean_pc) in PAPER_TABLE_2 {
+        let s = ours[name];
+        text.push_str(&format!(
+            "{name:<4} {:>7} {:>10.3} {:>8.3} {:>10.3} {:>8.3}   |        {n:>5} {max_mm:>7.2} {max_pc:>6.2} {mean_mm:>7.2} {mean_pc:>6.2}\n",
+            s.throws, s.max_mm, s.max_percent, s.mean_mm, s.mean_percent
+        ));
+    }
+    text
+}
+
+/// Writes the evaluation's figures into `dir`: goals by category and error (Figure 7),
+/// the error histogram and the solve times.
+pub fn write_figures(evaluation: &Evaluation, dir: &std::path::Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
+    let points: Vec<crate::plot::GoalPoint> = evaluation
+        .goals
+        .iter()
+        .map(|g| crate::plot::GoalPoint {
+            x: g.goal[0],
+            y: g.goal[1],
+            category: g.category,
+            error_mm: g.refined_error_mm.unwrap_or(g.error_mm),
+        })
+        .collect();
+    crate::plot::goals_figure(&dir.join("goals.png"), &points, evaluation.d_m)?;
+    let errors: Vec<f64> = evaluation.goals.iter().map(|g| g.error_mm).collect();
+    crate::plot::histogram_figure(
+        &dir.join("errors.png"),
+        "Open-loop landing error",
+        "error [mm]",
+        &errors,
+        40,
+    )?;
+    if evaluation.refined_categories.is_some() {
+        let refined: Vec<f64> = evaluation
+            .goals
+            .iter()
+            .filter_map(|g| g.refined_error_mm)
+            .collect();
+        crate::plot::histogram_figure(
+            &dir.join("refined_errors.png"),
+            "Refined landing error",
+            "error [mm]",
+            &refined,
+            40,
+        )?;
+    }
+    let times: Vec<f64> = evaluation.goals.iter().map(|g| g.solve_ms).collect();
+    crate::plot::histogram_figure(
+        &dir.join("solve_times.png"),
+        "Basin-Hopping solve time",
+        "time [ms]",
+        &times,
+        40,
+    )
 }

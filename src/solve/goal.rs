@@ -11,8 +11,8 @@
 //! removed by the true throws.
 
 use super::{
-    distance_from_half_squared, half_squared_from_distance, BasinHopping, BasinHoppingOptions, Bounds,
-    HalfSquaredNorm, LbfgsbOptions, Residuals,
+    distance_from_half_squared, half_squared_from_distance, BasinHopping, BasinHoppingOptions,
+    Bounds, HalfSquaredNorm, LbfgsbOptions, Residuals,
 };
 use crate::actuation::{Actuation, Tau};
 use crate::model::Predictor;
@@ -29,7 +29,12 @@ struct GoalResiduals<'a> {
 }
 
 impl Residuals<2, 6> for GoalResiduals<'_> {
-    fn residuals_and_jacobian(&mut self, tau: &[f64; 6], r: &mut [f64; 2], jacobian: &mut [[f64; 6]; 2]) {
+    fn residuals_and_jacobian(
+        &mut self,
+        tau: &[f64; 6],
+        r: &mut [f64; 2],
+        jacobian: &mut [[f64; 6]; 2],
+    ) {
         let (landing, jac) = self.predictor.predict_with_jacobian(tau);
         r[0] = landing[0] - self.goal[0];
         r[1] = landing[1] - self.goal[1];
@@ -80,7 +85,11 @@ pub struct GoalSolver<'a> {
 
 impl<'a> GoalSolver<'a> {
     /// A solver on `predictor` for actuation values within [-tau_bound, tau_bound].
-    pub fn new(predictor: &'a Predictor, tau_bound: f64, options: &SolveOptions) -> Result<GoalSolver<'a>> {
+    pub fn new(
+        predictor: &'a Predictor,
+        tau_bound: f64,
+        options: &SolveOptions,
+    ) -> Result<GoalSolver<'a>> {
         let hopping = BasinHoppingOptions {
             niter: options.iterations,
             f_tol: half_squared_from_distance(options.predicted_miss_tolerance_m),
@@ -108,7 +117,11 @@ impl<'a> GoalSolver<'a> {
             goal,
         });
         let centre = [[0.0; 6]];
-        let starts = if starts.is_empty() { &centre[..] } else { starts };
+        let starts = if starts.is_empty() {
+            &centre[..]
+        } else {
+            starts
+        };
         let best = self.hopper.minimize(&mut objective, starts, &self.bounds)?;
         let solve_ms = start.elapsed().as_secs_f64() * 1e3;
         Ok(Solution {
@@ -161,7 +174,9 @@ pub fn refine(
     let mut scale = 1.0;
     while best_miss > tolerance_m && throws < max_throws {
         let r = [goal[0] - best_landing[0], goal[1] - best_landing[1]];
-        let Some(step) = min_norm_step(&jacobian, r) else { break };
+        let Some(step) = min_norm_step(&jacobian, r) else {
+            break;
+        };
         let mut trial = best_tau;
         for (t, s) in trial.iter_mut().zip(step) {
             *t = (*t + scale * s).clamp(-bound, bound);
@@ -198,15 +213,23 @@ pub fn refine(
 /// delta = J^T (J J^T)^-1 r, the smallest step that the linear model says lands on the goal.
 fn min_norm_step(jacobian: &[[f64; 6]; 2], r: [f64; 2]) -> Option<[f64; 6]> {
     let dot = |a: &[f64; 6], b: &[f64; 6]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let (a, b, c) = (dot(&jacobian[0], &jacobian[0]), dot(&jacobian[0], &jacobian[1]), dot(&jacobian[1], &jacobian[1]));
+    let (a, b, c) = (
+        dot(&jacobian[0], &jacobian[0]),
+        dot(&jacobian[0], &jacobian[1]),
+        dot(&jacobian[1], &jacobian[1]),
+    );
     let det = a * c - b * b;
-    if !(det.abs() > 1e-18 * (a * c).max(1e-300)) {
+    // A (near-)singular or non-finite system has no useful step.
+    let well_posed = det.abs() > 1e-18 * (a * c).max(1e-300);
+    if !well_posed {
         return None;
     }
     // (J J^T)^-1 r
     let y0 = (c * r[0] - b * r[1]) / det;
     let y1 = (a * r[1] - b * r[0]) / det;
-    Some(std::array::from_fn(|k| jacobian[0][k] * y0 + jacobian[1][k] * y1))
+    Some(std::array::from_fn(|k| {
+        jacobian[0][k] * y0 + jacobian[1][k] * y1
+    }))
 }
 
 /// Broyden's rank-one update: J += (dy - J dx) dx^T / (dx . dx).

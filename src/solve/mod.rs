@@ -34,6 +34,8 @@
 
 mod basin_hopping;
 mod bounds;
+pub mod evaluate;
+pub mod goal;
 mod lbfgsb;
 mod local;
 mod objective;

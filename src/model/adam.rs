@@ -1,0 +1,51 @@
+//! The Adam optimiser (Kingma & Ba 2015, Algorithm 1) on f64 master weights.
+
+use super::kernel::F;
+
+/// Adam's first-moment decay (the paper's default).
+pub const BETA1: f64 = 0.9;
+/// Adam's second-moment decay.
+pub const BETA2: f64 = 0.999;
+/// Adam's denominator guard.
+pub const EPSILON: f64 = 1e-8;
+
+/// Moment estimates and step count.
+#[derive(Debug, Clone)]
+pub(super) struct Adam {
+    learning_rate: f64,
+    m: Vec<f64>,
+    v: Vec<f64>,
+    beta1_t: f64,
+    beta2_t: f64,
+}
+
+impl Adam {
+    pub fn new(len: usize, learning_rate: f64) -> Adam {
+        Adam {
+            learning_rate,
+            m: vec![0.0; len],
+            v: vec![0.0; len],
+            beta1_t: 1.0,
+            beta2_t: 1.0,
+        }
+    }
+
+    /// One step: `params -= lr * m_hat / (sqrt(v_hat) + eps)`, with bias-corrected moments.
+    pub fn step(&mut self, params: &mut [f64], grad: &[F]) {
+        self.beta1_t *= BETA1;
+        self.beta2_t *= BETA2;
+        let c1 = 1.0 / (1.0 - self.beta1_t);
+        let c2 = 1.0 / (1.0 - self.beta2_t);
+        for (((p, &g), m), v) in params
+            .iter_mut()
+            .zip(grad)
+            .zip(&mut self.m)
+            .zip(&mut self.v)
+        {
+            let g = g as f64;
+            *m = BETA1 * *m + (1.0 - BETA1) * g;
+            *v = BETA2 * *v + (1.0 - BETA2) * g * g;
+            *p -= self.learning_rate * (*m * c1) / ((*v * c2).sqrt() + EPSILON);
+        }
+    }
+}

@@ -1,0 +1,38 @@
+//! The direct model of the paper: a one-hidden-layer network from the 12 actuation numbers
+//! (tau_ru, tau) to the landing point, its training, its file and its fast inference.
+//!
+//! - [`train`] fits a [`Model`] with Adam and early stopping ([`TrainConfig`] holds the paper's
+//!   hyper-parameters); [`split_rows`] / [`Split`] give the deterministic train/test split.
+//! - [`landing_errors`] measures mean and max landing error in mm on given rows.
+//! - [`Model::save`] / [`Model::load`] read and write the `elastoss-mlp/1` JSON file.
+//! - [`Predictor`] evaluates the model and its 3x6 Jacobian with respect to tau for the solver.
+
+mod activation;
+mod adam;
+mod fit;
+mod inference;
+mod io;
+mod kernel;
+mod metrics;
+mod mlp;
+mod normalization;
+mod split;
+mod train;
+
+pub use activation::Activation;
+pub use adam::{BETA1, BETA2, EPSILON};
+pub use fit::{fit, label, sweep_configurations, TEST_FRACTION};
+pub use inference::Predictor;
+pub use io::MODEL_FORMAT;
+pub use metrics::{landing_errors, LandingErrors};
+pub use mlp::{Dense, Metrics, Model, StopReason, TrainedOn, TrainingInfo};
+pub use normalization::{Normalization, NormalizationKind};
+pub use split::{split_rows, Split, SPLIT_FORMAT};
+pub use train::{train, EpochProgress, TrainConfig};
+
+/// Network inputs: tau_ru a1, a2, a3, b1, b2, b3, then tau a1, a2, a3, b1, b2, b3.
+pub const INPUTS: usize = 12;
+/// Network outputs: landing x, y, z.
+pub const OUTPUTS: usize = 3;
+/// The forward actuation values the solver varies (tau_ru = -tau).
+pub const TAU: usize = 6;
