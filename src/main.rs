@@ -19,7 +19,7 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   train      --data D.csv --out M.json [--units 64] [--activation relu|tanh|sigmoid]
              [--normalization zscore|rescaling] [--seed S] [--max-epochs N] [--patience N] [--sweep]
   solve      --model M.json --scenario F --target x,y [--refine] [--data D.csv] [--throw-nearest]
-  evaluate   --model M.json --scenario F --data D.csv --goals 1502 --seed S [--refine] [--report DIR]
+  evaluate   --model M.json --scenario F [--data D.csv] --goals 1502 --seed S [--refine] [--report DIR]
   workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
   help     this text
 
@@ -374,6 +374,20 @@ fn load_model(
     Ok(model)
 }
 
+/// The region goals must lie in: the dataset's when given, else the one the model records.
+fn reachable_region(
+    data: Option<&Dataset>,
+    model: &elastoss::model::Model,
+) -> Result<workspace::ReachableRegion> {
+    match (data, &model.workspace) {
+        (Some(data), _) => workspace::ReachableRegion::of_dataset(data),
+        (None, Some(region)) => Ok(region.clone()),
+        (None, None) => Err(Error::new(
+            "--data: needed, the model file records no workspace",
+        )),
+    }
+}
+
 /// The model shipped with elastoss, used when --model is not given.
 const DEFAULT_MODEL: &str = "assets/model.json";
 
@@ -408,15 +422,7 @@ fn solve_command(args: &[String]) -> Result<()> {
         .map(|p| Dataset::load(&p))
         .transpose()?;
     let model = load_model(&flags, &scenario, data.as_ref())?;
-    let region = match (&data, &model.workspace) {
-        (Some(data), _) => workspace::ReachableRegion::of_dataset(data)?,
-        (None, Some(region)) => region.clone(),
-        (None, None) => {
-            return Err(Error::new(
-                "--data: needed, the model file records no workspace",
-            ))
-        }
-    };
+    let region = reachable_region(data.as_ref(), &model)?;
     let mut goal = target;
     if !region.contains(target) {
         let (nearest, distance) = region.nearest_reachable(target);
@@ -452,8 +458,8 @@ fn solve_command(args: &[String]) -> Result<()> {
             goal,
             solution.tau,
             &outcome,
-            1e-4 * region.d_m,
-            8,
+            elastoss::solve::goal::REFINE_TOLERANCE_OF_D * region.d_m,
+            elastoss::solve::goal::REFINE_MAX_THROWS,
         )?)
     } else {
         None
@@ -545,9 +551,12 @@ fn evaluate_command(args: &[String]) -> Result<()> {
         &["--refine", "--json"],
     )?;
     let scenario = load_scenario(&flags)?;
-    let data = Dataset::load(flags.required("--data")?.as_ref())?;
-    let model = load_model(&flags, &scenario, Some(&data))?;
-    let region = workspace::ReachableRegion::of_dataset(&data)?;
+    let data = flags
+        .path("--data")
+        .map(|p| Dataset::load(&p))
+        .transpose()?;
+    let model = load_model(&flags, &scenario, data.as_ref())?;
+    let region = reachable_region(data.as_ref(), &model)?;
     let options = EvaluateOptions {
         goals: flags.number("--goals", 1502)?,
         seed: flags.number("--seed", 0)?,

@@ -37,8 +37,8 @@ impl Default for EvaluateOptions {
             goals: 1502,
             seed: 0,
             refine: false,
-            refine_tolerance_of_d: 1e-4,
-            refine_max_throws: 8,
+            refine_tolerance_of_d: super::goal::REFINE_TOLERANCE_OF_D,
+            refine_max_throws: super::goal::REFINE_MAX_THROWS,
             threads: 1,
             solve: SolveOptions::default(),
         }

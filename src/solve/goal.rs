@@ -140,6 +140,11 @@ pub fn miss_m(outcome: &ThrowOutcome, goal: [f64; 2]) -> f64 {
     (outcome.landing_point_m[0] - goal[0]).hypot(outcome.landing_point_m[1] - goal[1])
 }
 
+/// Refinement stops once the miss is below this fraction of d (0.01 %).
+pub const REFINE_TOLERANCE_OF_D: f64 = 1e-4;
+/// Refinement spends at most this many simulated throws.
+pub const REFINE_MAX_THROWS: usize = 16;
+
 /// What a refinement did.
 #[derive(Debug, Clone, Serialize)]
 pub struct Refinement {
@@ -174,13 +179,10 @@ pub fn refine(
     let mut scale = 1.0;
     while best_miss > tolerance_m && throws < max_throws {
         let r = [goal[0] - best_landing[0], goal[1] - best_landing[1]];
-        let Some(step) = min_norm_step(&jacobian, r) else {
+        let Some(step) = bounded_min_norm_step(&jacobian, r, &best_tau, scale, bound) else {
             break;
         };
-        let mut trial = best_tau;
-        for (t, s) in trial.iter_mut().zip(step) {
-            *t = (*t + scale * s).clamp(-bound, bound);
-        }
+        let trial: [f64; 6] = std::array::from_fn(|k| (best_tau[k] + step[k]).clamp(-bound, bound));
         let landed = throw(scenario, &Actuation::mirrored(trial), Extent::ToRelease)?;
         throws += 1;
         let delta: [f64; 6] = std::array::from_fn(|k| trial[k] - best_tau[k]);
@@ -208,6 +210,41 @@ pub fn refine(
         throws,
         misses_m: misses,
     })
+}
+
+/// The smallest step that the linear model says lands on the goal, scaled by `scale`, among
+/// steps that keep tau in the box: delta = J_F^T (J_F J_F^T)^-1 r over the free values F, where
+/// a value is fixed once the step would push it through its bound (an active set, as in
+/// projected Gauss-Newton), so the other values make up for it.
+fn bounded_min_norm_step(
+    jacobian: &[[f64; 6]; 2],
+    r: [f64; 2],
+    tau: &[f64; 6],
+    scale: f64,
+    bound: f64,
+) -> Option<[f64; 6]> {
+    let mut free = [true; 6];
+    loop {
+        let masked: [[f64; 6]; 2] = std::array::from_fn(|row| {
+            std::array::from_fn(|k| if free[k] { jacobian[row][k] } else { 0.0 })
+        });
+        let step = min_norm_step(&masked, r)?.map(|s| s * scale);
+        let mut blocked = false;
+        for k in 0..6 {
+            let next = tau[k] + step[k];
+            if free[k] && (next > bound || next < -bound) {
+                free[k] = false;
+                blocked = true;
+            }
+        }
+        if !blocked {
+            return Some(step);
+        }
+        if free.iter().filter(|&&f| f).count() < 2 {
+            // Too few free values left to move in the plane: take the clamped full step.
+            return min_norm_step(jacobian, r).map(|s| s.map(|v| v * scale));
+        }
+    }
 }
 
 /// delta = J^T (J J^T)^-1 r, the smallest step that the linear model says lands on the goal.

@@ -1,0 +1,268 @@
+//! The inverse end to end on a small grid: a model trained here, goals solved on it, thrown in
+//! the simulator and refined; unreachable and malformed goals refused clearly.
+
+use elastoss::actuation::Actuation;
+use elastoss::dataset::workspace::ReachableRegion;
+use elastoss::dataset::{self, Dataset, GenerateOptions, RowParts};
+use elastoss::model::{fit, Predictor, TrainConfig};
+use elastoss::scenario::Scenario;
+use elastoss::solve::evaluate::{evaluate, EvaluateOptions};
+use elastoss::solve::goal::{miss_m, refine, GoalSolver, SolveOptions};
+use elastoss::throw::{throw, Extent};
+use std::path::PathBuf;
+use std::process::Command;
+use std::sync::atomic::AtomicBool;
+use std::sync::OnceLock;
+
+const FAST: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/fast.json");
+
+fn fast() -> Scenario {
+    Scenario::load(FAST.as_ref()).unwrap()
+}
+
+/// A 4^6 grid on the fast scenario and a model trained on it (once for all tests), saved.
+fn trained() -> &'static (Dataset, PathBuf) {
+    static TRAINED: OnceLock<(Dataset, PathBuf)> = OnceLock::new();
+    TRAINED.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("elastoss-inverse-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("grid.csv");
+        let options = GenerateOptions {
+            out: out.clone(),
+            levels: vec![0.5, 0.17, -0.17, -0.5],
+            shard: None,
+            resume: false,
+            threads: 2,
+        };
+        dataset::generate(&fast(), &options, &AtomicBool::new(false)).unwrap();
+        let data = Dataset::load(&out).unwrap();
+        let config = TrainConfig {
+            max_epochs: 300,
+            ..TrainConfig::default()
+        };
+        let model = fit(&data, &config, &mut |_| {}, &AtomicBool::new(false)).unwrap();
+        let path = dir.join("model.json");
+        model.save(&path).unwrap();
+        (data, path)
+    })
+}
+
+#[test]
+fn solve_reaches_a_goal_that_a_known_actuation_lands_on() {
+    let (data, model_path) = trained();
+    let model = elastoss::model::Model::load(model_path).unwrap();
+    let predictor = Predictor::new(&model);
+    let scenario = fast();
+    let region = ReachableRegion::of_dataset(data).unwrap();
+    let mut solver = GoalSolver::new(&predictor, 0.5, &SolveOptions::default()).unwrap();
+    // A throw off the grid: its landing is reachable by construction.
+    let known = [0.3, -0.2, 0.1, 0.25, 0.4, -0.35];
+    let goal_point = throw(&scenario, &Actuation::mirrored(known), Extent::ToRelease)
+        .unwrap()
+        .landing_point_m;
+    let goal = [goal_point[0], goal_point[1]];
+    assert!(region.contains(goal));
+    let solution = solver.solve(goal, &[]).unwrap();
+    assert!(
+        solution.predicted_miss_m < 1e-6,
+        "the model's own miss: {}",
+        solution.predicted_miss_m
+    );
+    assert!(solution.tau.iter().all(|t| t.abs() <= 0.5));
+    let outcome = throw(
+        &scenario,
+        &Actuation::mirrored(solution.tau),
+        Extent::ToRelease,
+    )
+    .unwrap();
+    let open = miss_m(&outcome, goal);
+    // Open loop, the miss is the model's error: a few per cent of d on this coarse grid.
+    assert!(
+        open < 0.05 * region.d_m,
+        "open-loop miss {open} m, d = {} m",
+        region.d_m
+    );
+    let refined = refine(
+        &scenario,
+        &predictor,
+        goal,
+        solution.tau,
+        &outcome,
+        1e-4 * region.d_m,
+        16,
+    )
+    .unwrap();
+    eprintln!(
+        "open loop {:.3} mm, refined {:.5} mm in {} throws",
+        1e3 * open,
+        1e3 * refined.miss_m,
+        refined.throws
+    );
+    assert!(
+        refined.miss_m < 1e-4 * region.d_m,
+        "refined miss {} m",
+        refined.miss_m
+    );
+    let check = throw(
+        &scenario,
+        &Actuation::mirrored(refined.tau),
+        Extent::ToRelease,
+    )
+    .unwrap();
+    assert_eq!(
+        check.landing_point_m, refined.landing,
+        "the refined landing is a real throw's"
+    );
+}
+
+#[test]
+fn evaluation_counts_categories_and_is_deterministic_by_seed() {
+    let (data, model_path) = trained();
+    let model = elastoss::model::Model::load(model_path).unwrap();
+    let predictor = Predictor::new(&model);
+    let region = ReachableRegion::of_dataset(data).unwrap();
+    let options = EvaluateOptions {
+        goals: 24,
+        seed: 7,
+        refine: true,
+        threads: 2,
+        ..EvaluateOptions::default()
+    };
+    let stop = AtomicBool::new(false);
+    let a = evaluate(&fast(), &predictor, &region, &options, &stop).unwrap();
+    let b = evaluate(
+        &fast(),
+        &predictor,
+        &region,
+        &EvaluateOptions {
+            threads: 1,
+            ..options.clone()
+        },
+        &stop,
+    )
+    .unwrap();
+    let goals = |e: &elastoss::solve::evaluate::Evaluation| {
+        e.goals
+            .iter()
+            .map(|g| (g.goal, g.tau, g.landing))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        goals(&a),
+        goals(&b),
+        "same seed, same goals and answers, whatever the threads"
+    );
+    let all = a.categories["all"];
+    assert_eq!(all.throws, 24);
+    assert_eq!(
+        a.categories["A"].throws + a.categories["B"].throws + a.categories["C"].throws,
+        24
+    );
+    for g in &a.goals {
+        let r = g.goal[0].hypot(g.goal[1]);
+        let expected = if r < 0.5 * a.d_m {
+            'A'
+        } else if r < a.d_m {
+            'B'
+        } else {
+            'C'
+        };
+        assert_eq!(g.category, expected);
+        assert!(region.contains(g.goal));
+        assert!(
+            g.refined_error_mm.unwrap() <= g.error_mm + 1e-12,
+            "refinement never makes a throw worse"
+        );
+    }
+    let mean: f64 = a.goals.iter().map(|g| g.error_mm).sum::<f64>() / 24.0;
+    assert!((all.mean_mm - mean).abs() < 1e-9);
+    assert!((all.mean_percent - 100.0 * mean / (1e3 * a.d_m)).abs() < 1e-9);
+}
+
+#[test]
+fn unreachable_and_malformed_goals_are_refused_clearly() {
+    let (_, model_path) = trained();
+    let model = model_path.to_str().unwrap();
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_elastoss"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let out = run(&[
+        "solve",
+        "--model",
+        model,
+        "--scenario",
+        FAST,
+        "--target",
+        "5,5",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains(
+            "--target: (5, 5) is outside the reachable workspace; the nearest reachable point is ("
+        ),
+        "{stderr}"
+    );
+    assert!(stderr.contains("add --throw-nearest"), "{stderr}");
+    let out = run(&[
+        "solve",
+        "--model",
+        model,
+        "--scenario",
+        FAST,
+        "--target",
+        "5,5",
+        "--throw-nearest",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let goal: Vec<f64> = serde_json::from_value(json["goal"].clone()).unwrap();
+    assert!(
+        goal[0] < 5.0 && goal[1] < 5.0,
+        "it threw at the nearest reachable point {goal:?}"
+    );
+    for (target, expected) in [
+        ("1", "--target: expected x,y"),
+        ("1,2,3", "--target: expected x,y"),
+        ("a,1", "--target: 'a' is not a finite number"),
+        ("inf,1", "--target: 'inf' is not a finite number"),
+    ] {
+        let out = run(&[
+            "solve",
+            "--model",
+            model,
+            "--scenario",
+            FAST,
+            "--target",
+            target,
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(expected),
+            "{target}: {stderr}"
+        );
+        assert_eq!(stderr.lines().count(), 1);
+    }
+    let out = run(&["solve", "--model", "missing.json", "--target", "0,0"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read missing.json"));
+}
+
+#[test]
+fn the_dataset_rows_land_where_their_grid_says() {
+    // The region is built from landings: every dataset landing is inside it.
+    let (data, _) = trained();
+    let region = ReachableRegion::of_dataset(data).unwrap();
+    assert!(data
+        .rows
+        .iter()
+        .all(|r| region.contains([r.landing()[0], r.landing()[1]])));
+    assert!(!region.contains([10.0, 0.0]));
+}
