@@ -11,7 +11,9 @@ use rand::SeedableRng;
 
 fn main() -> elastoss::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = || elastoss::Error::new("usage: solve_goals goals MODEL N SEED OUT | solve MODEL GOALS TOL");
+    let usage = || {
+        elastoss::Error::new("usage: solve_goals goals MODEL N SEED OUT | solve MODEL GOALS TOL")
+    };
     let model = Model::load(args.get(1).ok_or_else(usage)?.as_ref())?;
     match args.first().map(String::as_str) {
         Some("goals") => {
@@ -20,15 +22,21 @@ fn main() -> elastoss::Result<()> {
             let seed: u64 = args.get(3).and_then(|a| a.parse().ok()).ok_or_else(usage)?;
             let goals = region.sample(n, &mut rand::rngs::StdRng::seed_from_u64(seed));
             let out = args.get(4).ok_or_else(usage)?;
-            std::fs::write(out, serde_json::to_string(&goals).unwrap()).map_err(|e| elastoss::Error::io("write", out.as_ref(), e))?;
+            std::fs::write(out, serde_json::to_string(&goals).unwrap())
+                .map_err(|e| elastoss::Error::io("write", out.as_ref(), e))?;
         }
         Some("solve") => {
             let path = args.get(2).ok_or_else(usage)?;
-            let text = std::fs::read_to_string(path).map_err(|e| elastoss::Error::io("read", path.as_ref(), e))?;
-            let goals: Vec<[f64; 2]> = serde_json::from_str(&text).map_err(|e| elastoss::Error::new(e.to_string()))?;
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| elastoss::Error::io("read", path.as_ref(), e))?;
+            let goals: Vec<[f64; 2]> =
+                serde_json::from_str(&text).map_err(|e| elastoss::Error::new(e.to_string()))?;
             let tol: f64 = args.get(3).and_then(|a| a.parse().ok()).ok_or_else(usage)?;
             let predictor = Predictor::new(&model);
-            let options = SolveOptions { predicted_miss_tolerance_m: tol, ..SolveOptions::default() };
+            let options = SolveOptions {
+                predicted_miss_tolerance_m: tol,
+                ..SolveOptions::default()
+            };
             let mut solver = GoalSolver::new(&predictor, 0.5, &options)?;
             let mut times = Vec::new();
             let mut residuals = Vec::new();

@@ -18,6 +18,7 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   merge      --out D.csv SHARD.csv...                                 join shards
   train      --data D.csv --out M.json [--units 64] [--activation relu|tanh|sigmoid]
              [--normalization zscore|rescaling] [--seed S] [--max-epochs N] [--patience N] [--sweep]
+             [--split-out SPLIT.json]
   solve      --model M.json --scenario F --target x,y [--refine] [--data D.csv] [--throw-nearest]
   evaluate   --model M.json --scenario F [--data D.csv] --goals 1502 --seed S [--refine] [--report DIR]
   workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
@@ -254,6 +255,10 @@ fn train_command(args: &[String]) -> Result<()> {
         patience: flags.number("--patience", defaults.patience)?,
         ..defaults
     };
+    if let Some(path) = flags.path("--split-out") {
+        // The train/test rows `fit` uses, for comparing other trainers on the same split.
+        model::Split::new(data.rows.len(), model::TEST_FRACTION, base.seed)?.save(&path)?;
+    }
     let configs = if flags.switch("--sweep") {
         model::sweep_configurations(&base)
     } else {

@@ -110,6 +110,7 @@ pub struct EpochProgress {
 /// - A `validation_fraction` of the rows (at least one) is carved out at random by the seed and
 ///   never trained on; the rest are shuffled every epoch and walked in batches of `batch_size`.
 /// - Weights start Glorot/Xavier uniform (limit sqrt(6 / (fan_in + fan_out))), biases at 0.
+///   An output that is the same on every row (landing_z) is not trained: it is predicted exactly.
 /// - Early stopping: after every epoch the validation MSE is computed; a strictly lower value
 ///   becomes the best and its weights are kept. Training stops when `patience` epochs in a row
 ///   bring no new best, after `max_epochs`, or when `stop` is found raised between epochs.
@@ -151,6 +152,19 @@ pub fn train(
         units: config.units,
     };
     let mut params = glorot_init(layout, &mut rng);
+    // An output that never varies (landing_z, the ground height) is not trained: its weights
+    // stay 0, so it is predicted exactly and Adam's per-weight steps add no noise to it.
+    let frozen: Vec<usize> = (0..OUTPUTS)
+        .filter(|&o| targets.iter().all(|t| t[o] == targets[0][o]))
+        .flat_map(|o| {
+            (0..layout.units)
+                .map(move |h| layout.w2(o, h))
+                .chain([layout.b2(o)])
+        })
+        .collect();
+    for &k in &frozen {
+        params[k] = 0.0;
+    }
     let mut order: Vec<usize> = (0..n).collect();
     order.shuffle(&mut rng);
     let n_val = ((n as f64 * config.validation_fraction).round() as usize).clamp(1, n - 1);
@@ -191,6 +205,9 @@ pub fn train(
                 &mut grad,
                 &mut scratch,
             );
+            for &k in &frozen {
+                grad[k] = 0.0;
+            }
             adam.step(&mut params, &grad);
             for (k, p) in kernel_params.iter_mut().zip(&params) {
                 *k = *p as F;
@@ -280,11 +297,6 @@ fn glorot_init(layout: Layout, rng: &mut StdRng) -> Vec<f64> {
     for u in 0..h {
         for i in 0..INPUTS {
             p[layout.w1(u, i)] = rng.random_range(-limit1..limit1);
-        }
-    }
-    if std::env::var("EXP_BIAS").is_ok() {
-        for u in 0..h {
-            p[layout.b1(u)] = rng.random_range(-limit1..limit1);
         }
     }
     let limit2 = (6.0 / (h + OUTPUTS) as f64).sqrt();

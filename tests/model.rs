@@ -1,0 +1,670 @@
+//! Tests of the direct model: gradients, learning, file format, normalisation, determinism.
+
+mod common;
+
+use elastoss::model::{
+    landing_errors, split_rows, train, Activation, Dense, EpochProgress, Model, Normalization,
+    NormalizationKind, Predictor, Split, StopReason, TrainConfig, INPUTS,
+};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde_json::Value;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("elastoss-model-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn no_stop() -> AtomicBool {
+    AtomicBool::new(false)
+}
+
+fn bits3(v: [f64; 3]) -> [u64; 3] {
+    v.map(f64::to_bits)
+}
+
+/// A smooth function of 12 independent inputs, for a problem small enough to learn exactly.
+fn tiny_problem(n: usize, seed: u64) -> (Vec<[f64; 12]>, Vec<[f64; 3]>) {
+    let mut rng = StdRng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let x: [f64; 12] = std::array::from_fn(|_| rng.random_range(-0.5..0.5));
+            let s: f64 = x
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (i as f64 - 5.5) * v)
+                .sum();
+            let y = [
+                0.8 * (0.3 * s).tanh() + 0.3 * x[0] * x[6],
+                (x[1] - x[7]).sin() + 0.2 * x[11],
+                4.0,
+            ];
+            (x, y)
+        })
+        .unzip()
+}
+
+// ---------- inference ----------
+
+#[test]
+fn jacobian_matches_central_differences() {
+    // Relative tolerance 1e-6 of the Jacobian's largest entry; the step 1e-5 makes the central
+    // difference's truncation (~h^2) and rounding (~1e-16 / h) errors both far smaller.
+    const H: f64 = 1e-5;
+    const REL_TOL: f64 = 1e-6;
+    let mut rng = StdRng::seed_from_u64(11);
+    for activation in Activation::ALL {
+        for units in [64, 128] {
+            let model = common::random_model(units, activation, 5 + units as u64);
+            let p = Predictor::new(&model);
+            for _ in 0..20 {
+                let tau: [f64; 6] = std::array::from_fn(|_| rng.random_range(-0.5..0.5));
+                let (value, jac) = p.predict_with_jacobian(&tau);
+                assert_eq!(bits3(value), bits3(p.predict_tau(&tau)));
+                let biggest = jac.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert!(biggest > 1e-3, "{activation}: degenerate Jacobian {jac:?}");
+                for j in 0..6 {
+                    let (mut up, mut down) = (tau, tau);
+                    up[j] += H;
+                    down[j] -= H;
+                    let (fu, fd) = (p.predict_tau(&up), p.predict_tau(&down));
+                    for o in 0..3 {
+                        let fd_o = (fu[o] - fd[o]) / (2.0 * H);
+                        assert!(
+                            (jac[o][j] - fd_o).abs() <= REL_TOL * biggest,
+                            "{activation} {units}: d{o}/dtau{j} = {} but finite difference {fd_o}",
+                            jac[o][j]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn jacobian_counts_the_run_up_half_of_the_input() {
+    // A model that only looks at the run-up inputs: d/dtau must be -d/d(tau_ru).
+    let mut model = common::random_model(64, Activation::Tanh, 3);
+    for h in 0..64 {
+        for i in 6..12 {
+            model.hidden.weights[h * INPUTS + i] = 0.0;
+        }
+    }
+    let p = Predictor::new(&model);
+    let tau = [0.1, -0.2, 0.3, 0.05, -0.4, 0.25];
+    let (_, jac) = p.predict_with_jacobian(&tau);
+    let h = 1e-5;
+    for j in 0..6 {
+        let mut up = Predictor::input_for_tau(&tau);
+        let mut down = up;
+        up[j] += h;
+        down[j] -= h;
+        let (fu, fd) = (p.predict(&up), p.predict(&down));
+        for o in 0..3 {
+            let d_ru = (fu[o] - fd[o]) / (2.0 * h);
+            assert!((jac[o][j] + d_ru).abs() < 1e-7, "o {o} j {j}");
+        }
+    }
+}
+
+#[test]
+fn predictor_matches_model_predict_bit_for_bit() {
+    let mut rng = StdRng::seed_from_u64(2);
+    for activation in Activation::ALL {
+        let model = common::random_model(64, activation, 9);
+        let p = Predictor::new(&model);
+        for _ in 0..100 {
+            let x: [f64; 12] = std::array::from_fn(|_| rng.random_range(-0.6..0.6));
+            assert_eq!(bits3(model.predict(&x)), bits3(p.predict(&x)));
+        }
+    }
+}
+
+#[test]
+fn input_for_tau_is_minus_tau_then_tau() {
+    let tau = [0.1, 0.2, 0.3, -0.4, -0.5, 0.0];
+    let x = Predictor::input_for_tau(&tau);
+    assert_eq!(&x[..6], &[-0.1, -0.2, -0.3, 0.4, 0.5, -0.0]);
+    assert_eq!(&x[6..], &tau);
+}
+
+// ---------- training ----------
+
+#[test]
+fn learns_a_tiny_problem_to_near_zero_loss() {
+    let (x, y) = tiny_problem(3000, 1);
+    let config = TrainConfig {
+        max_epochs: 400,
+        patience: 400,
+        ..TrainConfig::default()
+    };
+    let mut losses = Vec::new();
+    let model = train(
+        &x,
+        &y,
+        &config,
+        &mut |p: &EpochProgress| losses.push(p.validation_loss),
+        &no_stop(),
+    )
+    .unwrap();
+    let info = model.training.as_ref().unwrap();
+    assert_eq!(info.epochs, 400);
+    assert_eq!(info.stop_reason, StopReason::MaxEpochs);
+    assert!(losses[0] > 0.01, "first epoch already at {}", losses[0]);
+    assert!(
+        info.best_validation_loss < 2e-4,
+        "best validation MSE {}",
+        info.best_validation_loss
+    );
+    // Held-out rows: the outputs span about a metre, so a few mm means it was learned.
+    let (tx, ty) = tiny_problem(500, 99);
+    let rows: Vec<usize> = (0..500).collect();
+    let e = landing_errors(&model, &tx, &ty, &rows);
+    assert!(e.mean_mm < 10.0, "held-out mean error {} mm", e.mean_mm);
+    // The constant output (z = 4) gets scale 1, not NaN, is not trained, and comes out exact.
+    assert_eq!(model.output_normalization.scale[2], 1.0);
+    assert!(model.output.row(2).iter().all(|&w| w == 0.0) && model.output.bias[2] == 0.0);
+    assert!(tx.iter().all(|x| model.predict(x)[2] == 4.0));
+}
+
+#[test]
+fn same_seed_same_weights_other_seed_other_weights() {
+    let (x, y) = common::random_rows(1500, 4);
+    for activation in Activation::ALL {
+        let config = TrainConfig {
+            max_epochs: 15,
+            activation,
+            normalization: NormalizationKind::Rescaling,
+            seed: 42,
+            ..TrainConfig::default()
+        };
+        let a = train(&x, &y, &config, &mut |_| {}, &no_stop()).unwrap();
+        let b = train(&x, &y, &config, &mut |_| {}, &no_stop()).unwrap();
+        assert_eq!(a.hidden, b.hidden);
+        assert_eq!(a.output, b.output);
+        assert_eq!(a.input_normalization, b.input_normalization);
+        let c = train(
+            &x,
+            &y,
+            &TrainConfig { seed: 43, ..config },
+            &mut |_| {},
+            &no_stop(),
+        )
+        .unwrap();
+        assert_ne!(a.hidden, c.hidden);
+    }
+}
+
+#[test]
+fn early_stopping_keeps_the_best_weights() {
+    let (x, y) = common::random_rows(800, 6);
+    let config = TrainConfig {
+        patience: 5,
+        max_epochs: 2500,
+        ..TrainConfig::default()
+    };
+    let mut seen: Vec<EpochProgress> = Vec::new();
+    let model = train(&x, &y, &config, &mut |p| seen.push(*p), &no_stop()).unwrap();
+    let info = model.training.unwrap();
+    assert_eq!(info.stop_reason, StopReason::Patience);
+    assert_eq!(info.epochs - info.best_epoch, 5);
+    assert_eq!(seen.len(), info.epochs);
+    let best = seen
+        .iter()
+        .min_by(|a, b| a.validation_loss.total_cmp(&b.validation_loss))
+        .unwrap();
+    assert_eq!(best.epoch, info.best_epoch);
+    assert_eq!(best.validation_loss, info.best_validation_loss);
+    // The returned weights are the best epoch's: a model trained for exactly that many epochs
+    // without early stopping ends on the same weights.
+    let exact = train(
+        &x,
+        &y,
+        &TrainConfig {
+            max_epochs: info.best_epoch,
+            patience: 2500,
+            ..config
+        },
+        &mut |_| {},
+        &no_stop(),
+    )
+    .unwrap();
+    assert_eq!(model.hidden, exact.hidden);
+    assert_eq!(model.output, exact.output);
+}
+
+#[test]
+fn stop_flag_ends_training_between_epochs() {
+    let (x, y) = common::random_rows(500, 8);
+    let stop = AtomicBool::new(false);
+    let model = train(
+        &x,
+        &y,
+        &TrainConfig::default(),
+        &mut |p| {
+            if p.epoch == 3 {
+                stop.store(true, Ordering::Relaxed);
+            }
+        },
+        &stop,
+    )
+    .unwrap();
+    let info = model.training.unwrap();
+    assert_eq!(info.stop_reason, StopReason::Interrupted);
+    assert_eq!(info.epochs, 3);
+    // Raised before the start: no epoch runs, the initial weights come back.
+    let model = train(
+        &x,
+        &y,
+        &TrainConfig::default(),
+        &mut |_| panic!("no epoch"),
+        &stop,
+    )
+    .unwrap();
+    assert_eq!(model.training.unwrap().epochs, 0);
+}
+
+#[test]
+fn training_refuses_bad_input() {
+    let (x, mut y) = common::random_rows(100, 1);
+    let go = |x: &[[f64; 12]], y: &[[f64; 3]], c: &TrainConfig| {
+        train(x, y, c, &mut |_| {}, &no_stop())
+            .unwrap_err()
+            .to_string()
+    };
+    let c = TrainConfig::default();
+    assert!(go(&x, &y[..99], &c).contains("100 input rows but 99 target rows"));
+    assert!(go(&x[..1], &y[..1], &c).contains("at least 2 rows"));
+    let bad = TrainConfig {
+        units: 0,
+        ..c.clone()
+    };
+    assert!(go(&x, &y, &bad).starts_with("units:"));
+    let bad = TrainConfig {
+        validation_fraction: 1.0,
+        ..c.clone()
+    };
+    assert!(go(&x, &y, &bad).starts_with("validation_fraction:"));
+    let bad = TrainConfig {
+        learning_rate: f64::NAN,
+        ..c.clone()
+    };
+    assert!(go(&x, &y, &bad).starts_with("learning_rate:"));
+    y[17][1] = f64::NAN;
+    assert!(go(&x, &y, &c).contains("target row 17 is not finite"));
+}
+
+// ---------- split and metrics ----------
+
+#[test]
+fn split_is_deterministic_disjoint_and_complete() {
+    let (train_a, test_a) = split_rows(46656, 0.1, 7).unwrap();
+    let (train_b, test_b) = split_rows(46656, 0.1, 7).unwrap();
+    assert_eq!((&train_a, &test_a), (&train_b, &test_b));
+    assert_eq!(test_a.len(), 4666);
+    assert_eq!(train_a.len(), 46656 - 4666);
+    let mut all: Vec<usize> = train_a.iter().chain(&test_a).copied().collect();
+    all.sort_unstable();
+    assert_eq!(all, (0..46656).collect::<Vec<_>>());
+    assert_ne!(split_rows(46656, 0.1, 8).unwrap().1, test_a);
+    assert!(split_rows(10, 1.0, 0)
+        .unwrap_err()
+        .to_string()
+        .starts_with("test_fraction:"));
+}
+
+#[test]
+fn split_file_round_trips_and_is_checked() {
+    let dir = temp_dir("split");
+    let path = dir.join("split.json");
+    let split = Split::new(1000, 0.1, 3).unwrap();
+    split.save(&path).unwrap();
+    assert_eq!(Split::load(&path).unwrap(), split);
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    v["test"][0] = v["train"][0].clone();
+    std::fs::write(&path, v.to_string()).unwrap();
+    let e = Split::load(&path).unwrap_err().to_string();
+    assert!(e.contains("listed twice"), "{e}");
+}
+
+#[test]
+fn landing_errors_are_euclidean_millimetres() {
+    // A model whose output is the constant (1, 2, 3): zero weights, output shift (1, 2, 3).
+    let mut model = common::random_model(4, Activation::Relu, 1);
+    model.output = Dense::zeros(4, 3);
+    model.output_normalization.shift = vec![1.0, 2.0, 3.0];
+    let x = vec![[0.0; 12]; 2];
+    let y = vec![[1.0, 2.0, 3.004], [1.003, 2.004, 3.0]];
+    let e = landing_errors(&model, &x, &y, &[0, 1]);
+    assert!((e.mean_mm - 4.5).abs() < 1e-9, "{e:?}");
+    assert!((e.max_mm - 5.0).abs() < 1e-9, "{e:?}");
+    assert_eq!(landing_errors(&model, &x, &y, &[]).mean_mm, 0.0);
+}
+
+// ---------- normalisation ----------
+
+#[test]
+fn normalization_inverts_and_has_the_right_statistics() {
+    let (x, _) = common::random_rows(1000, 5);
+    for kind in NormalizationKind::ALL {
+        let n = Normalization::fit(kind, &x);
+        for row in &x {
+            let z = n.normalize_row(row);
+            let back = n.denormalize_row(&z);
+            for c in 0..12 {
+                assert!((back[c] - row[c]).abs() <= 1e-15 * (1.0 + row[c].abs()));
+            }
+        }
+        let z: Vec<[f64; 12]> = x.iter().map(|r| n.normalize_row(r)).collect();
+        for c in 0..12 {
+            let col = z.iter().map(|r| r[c]);
+            match kind {
+                NormalizationKind::Zscore => {
+                    let mean = col.clone().sum::<f64>() / 1000.0;
+                    let var = col.map(|v| (v - mean) * (v - mean)).sum::<f64>() / 1000.0;
+                    assert!(
+                        mean.abs() < 1e-12 && (var - 1.0).abs() < 1e-12,
+                        "{mean} {var}"
+                    );
+                }
+                NormalizationKind::Rescaling => {
+                    let lo = col.clone().fold(f64::INFINITY, f64::min);
+                    let hi = col.fold(f64::NEG_INFINITY, f64::max);
+                    assert!(lo.abs() < 1e-15 && (hi - 1.0).abs() < 1e-15, "{lo} {hi}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn constant_column_gets_scale_one() {
+    let rows = vec![[1.0, -1.5], [2.0, -1.5], [3.0, -1.5 + 1e-16 * 0.0]];
+    for kind in NormalizationKind::ALL {
+        let n = Normalization::fit(kind, &rows);
+        assert_eq!(n.scale[1], 1.0);
+        assert_eq!(n.normalize(1, -1.5), 0.0);
+        assert!(n.scale[0] > 0.5);
+    }
+    // Rounding noise in a constant column is not blown up either.
+    let noisy = vec![[-1.5], [-1.5000000000000002]];
+    assert_eq!(
+        Normalization::fit(NormalizationKind::Zscore, &noisy).scale[0],
+        1.0
+    );
+}
+
+// ---------- the model file ----------
+
+/// A trained model (with its `training` record) ready to save.
+fn trained_model() -> Model {
+    let (x, y) = common::random_rows(600, 12);
+    let mut m = train(
+        &x,
+        &y,
+        &TrainConfig {
+            max_epochs: 5,
+            ..TrainConfig::default()
+        },
+        &mut |_| {},
+        &no_stop(),
+    )
+    .unwrap();
+    let rows: Vec<usize> = (0..600).collect();
+    let e = landing_errors(&m, &x, &y, &rows);
+    m.metrics = Some(elastoss::model::Metrics {
+        test_mean_mm: e.mean_mm,
+        test_max_mm: e.max_mm,
+    });
+    m.trained_on = common::random_model(1, Activation::Relu, 0).trained_on;
+    m
+}
+
+#[test]
+fn save_load_predict_round_trip_exactly() {
+    let dir = temp_dir("roundtrip");
+    let mut tricky = common::random_model(64, Activation::Sigmoid, 21);
+    // Numbers whose shortest decimal form needs all 17 digits, or sit at the ends of the range.
+    tricky.hidden.weights[..6].copy_from_slice(&[
+        0.1 + 0.2,
+        1.0 / 3.0,
+        -2.0f64.sqrt(),
+        5e-324,
+        1.7976931348623157e308,
+        -1e-300,
+    ]);
+    for (name, model) in [("tricky", tricky), ("trained", trained_model())] {
+        let path = dir.join(format!("{name}.json"));
+        model.save(&path).unwrap();
+        let loaded = Model::load(&path).unwrap();
+        // (assert! rather than assert_eq!: a failure would print two whole models)
+        assert!(
+            loaded == model,
+            "{name}: the loaded model differs from the saved one"
+        );
+        assert_eq!(
+            loaded.to_json().unwrap(),
+            std::fs::read_to_string(&path).unwrap()
+        );
+        let (a, b) = (Predictor::new(&model), Predictor::new(&loaded));
+        let (x, _) = common::random_rows(200, 13);
+        for row in &x {
+            assert_eq!(bits3(a.predict(row)), bits3(b.predict(row)));
+        }
+        let tau = [0.2, -0.3, 0.1, 0.4, -0.1, 0.0];
+        assert_eq!(
+            format!("{:?}", a.predict_with_jacobian(&tau)),
+            format!("{:?}", b.predict_with_jacobian(&tau))
+        );
+        // The temporary file was renamed away.
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .contains(".tmp")
+            })
+            .collect();
+        assert!(leftovers.is_empty());
+    }
+}
+
+#[test]
+fn file_has_the_interface_fields() {
+    let model = trained_model();
+    let v: Value = serde_json::from_str(&model.to_json().unwrap()).unwrap();
+    assert_eq!(v["format"], "elastoss-mlp/1");
+    assert_eq!(v["inputs"], 12);
+    assert_eq!(v["outputs"], 3);
+    assert_eq!(v["activation"], "relu");
+    assert_eq!(v["input_normalization"]["kind"], "zscore");
+    assert_eq!(
+        v["input_normalization"]["shift"].as_array().unwrap().len(),
+        12
+    );
+    assert_eq!(
+        v["output_normalization"]["scale"].as_array().unwrap().len(),
+        3
+    );
+    let layers = v["layers"].as_array().unwrap();
+    assert_eq!(layers.len(), 2);
+    assert_eq!(layers[0]["weights"].as_array().unwrap().len(), 64);
+    assert_eq!(layers[0]["weights"][0].as_array().unwrap().len(), 12);
+    assert_eq!(layers[1]["weights"].as_array().unwrap().len(), 3);
+    assert_eq!(layers[1]["weights"][2].as_array().unwrap().len(), 64);
+    assert_eq!(layers[1]["bias"].as_array().unwrap().len(), 3);
+    assert!(v["trained_on"]["data"].is_string() && v["trained_on"]["checksum"].is_string());
+    assert!(v["metrics"]["test_mean_mm"].is_number() && v["metrics"]["test_max_mm"].is_number());
+    assert_eq!(v["training"]["epochs"], 5);
+    assert_eq!(v["training"]["stop_reason"], "max_epochs");
+    // The file's weight [h][i] is the weight from input i into hidden unit h.
+    assert_eq!(
+        layers[0]["weights"][5][7].as_f64().unwrap(),
+        model.hidden.weights[5 * 12 + 7]
+    );
+}
+
+#[test]
+fn bad_model_files_are_refused_with_the_field_and_reason() {
+    let good: Value = serde_json::from_str(&trained_model().to_json().unwrap()).unwrap();
+    type Mutation = Box<dyn Fn(&mut Value)>;
+    let cases: Vec<(&str, Mutation, &str)> = vec![
+        (
+            "format",
+            Box::new(|v| v["format"] = "elastoss-mlp/2".into()),
+            "format: expected \"elastoss-mlp/1\", got \"elastoss-mlp/2\"",
+        ),
+        (
+            "inputs",
+            Box::new(|v| v["inputs"] = 13.into()),
+            "inputs: expected 12, got 13",
+        ),
+        (
+            "activation",
+            Box::new(|v| v["activation"] = "swish".into()),
+            "activation: unknown activation \"swish\"",
+        ),
+        (
+            "norm kind",
+            Box::new(|v| v["input_normalization"]["kind"] = "minmax".into()),
+            "input_normalization.kind: unknown normalization \"minmax\"",
+        ),
+        (
+            "shift size",
+            Box::new(|v| {
+                v["input_normalization"]["shift"]
+                    .as_array_mut()
+                    .unwrap()
+                    .pop();
+            }),
+            "input_normalization.shift: expected 12 numbers, got 11",
+        ),
+        (
+            "zero scale",
+            Box::new(|v| v["output_normalization"]["scale"][2] = 0.0.into()),
+            "output_normalization.scale[2]: must be > 0, got 0",
+        ),
+        (
+            "null number",
+            Box::new(|v| v["layers"][0]["bias"][7] = Value::Null),
+            "layers[0].bias[7]: expected a finite number, got null",
+        ),
+        (
+            "string number",
+            Box::new(|v| v["layers"][1]["weights"][1][3] = "1.0".into()),
+            "layers[1].weights[1][3]: expected a finite number, got a string",
+        ),
+        (
+            "short row",
+            Box::new(|v| {
+                v["layers"][0]["weights"][3].as_array_mut().unwrap().pop();
+            }),
+            "layers[0].weights[3]: expected 12 numbers, got 11",
+        ),
+        (
+            "hidden size",
+            Box::new(|v| {
+                v["layers"][0]["weights"].as_array_mut().unwrap().pop();
+            }),
+            "layers[0].bias: expected 63 numbers, got 64",
+        ),
+        (
+            "output rows",
+            Box::new(|v| {
+                v["layers"][1]["weights"].as_array_mut().unwrap().pop();
+            }),
+            "layers[1].weights: expected 3 rows, got 2",
+        ),
+        (
+            "layer count",
+            Box::new(|v| {
+                let l = v["layers"][1].clone();
+                v["layers"].as_array_mut().unwrap().push(l);
+            }),
+            "layers: expected 2 (one hidden, one output), got 3",
+        ),
+        (
+            "missing",
+            Box::new(|v| {
+                v.as_object_mut().unwrap().remove("metrics");
+            }),
+            "metrics: missing",
+        ),
+        (
+            "negative metric",
+            Box::new(|v| v["metrics"]["test_max_mm"] = (-1.0).into()),
+            "metrics.test_max_mm: must be a finite number >= 0, got -1",
+        ),
+        (
+            "bad training",
+            Box::new(|v| v["training"]["stop_reason"] = "bored".into()),
+            "training.stop_reason: unknown \"bored\"",
+        ),
+        (
+            "not an object",
+            Box::new(|v| *v = Value::Array(vec![])),
+            "model: expected an object, got an array",
+        ),
+    ];
+    for (name, mutate, expected) in cases {
+        let mut v = good.clone();
+        mutate(&mut v);
+        let e = Model::from_json(&v.to_string()).unwrap_err().to_string();
+        assert!(
+            e.contains(expected),
+            "{name}: got \"{e}\", wanted \"{expected}\""
+        );
+        assert!(!e.contains('\n'), "{name}: not one line: {e}");
+    }
+    // Infinity cannot be written in JSON; an overflowing number is refused by the parser.
+    let text = good
+        .to_string()
+        .replacen("\"bias\":[", "\"bias\":[1e999,", 1);
+    assert!(Model::from_json(&text)
+        .unwrap_err()
+        .to_string()
+        .starts_with("not JSON:"));
+    // Through a file: the message starts with the path.
+    let dir = temp_dir("bad");
+    let path = dir.join("bad.json");
+    let mut v = good.clone();
+    v["format"] = "x".into();
+    std::fs::write(&path, v.to_string()).unwrap();
+    let e = Model::load(&path).unwrap_err().to_string();
+    assert!(
+        e.starts_with(&format!("{}: format:", path.display())),
+        "{e}"
+    );
+    let e = Model::load(&dir.join("missing.json"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("cannot read"), "{e}");
+}
+
+#[test]
+fn saving_refuses_incomplete_models_and_leaves_nothing_behind() {
+    let dir = temp_dir("save");
+    let mut model = common::random_model(8, Activation::Relu, 2);
+    model.trained_on = None;
+    let path = dir.join("m.json");
+    let e = model.save(&path).unwrap_err().to_string();
+    assert!(e.starts_with("trained_on: not set"), "{e}");
+    assert!(!path.exists());
+    let mut model = common::random_model(8, Activation::Relu, 2);
+    model.hidden.weights[3] = f64::INFINITY;
+    let e = model.save(&path).unwrap_err().to_string();
+    assert_eq!(e, "layers[0].weights[0][3]: not a finite number (inf)");
+    let model = common::random_model(8, Activation::Relu, 2);
+    let e = model
+        .save(&dir.join("no-such-dir").join("m.json"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("cannot write"), "{e}");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+}
