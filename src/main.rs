@@ -230,6 +230,7 @@ fn train_command(args: &[String]) -> Result<()> {
             "--seed",
             "--max-epochs",
             "--patience",
+            "--split-out",
         ],
         &["--sweep", "--json"],
     )?;
@@ -353,8 +354,10 @@ fn load_model(
     scenario: &Scenario,
     data: Option<&Dataset>,
 ) -> Result<elastoss::model::Model> {
-    let path = flags.value("--model").unwrap_or(DEFAULT_MODEL);
-    let model = elastoss::model::Model::load(path.as_ref())?;
+    let (path, model) = match flags.value("--model") {
+        Some(path) => (path, elastoss::model::Model::load(path.as_ref())?),
+        None => ("the shipped model", elastoss::model::Model::shipped()),
+    };
     if let (Some(data), Some(trained_on)) = (data, &model.trained_on) {
         if trained_on.checksum != data.checksum {
             eprintln!(
@@ -392,9 +395,6 @@ fn reachable_region(
         )),
     }
 }
-
-/// The model shipped with elastoss, used when --model is not given.
-const DEFAULT_MODEL: &str = "assets/model.json";
 
 fn solve_options(flags: &Flags) -> Result<elastoss::solve::goal::SolveOptions> {
     let defaults = elastoss::solve::goal::SolveOptions::default();
@@ -459,7 +459,7 @@ fn solve_command(args: &[String]) -> Result<()> {
     let refined = if flags.switch("--refine") {
         Some(refine(
             &scenario,
-            &predictor,
+            &mut solver,
             goal,
             solution.tau,
             &outcome,

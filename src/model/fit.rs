@@ -9,6 +9,17 @@ use crate::dataset::{Dataset, RowParts};
 use crate::Result;
 use std::sync::atomic::AtomicBool;
 
+/// `assets/model.json`, embedded: the best of the paper's 12 configurations trained on the
+/// full paper grid, used when no `--model` is given.
+pub const SHIPPED_MODEL_JSON: &str = include_str!("../../assets/model.json");
+
+impl Model {
+    /// The shipped model ([`SHIPPED_MODEL_JSON`]).
+    pub fn shipped() -> Model {
+        Model::from_json(SHIPPED_MODEL_JSON).expect("the shipped model is valid")
+    }
+}
+
 /// The share of rows held out as the test set.
 pub const TEST_FRACTION: f64 = 0.1;
 

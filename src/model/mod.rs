@@ -21,7 +21,7 @@ mod train;
 
 pub use activation::Activation;
 pub use adam::{BETA1, BETA2, EPSILON};
-pub use fit::{fit, label, sweep_configurations, TEST_FRACTION};
+pub use fit::{fit, label, sweep_configurations, SHIPPED_MODEL_JSON, TEST_FRACTION};
 pub use inference::Predictor;
 pub use io::MODEL_FORMAT;
 pub use metrics::{landing_errors, LandingErrors};

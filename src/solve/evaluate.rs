@@ -166,8 +166,7 @@ pub fn evaluate(
                     if index >= goals.len() {
                         return;
                     }
-                    let result =
-                        one_goal(scenario, predictor, &mut solver, goals[index], d_m, options);
+                    let result = one_goal(scenario, &mut solver, goals[index], d_m, options);
                     results.lock().unwrap()[index] = Some(result);
                     let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
                     progress.lock().unwrap().update(done as u64);
@@ -209,7 +208,6 @@ pub fn evaluate(
 
 fn one_goal(
     scenario: &Scenario,
-    predictor: &Predictor,
     solver: &mut GoalSolver<'_>,
     goal: [f64; 2],
     d_m: f64,
@@ -225,7 +223,7 @@ fn one_goal(
     let refined = if options.refine {
         Some(refine(
             scenario,
-            predictor,
+            solver,
             goal,
             solution.tau,
             &outcome,

@@ -108,6 +108,11 @@ impl<'a> GoalSolver<'a> {
         })
     }
 
+    /// The model it solves on.
+    pub fn predictor(&self) -> &'a Predictor {
+        self.predictor
+    }
+
     /// The forward set whose predicted landing is nearest `goal`, starting from `starts`
     /// (the centre of the box when empty).
     pub fn solve(&mut self, goal: [f64; 2], starts: &[Tau]) -> Result<Solution> {
@@ -159,15 +164,18 @@ pub struct Refinement {
 
 /// Corrects `tau` (which landed `outcome`) from the simulator's landing error until the miss
 /// is below `tolerance_m` or `max_throws` more throws are spent. Never returns a worse throw.
+/// Local Gauss-Newton/Broyden steps first; when they stall, the model is re-solved for an aim
+/// point shifted by the remaining miss (the solver's model is the network the steps start from).
 pub fn refine(
     scenario: &Scenario,
-    predictor: &Predictor,
+    solver: &mut GoalSolver<'_>,
     goal: [f64; 2],
     tau: Tau,
     outcome: &ThrowOutcome,
     tolerance_m: f64,
     max_throws: usize,
 ) -> Result<Refinement> {
+    let predictor = solver.predictor;
     let bound = scenario.actuation.tau_bound;
     let (_, network_jacobian) = predictor.predict_with_jacobian(&tau);
     let mut jacobian = [network_jacobian[0], network_jacobian[1]];
@@ -177,12 +185,26 @@ pub fn refine(
     let mut misses = Vec::new();
     let mut throws = 0;
     let mut scale = 1.0;
+    // Where the model is aimed: the goal, shifted by the simulator's misses when local steps stall.
+    let mut aim = goal;
     while best_miss > tolerance_m && throws < max_throws {
         let r = [goal[0] - best_landing[0], goal[1] - best_landing[1]];
-        let Some(step) = bounded_min_norm_step(&jacobian, r, &best_tau, scale, bound) else {
-            break;
+        let stalled = scale < 0.1;
+        let trial: [f64; 6] = if stalled {
+            // Local steps are stuck (often against the bounds): aim the model past the goal by
+            // the remaining miss and search globally again, from the best tau so far.
+            aim = [aim[0] + r[0], aim[1] + r[1]];
+            let (_, fresh) = predictor.predict_with_jacobian(&best_tau);
+            jacobian = [fresh[0], fresh[1]];
+            scale = 1.0;
+            solver.solve(aim, &[best_tau])?.tau
+        } else {
+            let Some(step) = bounded_min_norm_step(&jacobian, r, &best_tau, scale, bound) else {
+                scale = 0.0;
+                continue;
+            };
+            std::array::from_fn(|k| (best_tau[k] + step[k]).clamp(-bound, bound))
         };
-        let trial: [f64; 6] = std::array::from_fn(|k| (best_tau[k] + step[k]).clamp(-bound, bound));
         let landed = throw(scenario, &Actuation::mirrored(trial), Extent::ToRelease)?;
         throws += 1;
         let delta: [f64; 6] = std::array::from_fn(|k| trial[k] - best_tau[k]);
@@ -255,9 +277,11 @@ fn min_norm_step(jacobian: &[[f64; 6]; 2], r: [f64; 2]) -> Option<[f64; 6]> {
         dot(&jacobian[0], &jacobian[1]),
         dot(&jacobian[1], &jacobian[1]),
     );
+    // A little Levenberg-Marquardt damping keeps nearly parallel rows solvable.
+    let damping = 1e-10 * (a + c);
+    let (a, c) = (a + damping, c + damping);
     let det = a * c - b * b;
-    // A (near-)singular or non-finite system has no useful step.
-    let well_posed = det.abs() > 1e-18 * (a * c).max(1e-300);
+    let well_posed = det.is_finite() && det > 0.0;
     if !well_posed {
         return None;
     }
