@@ -84,7 +84,7 @@ fn solve_reaches_a_goal_that_a_known_actuation_lands_on() {
     );
     let refined = refine(
         &scenario,
-        &predictor,
+        &mut solver,
         goal,
         solution.tau,
         &outcome,
