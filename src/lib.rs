@@ -17,6 +17,7 @@ pub mod files;
 pub mod interrupt;
 pub mod plot;
 pub mod progress;
+pub mod record;
 pub mod rod;
 pub mod scenario;
 pub mod solve;
