@@ -1,7 +1,7 @@
 //! The `elastoss` command line: parses arguments and calls the library.
 
 use elastoss::actuation::{parse_tau, Actuation};
-use elastoss::cli::Flags;
+use elastoss::cli::{parse_point, Flags};
 use elastoss::dataset::{self, workspace, Dataset, GenerateOptions, Shard};
 use elastoss::scenario::Scenario;
 use elastoss::throw::{throw, Extent};
@@ -17,6 +17,8 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   dataset    --scenario F --out D.csv [--levels 0.5,0.3,...] [--shard K/N] [--resume] [--threads N]
   merge      --out D.csv SHARD.csv...                                 join shards
   workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
+  record     --scenario F --tau a1,...,b3 [--tau-ru ...] [--target x,y] --out R.rrd [--rate HZ]
+             [--open-at start|landing] [--connect [ADDR]] [--spawn]  one throw as a Rerun recording
   help     this text
 
 --scenario takes a scenario file, or `paper` for the embedded preset (the default).";
@@ -42,6 +44,7 @@ fn run(args: &[String]) -> Result<()> {
         "dataset" => dataset_command(rest),
         "merge" => merge_command(rest),
         "workspace" => workspace_command(rest),
+        "record" => record_command(rest),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
             Ok(())
@@ -63,6 +66,18 @@ fn print_json(value: &serde_json::Value) {
     println!("{value}");
 }
 
+/// `--tau` and `--tau-ru` (which defaults to `-tau`), checked against the scenario's bound.
+fn actuation_flags(flags: &Flags, scenario: &Scenario) -> Result<Actuation> {
+    let forward = parse_tau("--tau", flags.required("--tau")?)?;
+    let run_up = match flags.value("--tau-ru") {
+        Some(text) => parse_tau("--tau-ru", text)?,
+        None => forward.map(|v| -v),
+    };
+    let actuation = Actuation { run_up, forward };
+    actuation.check_bounds(scenario.actuation.tau_bound)?;
+    Ok(actuation)
+}
+
 fn throw_command(args: &[String]) -> Result<()> {
     let flags = Flags::parse(
         "throw",
@@ -71,13 +86,7 @@ fn throw_command(args: &[String]) -> Result<()> {
         &["--json"],
     )?;
     let scenario = load_scenario(&flags)?;
-    let forward = parse_tau("--tau", flags.required("--tau")?)?;
-    let run_up = match flags.value("--tau-ru") {
-        Some(text) => parse_tau("--tau-ru", text)?,
-        None => forward.map(|v| -v),
-    };
-    let actuation = Actuation { run_up, forward };
-    actuation.check_bounds(scenario.actuation.tau_bound)?;
+    let actuation = actuation_flags(&flags, &scenario)?;
     let outcome = throw(&scenario, &actuation, Extent::ToEnd)?;
     if flags.switch("--json") {
         print_json(&serde_json::json!({
@@ -204,6 +213,96 @@ fn workspace_command(args: &[String]) -> Result<()> {
             "arm's reach from base         {:.4} m",
             stats.reach_from_base_m
         );
+    }
+    Ok(())
+}
+
+fn record_command(args: &[String]) -> Result<()> {
+    use elastoss::record::{self, Live, OpenAt, RecordOptions};
+    // `--connect` takes an optional address: a bare one means the viewer's default.
+    let args: Vec<String> = args
+        .iter()
+        .enumerate()
+        .map(|(i, arg)| {
+            let bare =
+                arg == "--connect" && args.get(i + 1).is_none_or(|next| next.starts_with("--"));
+            if bare {
+                format!("--connect={}", record::DEFAULT_VIEWER_ADDR)
+            } else {
+                arg.clone()
+            }
+        })
+        .collect();
+    let flags = Flags::parse(
+        "record",
+        &args,
+        &[
+            "--scenario",
+            "--tau",
+            "--tau-ru",
+            "--target",
+            "--out",
+            "--rate",
+            "--connect",
+            "--open-at",
+        ],
+        &["--spawn", "--json"],
+    )?;
+    if flags.value("--target").is_some() && flags.value("--tau").is_none() {
+        return Err(Error::new(
+            "--target: for now only together with --tau (the goal the error is measured \
+             against); choosing the actuation for a target is not wired up yet",
+        ));
+    }
+    let scenario = load_scenario(&flags)?;
+    let actuation = actuation_flags(&flags, &scenario)?;
+    let goal = flags
+        .value("--target")
+        .map(|text| parse_point("--target", text))
+        .transpose()?;
+    let live = match (flags.value("--connect"), flags.switch("--spawn")) {
+        (Some(_), true) => {
+            return Err(Error::new("--connect and --spawn: give one of them"));
+        }
+        (Some(addr), false) => Some(Live::Connect(addr.to_string())),
+        (None, true) => Some(Live::Spawn),
+        (None, false) => None,
+    };
+    let out = flags.path("--out");
+    if out.is_none() && live.is_none() {
+        return Err(Error::new(
+            "--out: required by `elastoss record` (unless streaming with --connect or --spawn)",
+        ));
+    }
+    let options = RecordOptions {
+        frame_rate_hz: flags.number("--rate", record::DEFAULT_FRAME_RATE_HZ)?,
+        live,
+        open_at: match flags.value("--open-at") {
+            Some(text) => OpenAt::parse("--open-at", text)?,
+            None => OpenAt::Start,
+        },
+    };
+    let report =
+        record::record_throw_with(&scenario, &actuation, goal, &[], out.as_deref(), &options)?;
+    let recorded = &report.throws[0];
+    if flags.switch("--json") {
+        print_json(&serde_json::json!({
+            "path": report.path,
+            "landing": recorded.outcome.landing_point_m,
+            "error_mm": recorded.error_mm,
+            "rod_frames": recorded.rod_frames,
+        }));
+    } else {
+        match &report.path {
+            Some(path) => println!("recording         {}", path.display()),
+            None => println!("recording         streamed to the viewer"),
+        }
+        let [x, y, z] = recorded.outcome.landing_point_m;
+        println!("landing point     ({x:.6}, {y:.6}, {z:.6}) m");
+        if let Some(error) = recorded.error_mm {
+            println!("error             {error:.1} mm");
+        }
+        println!("rod frames        {}", recorded.rod_frames);
     }
     Ok(())
 }
