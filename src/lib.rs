@@ -18,6 +18,7 @@ pub mod interrupt;
 pub mod model;
 pub mod plot;
 pub mod progress;
+pub mod record;
 pub mod rod;
 pub mod scenario;
 pub mod solve;

@@ -1,7 +1,7 @@
 //! The `elastoss` command line: parses arguments and calls the library.
 
 use elastoss::actuation::{parse_tau, Actuation};
-use elastoss::cli::Flags;
+use elastoss::cli::{parse_point, Flags};
 use elastoss::dataset::{self, workspace, Dataset, GenerateOptions, Shard};
 use elastoss::scenario::Scenario;
 use elastoss::throw::{throw, Extent};
@@ -22,6 +22,8 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   solve      --model M.json --scenario F --target x,y [--refine] [--data D.csv] [--throw-nearest]
   evaluate   --model M.json --scenario F [--data D.csv] --goals 1502 --seed S [--refine] [--report DIR]
   workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
+  record     --scenario F --tau a1,...,b3 [--tau-ru ...] [--target x,y] --out R.rrd [--rate HZ]
+             [--open-at start|landing] [--connect [ADDR]] [--spawn]  one throw as a Rerun recording
   help     this text
 
 --scenario takes a scenario file, or `paper` for the embedded preset (the default).";
@@ -50,6 +52,7 @@ fn run(args: &[String]) -> Result<()> {
         "train" => train_command(rest),
         "solve" => solve_command(rest),
         "evaluate" => evaluate_command(rest),
+        "record" => record_command(rest),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
             Ok(())
@@ -71,6 +74,18 @@ fn print_json(value: &serde_json::Value) {
     println!("{value}");
 }
 
+/// `--tau` and `--tau-ru` (which defaults to `-tau`), checked against the scenario's bound.
+fn actuation_flags(flags: &Flags, scenario: &Scenario) -> Result<Actuation> {
+    let forward = parse_tau("--tau", flags.required("--tau")?)?;
+    let run_up = match flags.value("--tau-ru") {
+        Some(text) => parse_tau("--tau-ru", text)?,
+        None => forward.map(|v| -v),
+    };
+    let actuation = Actuation { run_up, forward };
+    actuation.check_bounds(scenario.actuation.tau_bound)?;
+    Ok(actuation)
+}
+
 fn throw_command(args: &[String]) -> Result<()> {
     let flags = Flags::parse(
         "throw",
@@ -79,13 +94,7 @@ fn throw_command(args: &[String]) -> Result<()> {
         &["--json"],
     )?;
     let scenario = load_scenario(&flags)?;
-    let forward = parse_tau("--tau", flags.required("--tau")?)?;
-    let run_up = match flags.value("--tau-ru") {
-        Some(text) => parse_tau("--tau-ru", text)?,
-        None => forward.map(|v| -v),
-    };
-    let actuation = Actuation { run_up, forward };
-    actuation.check_bounds(scenario.actuation.tau_bound)?;
+    let actuation = actuation_flags(&flags, &scenario)?;
     let outcome = throw(&scenario, &actuation, Extent::ToEnd)?;
     if flags.switch("--json") {
         print_json(&serde_json::json!({
@@ -382,6 +391,30 @@ fn load_model(
     Ok(model)
 }
 
+/// `target` if it is reachable; else the nearest reachable point when `nearest` is allowed,
+/// or a refusal that names it.
+fn reachable_goal(
+    region: &workspace::ReachableRegion,
+    target: [f64; 2],
+    nearest: bool,
+) -> Result<[f64; 2]> {
+    if region.contains(target) {
+        return Ok(target);
+    }
+    let (point, distance) = region.nearest_reachable(target);
+    if !nearest {
+        return Err(Error::new(format!(
+            "--target: ({}, {}) is outside the reachable workspace; the nearest reachable point is ({:.3}, {:.3}), {:.3} m away (add --throw-nearest to throw there)",
+            target[0], target[1], point[0], point[1], distance
+        )));
+    }
+    eprintln!(
+        "elastoss: ({}, {}) is unreachable; throwing at the nearest reachable point ({:.3}, {:.3}), {:.3} m away",
+        target[0], target[1], point[0], point[1], distance
+    );
+    Ok(point)
+}
+
 /// The region goals must lie in: the dataset's when given, else the one the model records.
 fn reachable_region(
     data: Option<&Dataset>,
@@ -428,21 +461,7 @@ fn solve_command(args: &[String]) -> Result<()> {
         .transpose()?;
     let model = load_model(&flags, &scenario, data.as_ref())?;
     let region = reachable_region(data.as_ref(), &model)?;
-    let mut goal = target;
-    if !region.contains(target) {
-        let (nearest, distance) = region.nearest_reachable(target);
-        if !flags.switch("--throw-nearest") {
-            return Err(Error::new(format!(
-                "--target: ({}, {}) is outside the reachable workspace; the nearest reachable point is ({:.3}, {:.3}), {:.3} m away (add --throw-nearest to throw there)",
-                target[0], target[1], nearest[0], nearest[1], distance
-            )));
-        }
-        eprintln!(
-            "elastoss: ({}, {}) is unreachable; throwing at the nearest reachable point ({:.3}, {:.3}), {:.3} m away",
-            target[0], target[1], nearest[0], nearest[1], distance
-        );
-        goal = nearest;
-    }
+    let goal = reachable_goal(&region, target, flags.switch("--throw-nearest"))?;
     let predictor = elastoss::model::Predictor::new(&model);
     let mut solver = GoalSolver::new(
         &predictor,
@@ -609,6 +628,124 @@ fn evaluate_command(args: &[String]) -> Result<()> {
         if let Some(refined) = &evaluation.refined_categories {
             print!("{}", table_2("refined on the simulator", refined));
         }
+    }
+    Ok(())
+}
+
+fn record_command(args: &[String]) -> Result<()> {
+    use elastoss::record::{self, Live, OpenAt, RecordOptions};
+    // `--connect` takes an optional address: a bare one means the viewer's default.
+    let args: Vec<String> = args
+        .iter()
+        .enumerate()
+        .map(|(i, arg)| {
+            let bare =
+                arg == "--connect" && args.get(i + 1).is_none_or(|next| next.starts_with("--"));
+            if bare {
+                format!("--connect={}", record::DEFAULT_VIEWER_ADDR)
+            } else {
+                arg.clone()
+            }
+        })
+        .collect();
+    let flags = Flags::parse(
+        "record",
+        &args,
+        &[
+            "--scenario",
+            "--tau",
+            "--tau-ru",
+            "--target",
+            "--out",
+            "--rate",
+            "--connect",
+            "--open-at",
+            "--model",
+            "--iterations",
+            "--seed",
+        ],
+        &["--spawn", "--json"],
+    )?;
+    let scenario = load_scenario(&flags)?;
+    let goal = flags
+        .value("--target")
+        .map(|text| parse_point("--target", text))
+        .transpose()?;
+    let mut notes = Vec::new();
+    let actuation = match (goal, flags.value("--tau")) {
+        // A target alone: the solver picks the actuation on the model.
+        (Some(target), None) => {
+            let model = load_model(&flags, &scenario, None)?;
+            let region = reachable_region(None, &model)?;
+            let goal = reachable_goal(&region, target, false)?;
+            let predictor = elastoss::model::Predictor::new(&model);
+            let mut solver = elastoss::solve::goal::GoalSolver::new(
+                &predictor,
+                scenario.actuation.tau_bound,
+                &solve_options(&flags)?,
+            )?;
+            let solution = solver.solve(goal, &[])?;
+            notes.push(format!(
+                "solver: Basin-Hopping on the model, {:.3} ms, {} local minimisations, predicted landing ({:.4}, {:.4}) m, predicted miss {:.2e} m",
+                solution.solve_ms,
+                solution.local_minimizations,
+                solution.predicted[0],
+                solution.predicted[1],
+                solution.predicted_miss_m
+            ));
+            Actuation::mirrored(solution.tau)
+        }
+        _ => actuation_flags(&flags, &scenario)?,
+    };
+    let live = match (flags.value("--connect"), flags.switch("--spawn")) {
+        (Some(_), true) => {
+            return Err(Error::new("--connect and --spawn: give one of them"));
+        }
+        (Some(addr), false) => Some(Live::Connect(addr.to_string())),
+        (None, true) => Some(Live::Spawn),
+        (None, false) => None,
+    };
+    let out = flags.path("--out");
+    if out.is_none() && live.is_none() {
+        return Err(Error::new(
+            "--out: required by `elastoss record` (unless streaming with --connect or --spawn)",
+        ));
+    }
+    let options = RecordOptions {
+        frame_rate_hz: flags.number("--rate", record::DEFAULT_FRAME_RATE_HZ)?,
+        live,
+        open_at: match flags.value("--open-at") {
+            Some(text) => OpenAt::parse("--open-at", text)?,
+            None => OpenAt::Start,
+        },
+    };
+    let report = record::record_throw_with(
+        &scenario,
+        &actuation,
+        goal,
+        &notes,
+        out.as_deref(),
+        &options,
+    )?;
+    let recorded = &report.throws[0];
+    if flags.switch("--json") {
+        print_json(&serde_json::json!({
+            "path": report.path,
+            "landing": recorded.outcome.landing_point_m,
+            "error_mm": recorded.error_mm,
+            "rod_frames": recorded.rod_frames,
+        }));
+    } else {
+        match &report.path {
+            Some(path) => println!("recording         {}", path.display()),
+            None => println!("recording         streamed to the viewer"),
+        }
+        let [x, y, z] = recorded.outcome.landing_point_m;
+        println!("landing point     ({x:.6}, {y:.6}, {z:.6}) m");
+        if let Some(error) = recorded.error_mm {
+            println!("error             {error:.1} mm");
+        }
+        println!("rod frames        {}", recorded.rod_frames);
     }
     Ok(())
 }
