@@ -10,9 +10,24 @@ pub fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
     PathBuf::from(name)
 }
 
-/// Writes `contents` to `path` through `path.tmp` and a rename.
+/// Writes `contents` to `path` through a temporary file beside it (`.NAME.tmp-PID`, synced)
+/// and a rename; a failed write removes the temporary file.
 pub fn write_atomically(path: &Path, contents: &[u8]) -> Result<()> {
-    let tmp = with_suffix(path, ".tmp");
-    std::fs::write(&tmp, contents).map_err(|e| Error::io("write", &tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io("rename into", path, e))
+    use std::io::Write;
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::new(format!("{}: not a file path", path.display())))?;
+    let tmp = path.with_file_name(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let written = std::fs::File::create(&tmp)
+        .and_then(|mut f| f.write_all(contents).and_then(|_| f.sync_all()))
+        .map_err(|e| Error::io("write", &tmp, e))
+        .and_then(|_| std::fs::rename(&tmp, path).map_err(|e| Error::io("write", path, e)));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }

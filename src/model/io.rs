@@ -11,7 +11,6 @@ use super::{INPUTS, OUTPUTS};
 use crate::error::{Error, Result};
 use serde::Serialize;
 use serde_json::{Map, Value};
-use std::io::Write;
 use std::path::Path;
 
 /// The format string of model files.
@@ -23,7 +22,7 @@ impl Model {
     /// `trained_on` and `metrics`.
     pub fn save(&self, path: &Path) -> Result<()> {
         let text = self.to_json()?;
-        write_atomically(path, text.as_bytes())
+        crate::files::write_atomically(path, text.as_bytes())
     }
 
     /// Reads and checks a model file; errors name the file, the field and the reason.
@@ -136,26 +135,6 @@ impl Model {
         model.validate()?;
         Ok(model)
     }
-}
-
-/// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
-pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::new(format!("{}: not a file path", path.display())))?;
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let written = std::fs::File::create(&tmp)
-        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
-        .map_err(|e| Error::io("write", &tmp, e))
-        .and_then(|_| std::fs::rename(&tmp, path).map_err(|e| Error::io("write", path, e)));
-    if written.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    written
 }
 
 // ---- writing: borrowed mirrors of the file's objects, in the file's field order ----

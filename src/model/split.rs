@@ -65,7 +65,7 @@ impl Split {
     pub fn save(&self, path: &Path) -> Result<()> {
         let text = serde_json::to_string(self)
             .map_err(|e| Error::new(format!("cannot encode split: {e}")))?;
-        super::io::write_atomically(path, text.as_bytes())
+        crate::files::write_atomically(path, text.as_bytes())
     }
 
     /// Reads a split file, checking that every row is used exactly once.
