@@ -20,8 +20,8 @@ struct ReferenceThrow {
     tip_every_ms: Vec<[f64; 4]>,
 }
 
-/// The reference file: `ELASTOSS_REFERENCE` or the shared folder beside the repository,
-/// falling back to the copy kept in `tests/data`.
+/// The reference file: `ELASTOSS_REFERENCE` if set, else the copy of
+/// `shared/reference/paper_throws.jsonl` kept in `tests/data`.
 fn reference_path() -> PathBuf {
     if let Ok(path) = std::env::var("ELASTOSS_REFERENCE") {
         return PathBuf::from(path);
