@@ -72,27 +72,7 @@ fn draw(root: &Area<'_>, goals: &[GoalPoint], d: f64) -> DrawResult<()> {
     let [x0, x1, y0, y1] = bounding_box(all).expect("non-empty");
     let (x0, x1) = padded(x0, x1, 0.05);
     let (y0, y1) = padded(y0, y1, 0.05);
-    let builder = |range: [f64; 4]| {
-        ChartBuilder::on(&plot_area)
-            .margin(20)
-            .margin_right(10)
-            .x_label_area_size(70)
-            .y_label_area_size(90)
-            .build_cartesian_2d(range[0]..range[1], range[2]..range[3])
-    };
-    let (pw, ph) = builder([x0, x1, y0, y1])?.plotting_area().dim_in_pixel();
-    let mut chart = builder(equal_aspect([x0, x1, y0, y1], pw, ph))?;
-    chart
-        .configure_mesh()
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .label_style(tick_style())
-        .axis_desc_style(axis_style())
-        .bold_line_style(grid_bold())
-        .light_line_style(grid_light())
-        .x_label_formatter(&|v| format!("{v:.1}"))
-        .y_label_formatter(&|v| format!("{v:.1}"))
-        .draw()?;
+    let mut chart = ground_plane_chart(&plot_area, [x0, x1, y0, y1])?;
 
     for radius in [d / 2.0, d] {
         let ring = (0..=240).map(|k| {

@@ -192,6 +192,36 @@ fn equal_aspect(bounds: [f64; 4], width: u32, height: u32) -> [f64; 4] {
     [cx - hx, cx + hx, cy - hy, cy + hy]
 }
 
+/// A chart of the ground plane in metres over `bounds` `[xmin, xmax, ymin, ymax]`, widened to
+/// equal aspect, with its grid and x/y axes drawn (the workspace and goals figures).
+fn ground_plane_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    bounds: [f64; 4],
+) -> DrawResult<ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>> {
+    let builder = |range: [f64; 4]| {
+        ChartBuilder::on(area)
+            .margin(20)
+            .margin_right(10)
+            .x_label_area_size(70)
+            .y_label_area_size(90)
+            .build_cartesian_2d(range[0]..range[1], range[2]..range[3])
+    };
+    let (pw, ph) = builder(bounds)?.plotting_area().dim_in_pixel();
+    let mut chart = builder(equal_aspect(bounds, pw, ph))?;
+    chart
+        .configure_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .label_style(tick_style())
+        .axis_desc_style(axis_style())
+        .bold_line_style(grid_bold())
+        .light_line_style(grid_light())
+        .x_label_formatter(&|v| format!("{v:.1}"))
+        .y_label_formatter(&|v| format!("{v:.1}"))
+        .draw()?;
+    Ok(chart)
+}
+
 /// The bounding box `[xmin, xmax, ymin, ymax]` of the points.
 fn bounding_box(points: impl Iterator<Item = (f64, f64)>) -> Option<[f64; 4]> {
     points.fold(None, |acc, (x, y)| {

@@ -52,27 +52,7 @@ fn draw(root: &Area<'_>, landings: &[[f64; 2]], reach: &[[f64; 2]], d: f64) -> D
     let (x0, x1) = padded(x0, x1, 0.04);
     let (y0, y1) = padded(y0, y1, 0.04);
 
-    let builder = |range: [f64; 4]| {
-        ChartBuilder::on(&plot_area)
-            .margin(20)
-            .margin_right(10)
-            .x_label_area_size(70)
-            .y_label_area_size(90)
-            .build_cartesian_2d(range[0]..range[1], range[2]..range[3])
-    };
-    let (pw, ph) = builder([x0, x1, y0, y1])?.plotting_area().dim_in_pixel();
-    let mut chart = builder(equal_aspect([x0, x1, y0, y1], pw, ph))?;
-    chart
-        .configure_mesh()
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .label_style(tick_style())
-        .axis_desc_style(axis_style())
-        .bold_line_style(grid_bold())
-        .light_line_style(grid_light())
-        .x_label_formatter(&|v| format!("{v:.1}"))
-        .y_label_formatter(&|v| format!("{v:.1}"))
-        .draw()?;
+    let mut chart = ground_plane_chart(&plot_area, [x0, x1, y0, y1])?;
 
     // Small dots, drawn as 2x2-pixel squares: cheap for tens of thousands.
     let dot = |color: RGBColor, alpha: f64| {
