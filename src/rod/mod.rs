@@ -96,6 +96,10 @@ pub struct Rod {
     model: RodModel,
     /// dt / m_i per node.
     step_over_mass: Vec<f64>,
+    /// dt / J per element axis.
+    step_over_inertia: [f64; 3],
+    /// exp(-gamma dt): the damper's factor per step.
+    damping_factor: f64,
     steps_done: usize,
     position: Soa3,
     velocity: Soa3,
@@ -135,6 +139,8 @@ impl Rod {
                 .iter()
                 .map(|m| model.time_step_s / m)
                 .collect(),
+            step_over_inertia: model.inertia.map(|j| model.time_step_s / j),
+            damping_factor: (-model.damping_per_s * model.time_step_s).exp(),
             model,
             steps_done: 0,
             position,
@@ -343,7 +349,7 @@ impl Rod {
         let n = model.elements;
         let dt = model.time_step_s;
         let half_dt = 0.5 * dt;
-        let damping = (-model.damping_per_s * dt).exp();
+        let damping = self.damping_factor;
 
         // 1. Half-step drift of the positions (the directors already lead by half a step).
         for k in 0..3 {
@@ -396,10 +402,9 @@ impl Rod {
         kernels::spread_onto_elements(dz, az, tz);
 
         // 3. Kick, clamp and damp.
-        let step_over_inertia = model.inertia.map(|j| dt / j);
         let [wx, wy, wz] = &mut self.omega;
         let finite_w = kernels::kick_elements(
-            step_over_inertia,
+            self.step_over_inertia,
             damping,
             &self.dilatation,
             soa3(&self.torque),
