@@ -8,8 +8,11 @@
 //! - [`rod`]: the discrete Cosserat rod and its position-Verlet time stepper.
 //! - [`throw`]: one throw: wind-up, swing, release, ballistic flight to the ground.
 //! - [`solve`]: bounded L-BFGS and Basin-Hopping, the optimisers of the inverse.
+//! - [`render`]: the 3D scene of a throw drawn with egui (workbench and videos).
+//! - [`app`]: the workbench, its window and its headless runner.
 
 pub mod actuation;
+pub mod app;
 pub mod cli;
 pub mod dataset;
 pub mod error;
@@ -19,6 +22,7 @@ pub mod model;
 pub mod plot;
 pub mod progress;
 pub mod record;
+pub mod render;
 pub mod rod;
 pub mod scenario;
 pub mod solve;

@@ -1,0 +1,726 @@
+//! The 3D scene of a throw, drawn with egui's painter through a [`Camera`] (only egui shapes:
+//! the window and the off-screen rasteriser show the same picture).
+//!
+//! The API (stable; the workbench and the video renderer both use exactly this):
+//! - [`ThrowAnimation::new`] takes a simulated throw ([`Capture`]: the rod at the display rate
+//!   and the outcome), the scenario, the goal, the model's predicted landing and the reachable
+//!   region. [`ThrowAnimation::at`] gives the [`SceneAt`] at any time t of the throw (seconds
+//!   from the start of the run-up, clamped to [0, [`ThrowAnimation::duration_s`]]): the rod
+//!   interpolated between frames, the object with the tip until the release, then on its
+//!   ballistic flight, then on the ground with the miss shown.
+//! - [`SceneAt::idle`] is the scene before any throw: the arm hanging at rest.
+//! - [`draw_scene`]`(painter, rect, camera, &scene)` draws into `rect`: ground plane with a
+//!   grid and distance rings, the reachable region shaded and outlined, the base, the arm as a
+//!   tube of its radius (and its shadow), the targets, the release point with its velocity
+//!   arrow, the flight path, the landing point and the miss.
+//!
+//! Fields of [`SceneAt`] are public so a caller may add targets (e.g. earlier goals) before
+//! drawing.
+
+pub use super::camera::{Camera, Ray};
+use crate::dataset::workspace::{category, ReachableRegion};
+use crate::record::Capture;
+use crate::scenario::Scenario;
+use crate::throw::{flight_position, ReleaseState};
+use egui::{Align2, Color32, FontId, Mesh, Painter, Pos2, Rect, Shape, Stroke, Vec2};
+use std::sync::Arc;
+
+/// How long the velocity arrow's length stands for: the distance flown in this time.
+pub const VELOCITY_ARROW_S: f64 = 0.1;
+/// Points along a drawn flight path.
+const FLIGHT_SAMPLES: usize = 48;
+
+/// Where the thrown object is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Carried by the tip (before the release).
+    Held,
+    /// Flying ballistically.
+    Flying,
+    /// On the ground.
+    Landed,
+}
+
+/// A simulated throw, ready to be shown at any time.
+#[derive(Debug, Clone)]
+pub struct ThrowAnimation {
+    capture: Capture,
+    ground_z_m: f64,
+    gravity_m_s2: f64,
+    rod_radius_m: f64,
+    goal: Option<[f64; 2]>,
+    predicted_landing_m: Option<[f64; 2]>,
+    region: Option<Arc<ReachableRegion>>,
+}
+
+/// The scene at one time: everything [`draw_scene`] shows.
+#[derive(Debug, Clone)]
+pub struct SceneAt {
+    /// Time from the start of the run-up.
+    pub time_s: f64,
+    pub ground_z_m: f64,
+    pub rod_radius_m: f64,
+    /// The arm's nodes, base to tip.
+    pub rod_nodes_m: Vec<[f64; 3]>,
+    /// The object (none in the idle scene).
+    pub object_m: Option<[f64; 3]>,
+    pub phase: Phase,
+    /// The release, once it has happened.
+    pub release: Option<ReleaseState>,
+    /// The flight so far, from the release point to the object.
+    pub flight_path_m: Vec<[f64; 3]>,
+    /// The landing point, once landed.
+    pub landing_m: Option<[f64; 3]>,
+    /// The current throw's goal.
+    pub goal: Option<[f64; 2]>,
+    /// Where the model predicted the landing.
+    pub predicted_landing_m: Option<[f64; 2]>,
+    /// Other targets to mark (earlier goals, queued goals).
+    pub targets: Vec<[f64; 2]>,
+    /// The ground the dataset's throws reach.
+    pub region: Option<Arc<ReachableRegion>>,
+}
+
+impl SceneAt {
+    /// The arm hanging straight down at rest from the base, no object: the scene before any
+    /// throw.
+    pub fn idle(scenario: &Scenario, region: Option<Arc<ReachableRegion>>) -> SceneAt {
+        let n = scenario.rod.elements;
+        let rod_nodes_m = (0..=n)
+            .map(|k| [0.0, 0.0, -scenario.rod.length_m * k as f64 / n as f64])
+            .collect();
+        SceneAt {
+            time_s: 0.0,
+            ground_z_m: scenario.ground_z_m,
+            rod_radius_m: scenario.rod.radius_m,
+            rod_nodes_m,
+            object_m: None,
+            phase: Phase::Held,
+            release: None,
+            flight_path_m: Vec::new(),
+            landing_m: None,
+            goal: None,
+            predicted_landing_m: None,
+            targets: Vec::new(),
+            region,
+        }
+    }
+
+    /// The arm's tip.
+    pub fn tip_m(&self) -> [f64; 3] {
+        *self.rod_nodes_m.last().expect("a rod has nodes")
+    }
+
+    /// Landing minus goal on the ground plane, once landed with a goal.
+    pub fn miss_m(&self) -> Option<f64> {
+        let (landing, goal) = (self.landing_m?, self.goal?);
+        Some((landing[0] - goal[0]).hypot(landing[1] - goal[1]))
+    }
+}
+
+impl ThrowAnimation {
+    /// An animation of `capture` (simulated with `scenario`), aimed at `goal`.
+    pub fn new(
+        capture: Capture,
+        scenario: &Scenario,
+        goal: Option<[f64; 2]>,
+        predicted_landing_m: Option<[f64; 2]>,
+        region: Option<Arc<ReachableRegion>>,
+    ) -> ThrowAnimation {
+        assert!(
+            !capture.frames.is_empty(),
+            "a capture holds at least the first frame"
+        );
+        ThrowAnimation {
+            capture,
+            ground_z_m: scenario.ground_z_m,
+            gravity_m_s2: scenario.gravity_m_s2,
+            rod_radius_m: scenario.rod.radius_m,
+            goal,
+            predicted_landing_m,
+            region,
+        }
+    }
+
+    /// The simulated throw.
+    pub fn capture(&self) -> &Capture {
+        &self.capture
+    }
+
+    pub fn goal(&self) -> Option<[f64; 2]> {
+        self.goal
+    }
+
+    pub fn release_s(&self) -> f64 {
+        self.capture.outcome.release.time_s
+    }
+
+    /// When the object reaches the ground.
+    pub fn landing_s(&self) -> f64 {
+        self.release_s() + self.capture.outcome.flight_time_s
+    }
+
+    /// The end of the animation: the later of the landing and the arm's last frame.
+    pub fn duration_s(&self) -> f64 {
+        let last_frame = self.capture.frames.last().expect("frames").time_s;
+        self.landing_s().max(last_frame)
+    }
+
+    /// The arm's nodes at `t_s`, interpolated linearly between the two nearest frames.
+    pub fn rod_at(&self, t_s: f64) -> Vec<[f64; 3]> {
+        let frames = &self.capture.frames;
+        let after = frames.partition_point(|f| f.time_s <= t_s);
+        if after == 0 {
+            return frames[0].nodes_m.clone();
+        }
+        if after == frames.len() {
+            return frames[after - 1].nodes_m.clone();
+        }
+        let (a, b) = (&frames[after - 1], &frames[after]);
+        let s = (t_s - a.time_s) / (b.time_s - a.time_s);
+        a.nodes_m
+            .iter()
+            .zip(&b.nodes_m)
+            .map(|(p, q)| std::array::from_fn(|k| p[k] + s * (q[k] - p[k])))
+            .collect()
+    }
+
+    /// The object's position at `t_s`.
+    pub fn object_at(&self, t_s: f64) -> [f64; 3] {
+        let release = &self.capture.outcome.release;
+        if t_s < release.time_s {
+            *self.rod_at(t_s).last().expect("nodes")
+        } else if t_s < self.landing_s() {
+            flight_position(release, self.gravity_m_s2, t_s - release.time_s)
+        } else {
+            self.capture.outcome.landing_point_m
+        }
+    }
+
+    /// The scene at `t_s` (clamped to the animation).
+    pub fn at(&self, t_s: f64) -> SceneAt {
+        let t = t_s.clamp(0.0, self.duration_s());
+        let outcome = &self.capture.outcome;
+        let release = outcome.release;
+        let phase = if t < release.time_s {
+            Phase::Held
+        } else if t < self.landing_s() {
+            Phase::Flying
+        } else {
+            Phase::Landed
+        };
+        let flight_path_m = if phase == Phase::Held {
+            Vec::new()
+        } else {
+            let flown = (t.min(self.landing_s()) - release.time_s).max(0.0);
+            (0..=FLIGHT_SAMPLES)
+                .map(|k| {
+                    let s = flown * k as f64 / FLIGHT_SAMPLES as f64;
+                    flight_position(&release, self.gravity_m_s2, s)
+                })
+                .collect()
+        };
+        SceneAt {
+            time_s: t,
+            ground_z_m: self.ground_z_m,
+            rod_radius_m: self.rod_radius_m,
+            rod_nodes_m: self.rod_at(t),
+            object_m: Some(self.object_at(t)),
+            phase,
+            release: (phase != Phase::Held).then_some(release),
+            flight_path_m,
+            landing_m: (phase == Phase::Landed).then_some(outcome.landing_point_m),
+            goal: self.goal,
+            predicted_landing_m: self.predicted_landing_m,
+            targets: Vec::new(),
+            region: self.region.clone(),
+        }
+    }
+
+    /// The tip's speed over time, (t, |v|) from the frames' finite differences (at the
+    /// midpoints of consecutive frames), for plotting.
+    pub fn tip_speed_m_s(&self) -> Vec<[f64; 2]> {
+        self.capture
+            .frames
+            .windows(2)
+            .filter_map(|w| {
+                let (a, b) = (&w[0], &w[1]);
+                let dt = b.time_s - a.time_s;
+                let (p, q) = (a.nodes_m.last()?, b.nodes_m.last()?);
+                let d =
+                    ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)).sqrt();
+                (dt > 0.0).then(|| [0.5 * (a.time_s + b.time_s), d / dt])
+            })
+            .collect()
+    }
+}
+
+/// Colours of the scene (fixed, independent of the UI theme, so that pictures are stable).
+mod palette {
+    use egui::Color32;
+    pub const SKY: Color32 = Color32::from_rgb(24, 28, 36);
+    pub const GROUND: Color32 = Color32::from_rgb(44, 50, 58);
+    pub const GRID: Color32 = Color32::from_rgb(66, 74, 84);
+    pub const RING: Color32 = Color32::from_rgb(96, 108, 122);
+    pub const CATEGORY_RING: Color32 = Color32::from_rgb(150, 140, 90);
+    pub const REGION_FILL: Color32 = Color32::from_rgba_premultiplied(30, 60, 40, 70);
+    pub const REGION_EDGE: Color32 = Color32::from_rgb(90, 170, 110);
+    pub const LABEL: Color32 = Color32::from_rgb(170, 180, 190);
+    pub const BASE: Color32 = Color32::from_rgb(140, 140, 150);
+    pub const ARM: Color32 = Color32::from_rgb(230, 140, 60);
+    pub const ARM_EDGE: Color32 = Color32::from_rgb(90, 50, 20);
+    pub const SHADOW: Color32 = Color32::from_rgb(32, 36, 42);
+    pub const OBJECT: Color32 = Color32::from_rgb(80, 170, 255);
+    pub const FLIGHT: Color32 = Color32::from_rgb(80, 170, 255);
+    pub const VELOCITY: Color32 = Color32::from_rgb(250, 220, 80);
+    pub const GOAL: Color32 = Color32::from_rgb(240, 70, 70);
+    pub const OTHER_TARGET: Color32 = Color32::from_rgb(150, 90, 90);
+    pub const PREDICTED: Color32 = Color32::from_rgb(200, 120, 240);
+    pub const LANDING: Color32 = Color32::from_rgb(120, 230, 140);
+    pub const MISS: Color32 = Color32::from_rgb(255, 255, 255);
+}
+
+/// Half side of the drawn ground square: 1.5 d rounded up to 0.5 m (2 m without a region).
+pub fn ground_half_side_m(scene: &SceneAt) -> f64 {
+    let d = scene.region.as_ref().map_or(1.3, |r| r.d_m);
+    ((1.5 * d) / 0.5).ceil() * 0.5
+}
+
+/// Draws `scene` into `rect` of `painter` as seen by `camera`.
+pub fn draw_scene(painter: &Painter, rect: Rect, camera: &Camera, scene: &SceneAt) {
+    let painter = painter.with_clip_rect(rect.intersect(painter.clip_rect()));
+    let view = View {
+        painter: &painter,
+        rect,
+        camera,
+        ground_z_m: scene.ground_z_m,
+    };
+    painter.rect_filled(rect, 0.0, palette::SKY);
+    draw_ground(&view, scene);
+    if let Some(region) = &scene.region {
+        draw_region(&view, region);
+    }
+    draw_rings(&view, scene);
+    draw_shadow(&view, scene);
+    for &target in &scene.targets {
+        view.target_marker(target, palette::OTHER_TARGET, 0.04);
+    }
+    if let Some(goal) = scene.goal {
+        view.target_marker(goal, palette::GOAL, 0.06);
+    }
+    if let Some(p) = scene.predicted_landing_m {
+        view.diamond(p, palette::PREDICTED);
+    }
+    draw_flight(&view, scene);
+    draw_base(&view);
+    draw_arm(&view, scene);
+    if let Some(object) = scene.object_m {
+        let radius = (view.camera.points_per_metre(rect, object) * 0.035).max(3.0);
+        if let Some(p) = view.camera.project(rect, object) {
+            painter.circle(p, radius, palette::OBJECT, Stroke::new(1.0, Color32::BLACK));
+        }
+    }
+    if let Some(release) = &scene.release {
+        draw_release(&view, release);
+    }
+    draw_caption(&view, scene);
+}
+
+struct View<'a> {
+    painter: &'a Painter,
+    rect: Rect,
+    camera: &'a Camera,
+    ground_z_m: f64,
+}
+
+impl View<'_> {
+    fn ground(&self, p: [f64; 2]) -> [f64; 3] {
+        [p[0], p[1], self.ground_z_m]
+    }
+
+    fn project(&self, p: [f64; 3]) -> Option<Pos2> {
+        self.camera.project(self.rect, p)
+    }
+
+    fn segment(&self, a: [f64; 3], b: [f64; 3], stroke: Stroke) {
+        if let Some(points) = self.camera.project_segment(self.rect, a, b) {
+            self.painter.line_segment(points, stroke);
+        }
+    }
+
+    fn polyline(&self, points: &[[f64; 3]], stroke: Stroke) {
+        for w in points.windows(2) {
+            self.segment(w[0], w[1], stroke);
+        }
+    }
+
+    fn ground_circle(&self, centre: [f64; 2], radius_m: f64, stroke: Stroke) {
+        let points: Vec<[f64; 3]> = (0..=96)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 96.0;
+                self.ground([
+                    centre[0] + radius_m * a.cos(),
+                    centre[1] + radius_m * a.sin(),
+                ])
+            })
+            .collect();
+        self.polyline(&points, stroke);
+    }
+
+    /// A target: a ring with a cross, `radius_m` on the ground.
+    fn target_marker(&self, p: [f64; 2], color: Color32, radius_m: f64) {
+        let stroke = Stroke::new(2.0, color);
+        self.ground_circle(p, radius_m, stroke);
+        self.ground_circle(p, 0.5 * radius_m, stroke);
+        let r = 1.4 * radius_m;
+        self.segment(
+            self.ground([p[0] - r, p[1]]),
+            self.ground([p[0] + r, p[1]]),
+            stroke,
+        );
+        self.segment(
+            self.ground([p[0], p[1] - r]),
+            self.ground([p[0], p[1] + r]),
+            stroke,
+        );
+    }
+
+    fn diamond(&self, p: [f64; 2], color: Color32) {
+        let r = 0.04;
+        let corners = [
+            [p[0] + r, p[1]],
+            [p[0], p[1] + r],
+            [p[0] - r, p[1]],
+            [p[0], p[1] - r],
+            [p[0] + r, p[1]],
+        ]
+        .map(|c| self.ground(c));
+        self.polyline(&corners, Stroke::new(1.5, color));
+    }
+
+    fn label(&self, at: [f64; 3], anchor: Align2, text: &str, size: f32, color: Color32) {
+        if let Some(p) = self.project(at) {
+            self.painter
+                .text(p, anchor, text, FontId::proportional(size), color);
+        }
+    }
+}
+
+fn draw_ground(view: &View, scene: &SceneAt) {
+    let h = ground_half_side_m(scene);
+    let corners = [[-h, -h], [h, -h], [h, h], [-h, h]].map(|c| view.project(view.ground(c)));
+    if let [Some(a), Some(b), Some(c), Some(d)] = corners {
+        view.painter.add(Shape::convex_polygon(
+            vec![a, b, c, d],
+            palette::GROUND,
+            Stroke::NONE,
+        ));
+    }
+    let stroke = Stroke::new(1.0, palette::GRID);
+    let lines = (2.0 * h / 0.25).round() as i32;
+    for k in 0..=lines {
+        let v = -h + 0.25 * k as f64;
+        view.segment(view.ground([v, -h]), view.ground([v, h]), stroke);
+        view.segment(view.ground([-h, v]), view.ground([h, v]), stroke);
+    }
+    // The axes through the base's projection.
+    let axis = Stroke::new(1.5, palette::RING);
+    view.segment(view.ground([-h, 0.0]), view.ground([h, 0.0]), axis);
+    view.segment(view.ground([0.0, -h]), view.ground([0.0, h]), axis);
+    view.label(
+        view.ground([h, 0.0]),
+        Align2::LEFT_CENTER,
+        " x",
+        13.0,
+        palette::LABEL,
+    );
+    view.label(
+        view.ground([0.0, h]),
+        Align2::LEFT_CENTER,
+        " y",
+        13.0,
+        palette::LABEL,
+    );
+}
+
+fn draw_rings(view: &View, scene: &SceneAt) {
+    let h = ground_half_side_m(scene);
+    let rings = (h / 0.5).floor() as usize;
+    for k in 1..=rings {
+        let r = 0.5 * k as f64;
+        view.ground_circle([0.0, 0.0], r, Stroke::new(1.0, palette::RING));
+        let a = std::f64::consts::FRAC_PI_4;
+        view.label(
+            view.ground([r * a.cos(), -r * a.sin()]),
+            Align2::LEFT_TOP,
+            &format!("{r} m"),
+            11.0,
+            palette::LABEL,
+        );
+    }
+    // The category boundaries A | B | C at d/2 and d.
+    if let Some(region) = &scene.region {
+        let d = region.d_m;
+        for (r, name) in [(0.5 * d, "A|B"), (d, "B|C")] {
+            view.ground_circle([0.0, 0.0], r, Stroke::new(1.5, palette::CATEGORY_RING));
+            view.label(
+                view.ground([-r * 0.7071, r * 0.7071]),
+                Align2::RIGHT_BOTTOM,
+                name,
+                11.0,
+                palette::CATEGORY_RING,
+            );
+        }
+    }
+}
+
+/// The covered cells shaded in one mesh, and the region's boundary (cell edges between a
+/// covered and an uncovered cell).
+fn draw_region(view: &View, region: &ReachableRegion) {
+    let columns = region.columns;
+    let covered = |i: isize, j: isize| {
+        i >= 0
+            && j >= 0
+            && (i as usize) < columns
+            && (j as usize) < columns
+            && region
+                .covered
+                .binary_search(&(j as usize * columns + i as usize))
+                .is_ok()
+    };
+    let corner = |i: isize, j: isize| {
+        view.ground([
+            region.corner[0] + i as f64 * region.cell_m,
+            region.corner[1] + j as f64 * region.cell_m,
+        ])
+    };
+    let mut mesh = Mesh::default();
+    let mut edges = Vec::new();
+    for &cell in &region.covered {
+        let (i, j) = ((cell % columns) as isize, (cell / columns) as isize);
+        let quad = [
+            corner(i, j),
+            corner(i + 1, j),
+            corner(i + 1, j + 1),
+            corner(i, j + 1),
+        ]
+        .map(|p| view.project(p));
+        if let [Some(a), Some(b), Some(c), Some(d)] = quad {
+            let base = mesh.vertices.len() as u32;
+            for p in [a, b, c, d] {
+                mesh.colored_vertex(p, palette::REGION_FILL);
+            }
+            mesh.add_triangle(base, base + 1, base + 2);
+            mesh.add_triangle(base, base + 2, base + 3);
+        }
+        if !covered(i, j - 1) {
+            edges.push((corner(i, j), corner(i + 1, j)));
+        }
+        if !covered(i, j + 1) {
+            edges.push((corner(i, j + 1), corner(i + 1, j + 1)));
+        }
+        if !covered(i - 1, j) {
+            edges.push((corner(i, j), corner(i, j + 1)));
+        }
+        if !covered(i + 1, j) {
+            edges.push((corner(i + 1, j), corner(i + 1, j + 1)));
+        }
+    }
+    view.painter.add(Shape::mesh(mesh));
+    let stroke = Stroke::new(1.0, palette::REGION_EDGE);
+    for (a, b) in edges {
+        view.segment(a, b, stroke);
+    }
+}
+
+/// The base: a mount plate at the origin and a plumb line to its projection on the ground.
+fn draw_base(view: &View) {
+    let plate: Vec<[f64; 3]> = (0..=32)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 32.0;
+            [0.08 * a.cos(), 0.08 * a.sin(), 0.0]
+        })
+        .collect();
+    let points: Vec<Pos2> = plate.iter().filter_map(|&p| view.project(p)).collect();
+    if points.len() == plate.len() {
+        view.painter.add(Shape::convex_polygon(
+            points,
+            palette::BASE,
+            Stroke::new(1.0, Color32::BLACK),
+        ));
+    }
+    view.segment(
+        [0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.12],
+        Stroke::new(4.0, palette::BASE),
+    );
+    let dash = Stroke::new(1.0, palette::RING);
+    let steps = 30;
+    for k in (0..steps).step_by(2) {
+        let z = |k: usize| view.ground_z_m * k as f64 / steps as f64;
+        view.segment([0.0, 0.0, z(k)], [0.0, 0.0, z(k + 1)], dash);
+    }
+}
+
+fn draw_shadow(view: &View, scene: &SceneAt) {
+    let shadow: Vec<[f64; 3]> = scene
+        .rod_nodes_m
+        .iter()
+        .map(|p| view.ground([p[0], p[1]]))
+        .collect();
+    view.polyline(&shadow, Stroke::new(4.0, palette::SHADOW));
+}
+
+/// The arm as a tube: each element a segment as wide as the rod's diameter at its depth, with
+/// round joints, over a dark outline.
+fn draw_arm(view: &View, scene: &SceneAt) {
+    let nodes = &scene.rod_nodes_m;
+    let width = |p: [f64; 3]| {
+        (2.0 * scene.rod_radius_m as f32 * view.camera.points_per_metre(view.rect, p)).max(2.0)
+    };
+    for (color, extra) in [(palette::ARM_EDGE, 2.0), (palette::ARM, 0.0)] {
+        for w in nodes.windows(2) {
+            let mid = std::array::from_fn(|k| 0.5 * (w[0][k] + w[1][k]));
+            view.segment(w[0], w[1], Stroke::new(width(mid) + extra, color));
+        }
+        for &p in nodes {
+            if let Some(s) = view.project(p) {
+                view.painter
+                    .circle_filled(s, 0.5 * (width(p) + extra), color);
+            }
+        }
+    }
+}
+
+fn draw_flight(view: &View, scene: &SceneAt) {
+    view.polyline(&scene.flight_path_m, Stroke::new(2.0, palette::FLIGHT));
+    if let Some(landing) = scene.landing_m {
+        view.target_marker([landing[0], landing[1]], palette::LANDING, 0.03);
+        if let (Some(goal), Some(miss)) = (scene.goal, scene.miss_m()) {
+            view.segment(landing, view.ground(goal), Stroke::new(1.5, palette::MISS));
+            view.label(
+                landing,
+                Align2::LEFT_BOTTOM,
+                &format!("  miss {:.1} mm", 1e3 * miss),
+                13.0,
+                palette::MISS,
+            );
+        }
+    }
+}
+
+fn draw_release(view: &View, release: &ReleaseState) {
+    let p = release.position_m;
+    let v = release.velocity_m_s;
+    let head = std::array::from_fn(|k| p[k] + VELOCITY_ARROW_S * v[k]);
+    let stroke = Stroke::new(2.5, palette::VELOCITY);
+    if let (Some(a), Some(b)) = (view.project(p), view.project(head)) {
+        view.painter.arrow(a, b - a, stroke);
+        view.painter.circle_stroke(a, 5.0, stroke);
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        view.painter.text(
+            b + Vec2::new(6.0, 0.0),
+            Align2::LEFT_CENTER,
+            format!("release {speed:.2} m/s"),
+            FontId::proportional(13.0),
+            palette::VELOCITY,
+        );
+    }
+}
+
+fn draw_caption(view: &View, scene: &SceneAt) {
+    let phase = match (scene.object_m, scene.phase) {
+        (None, _) => "at rest",
+        (Some(_), Phase::Held) => "swing",
+        (Some(_), Phase::Flying) => "flight",
+        (Some(_), Phase::Landed) => "landed",
+    };
+    let mut text = format!("t = {:.3} s  {phase}", scene.time_s);
+    if let (Some(goal), Some(region)) = (scene.goal, &scene.region) {
+        text += &format!(
+            "   goal ({:.3}, {:.3}) m, category {}",
+            goal[0],
+            goal[1],
+            category(goal, region.d_m)
+        );
+    }
+    view.painter.text(
+        view.rect.left_top() + Vec2::new(8.0, 6.0),
+        Align2::LEFT_TOP,
+        text,
+        FontId::monospace(13.0),
+        palette::LABEL,
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuation::Actuation;
+
+    fn animation() -> ThrowAnimation {
+        let scenario = Scenario::paper();
+        let capture = crate::record::capture(
+            &scenario,
+            &Actuation::mirrored([0.3, -0.2, 0.1, 0.2, 0.0, -0.1]),
+            500.0,
+        )
+        .unwrap();
+        ThrowAnimation::new(capture, &scenario, Some([0.5, 0.5]), None, None)
+    }
+
+    #[test]
+    fn the_object_rides_the_tip_then_flies_then_lands() {
+        let a = animation();
+        let before = a.at(0.5 * a.release_s());
+        assert_eq!(before.phase, Phase::Held);
+        assert_eq!(before.object_m, Some(before.tip_m()));
+        assert!(before.release.is_none() && before.landing_m.is_none());
+        let flying = a.at(0.5 * (a.release_s() + a.landing_s()));
+        assert_eq!(flying.phase, Phase::Flying);
+        assert!(flying.object_m.unwrap()[2] > a.capture().outcome.landing_point_m[2]);
+        assert!(flying.flight_path_m.len() > 2);
+        let end = a.at(a.duration_s() + 1.0);
+        assert_eq!(end.phase, Phase::Landed);
+        assert_eq!(end.landing_m, Some(a.capture().outcome.landing_point_m));
+        assert!(end.miss_m().is_some());
+        // The flight path ends where the object lands.
+        let last = *end.flight_path_m.last().unwrap();
+        let landing = a.capture().outcome.landing_point_m;
+        assert!((0..3).all(|k| (last[k] - landing[k]).abs() < 1e-9));
+    }
+
+    #[test]
+    fn the_rod_is_interpolated_between_frames() {
+        let a = animation();
+        let frames = &a.capture().frames;
+        let (f0, f1) = (&frames[40], &frames[41]);
+        let mid = a.rod_at(0.5 * (f0.time_s + f1.time_s));
+        let tip = |n: &[[f64; 3]]| *n.last().unwrap();
+        let expected: [f64; 3] =
+            std::array::from_fn(|k| 0.5 * (tip(&f0.nodes_m)[k] + tip(&f1.nodes_m)[k]));
+        assert!((0..3).all(|k| (tip(&mid)[k] - expected[k]).abs() < 1e-12));
+        assert_eq!(a.rod_at(f0.time_s), f0.nodes_m);
+    }
+
+    #[test]
+    fn tip_speed_peaks_near_the_release() {
+        let a = animation();
+        let speeds = a.tip_speed_m_s();
+        let peak = speeds.iter().map(|s| s[1]).fold(0.0, f64::max);
+        let release = a.capture().outcome.release.velocity_m_s;
+        let release_speed = release.iter().map(|v| v * v).sum::<f64>().sqrt();
+        // The finite difference at 500 Hz averages over 2 ms: within 10 % of the speed at the
+        // release, and the release is not faster than the fastest moment.
+        let near = speeds
+            .iter()
+            .min_by(|p, q| {
+                (p[0] - a.release_s())
+                    .abs()
+                    .total_cmp(&(q[0] - a.release_s()).abs())
+            })
+            .unwrap();
+        assert!((near[1] - release_speed).abs() < 0.1 * release_speed);
+        assert!(peak >= 0.9 * release_speed);
+    }
+}
