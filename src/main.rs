@@ -13,6 +13,10 @@ elastoss: a soft arm (Cosserat rod) that learns to throw
 
 usage: elastoss <command> [flags]   (--json prints the result as one JSON object)
 
+  app        the workbench window (also plain `elastoss`): click a target, watch the throw
+  app --headless --target x,y [--target ...] [--screenshot F.png] [--size WxH] [--speed S]
+             [--pause-at T] [--refine] [--no-record]   the same workbench without a window
+
   throw      --scenario F --tau a1,a2,a3,b1,b2,b3 [--tau-ru ...]   simulate one throw
   dataset    --scenario F --out D.csv [--levels 0.5,0.3,...] [--shard K/N] [--resume] [--threads N]
   merge      --out D.csv SHARD.csv...                                 join shards
@@ -42,7 +46,7 @@ fn main() -> ExitCode {
 fn run(args: &[String]) -> Result<()> {
     let (command, rest) = match args.split_first() {
         Some((command, rest)) => (command.as_str(), rest),
-        None => ("help", &[][..]),
+        None => ("app", &[][..]),
     };
     match command {
         "throw" => throw_command(rest),
@@ -53,6 +57,7 @@ fn run(args: &[String]) -> Result<()> {
         "solve" => solve_command(rest),
         "evaluate" => evaluate_command(rest),
         "record" => record_command(rest),
+        "app" => app_command(rest),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
             Ok(())
@@ -746,6 +751,119 @@ fn record_command(args: &[String]) -> Result<()> {
             println!("error             {error:.1} mm");
         }
         println!("rod frames        {}", recorded.rod_frames);
+    }
+    Ok(())
+}
+
+/// `WxH` for `flag`, two positive integers.
+fn parse_size(flag: &str, text: &str) -> Result<[u32; 2]> {
+    let parsed = text.split_once('x').and_then(|(w, h)| {
+        let (w, h) = (w.trim().parse::<u32>().ok()?, h.trim().parse::<u32>().ok()?);
+        (w >= 320 && h >= 240 && w <= 8192 && h <= 8192).then_some([w, h])
+    });
+    parsed.ok_or_else(|| {
+        Error::new(format!(
+            "{flag}: expected WxH in pixels (320x240 to 8192x8192), got '{text}'"
+        ))
+    })
+}
+
+fn app_command(args: &[String]) -> Result<()> {
+    use elastoss::app::{headless, native, WorkbenchConfig};
+    let flags = Flags::parse(
+        "app",
+        args,
+        &[
+            "--scenario",
+            "--target",
+            "--screenshot",
+            "--size",
+            "--speed",
+            "--pause-at",
+            "--iterations",
+        ],
+        &["--headless", "--json", "--refine", "--no-record"],
+    )?;
+    let mut config = WorkbenchConfig::shipped(if flags.switch("--no-record") {
+        None
+    } else {
+        Some("recordings".into())
+    });
+    if let Some(path) = flags.value("--scenario").filter(|p| *p != "paper") {
+        config.scenario = Scenario::load(path.as_ref())?;
+        config.scenario_source = path.to_string();
+    }
+    if !flags.switch("--headless") {
+        for flag in [
+            "--target",
+            "--screenshot",
+            "--size",
+            "--speed",
+            "--pause-at",
+            "--json",
+        ] {
+            if flags.value(flag).is_some() || flags.switch(flag) {
+                return Err(Error::new(format!("{flag}: only with --headless")));
+            }
+        }
+        return native::run_window(config);
+    }
+    let targets = flags
+        .values("--target")
+        .iter()
+        .map(|t| parse_point("--target", t))
+        .collect::<Result<Vec<_>>>()?;
+    let defaults = headless::HeadlessOptions::default();
+    let speed = flags.number("--speed", defaults.speed)?;
+    if !(speed.is_finite() && (elastoss::app::SLOWEST_SPEED..=1.0).contains(&speed)) {
+        return Err(Error::new(format!(
+            "--speed: must be between {} and 1 (real time), got {speed}",
+            elastoss::app::SLOWEST_SPEED
+        )));
+    }
+    let pause_at_s = flags
+        .value("--pause-at")
+        .map(|_| flags.number("--pause-at", 0.0f64))
+        .transpose()?;
+    if pause_at_s.is_some_and(|t| !(t.is_finite() && t >= 0.0)) {
+        return Err(Error::new(
+            "--pause-at: must be a time >= 0 s into the throw",
+        ));
+    }
+    let options = headless::HeadlessOptions {
+        targets,
+        size: match flags.value("--size") {
+            Some(text) => parse_size("--size", text)?,
+            None => defaults.size,
+        },
+        screenshot: flags.path("--screenshot"),
+        pause_at_s,
+        speed,
+        settings: elastoss::app::SolverSettings {
+            refine: flags.switch("--refine"),
+            iterations: flags.number(
+                "--iterations",
+                elastoss::app::SolverSettings::default().iterations,
+            )?,
+        },
+        ..defaults
+    };
+    let report = headless::run_headless(config, &options)?;
+    if flags.switch("--json") {
+        print_json(&serde_json::to_value(&report).expect("a report serialises"));
+    } else {
+        for t in &report.throws {
+            println!(
+                "goal ({:.4}, {:.4}) m  category {}  landing ({:.4}, {:.4}) m  error {:.2} mm  solve {:.2} ms  click to first frame {:.1} ms",
+                t.goal[0], t.goal[1], t.category, t.landing[0], t.landing[1], t.error_mm, t.solve_ms, t.click_to_first_frame_ms
+            );
+        }
+        if let Some(path) = &report.screenshot {
+            println!("screenshot        {}", path.display());
+        }
+        if let Some(path) = &report.recording {
+            println!("recording         {}", path.display());
+        }
     }
     Ok(())
 }

@@ -18,7 +18,7 @@ mod style;
 
 pub use capture::{capture, Capture, RodFrame};
 pub use scene::{error_mm, TIMELINE};
-pub use stream::{Live, DEFAULT_VIEWER_ADDR};
+pub use stream::{viewer_on_path, Live, DEFAULT_VIEWER_ADDR};
 
 use crate::actuation::Actuation;
 use crate::scenario::Scenario;

@@ -53,6 +53,11 @@ fn on_path(name: &str) -> bool {
     })
 }
 
+/// Whether the Rerun viewer (`rerun`) is on PATH.
+pub fn viewer_on_path() -> bool {
+    on_path("rerun")
+}
+
 fn one_line(text: impl std::fmt::Display) -> String {
     text.to_string()
         .split_whitespace()

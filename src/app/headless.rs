@@ -1,0 +1,243 @@
+//! The workbench without a window: the same [`Workbench`] state and click handling, driven by
+//! synthetic input at fixed times. Each target is clicked where the camera projects it on the
+//! screen, each throw plays to its end in simulated time, and the window can be rendered
+//! off-screen to a PNG.
+//!
+//! Frames advance egui's clock by a fixed step, except while the worker is still busy with a
+//! throw: then frames are repeated at the same time (with a short real sleep), so the
+//! playback is the same whatever the machine's speed.
+
+use super::{Workbench, WorkbenchConfig};
+use crate::{Error, Result};
+use egui::{Event, Modifiers, PointerButton, Pos2, RawInput, Rect, Vec2};
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// How a headless run goes.
+#[derive(Debug, Clone)]
+pub struct HeadlessOptions {
+    /// Ground points to click, in order.
+    pub targets: Vec<[f64; 2]>,
+    /// The window's size in points (= pixels: one pixel per point).
+    pub size: [u32; 2],
+    /// Where to write the rendered window.
+    pub screenshot: Option<PathBuf>,
+    /// Stop the last throw's playback at this time of the throw (for a picture mid-throw);
+    /// `None` plays it to its end.
+    pub pause_at_s: Option<f64>,
+    /// Playback speed (simulated seconds per second of the UI clock).
+    pub speed: f64,
+    /// The UI clock's step per frame.
+    pub frame_dt_s: f64,
+    /// The solver settings of the side panel.
+    pub settings: super::SolverSettings,
+    /// Give up on a throw that takes longer than this in wall time.
+    pub timeout: Duration,
+}
+
+impl Default for HeadlessOptions {
+    fn default() -> Self {
+        HeadlessOptions {
+            targets: Vec::new(),
+            size: [1440, 900],
+            screenshot: None,
+            pause_at_s: None,
+            speed: 1.0,
+            frame_dt_s: 1.0 / 60.0,
+            settings: super::SolverSettings::default(),
+            timeout: Duration::from_secs(60),
+        }
+    }
+}
+
+/// One throw of a headless run.
+#[derive(Debug, Clone, Serialize)]
+pub struct HeadlessThrow {
+    pub target: [f64; 2],
+    pub goal: [f64; 2],
+    pub category: String,
+    pub predicted: [f64; 2],
+    pub landing: [f64; 3],
+    pub error_mm: f64,
+    pub error_percent_of_d: Option<f64>,
+    pub solve_ms: f64,
+    pub simulate_ms: f64,
+    pub refine_throws: Option<usize>,
+    /// Wall time from the click's frame to the first drawn frame of the throw.
+    pub click_to_first_frame_ms: f64,
+}
+
+/// What a headless run did.
+#[derive(Debug, Clone, Serialize)]
+pub struct HeadlessReport {
+    pub throws: Vec<HeadlessThrow>,
+    /// UI frames run.
+    pub frames: u64,
+    pub screenshot: Option<PathBuf>,
+    pub recording: Option<PathBuf>,
+}
+
+/// A workbench in an egui context fed with synthetic input.
+pub struct Driver {
+    pub ctx: egui::Context,
+    pub workbench: Workbench,
+    size: Vec2,
+    time_s: f64,
+    pub frames: u64,
+    /// The last frame's output (shapes, textures delta).
+    pub output: Option<egui::FullOutput>,
+    /// Every texture change so far, for a renderer that starts at the end.
+    pub textures: egui::TexturesDelta,
+}
+
+impl Driver {
+    /// A workbench of `size` points.
+    pub fn new(config: WorkbenchConfig, size: [u32; 2]) -> Driver {
+        Driver {
+            ctx: egui::Context::default(),
+            workbench: Workbench::new(config),
+            size: Vec2::new(size[0] as f32, size[1] as f32),
+            time_s: 0.0,
+            frames: 0,
+            output: None,
+            textures: egui::TexturesDelta::default(),
+        }
+    }
+
+    /// Runs one frame at the current time with `events`, then moves the clock by `dt_s`.
+    pub fn frame(&mut self, events: Vec<Event>, dt_s: f64) {
+        let input = RawInput {
+            screen_rect: Some(Rect::from_min_size(Pos2::ZERO, self.size)),
+            time: Some(self.time_s),
+            predicted_dt: dt_s as f32,
+            events,
+            ..RawInput::default()
+        };
+        let workbench = &mut self.workbench;
+        let mut output = self.ctx.run_ui(input, |ui| workbench.ui(ui));
+        self.textures
+            .append(std::mem::take(&mut output.textures_delta));
+        self.output = Some(output);
+        self.time_s += dt_s;
+        self.frames += 1;
+    }
+
+    /// A left click at `pos`: the pointer moves there, presses, then releases a frame later.
+    pub fn click(&mut self, pos: Pos2, dt_s: f64) {
+        let button = |pressed| Event::PointerButton {
+            pos,
+            button: PointerButton::Primary,
+            pressed,
+            modifiers: Modifiers::NONE,
+        };
+        self.frame(vec![Event::PointerMoved(pos)], dt_s);
+        self.frame(vec![button(true)], dt_s);
+        self.frame(vec![button(false)], dt_s);
+    }
+
+    /// Repeats frames without moving the clock until the worker has finished every throw.
+    pub fn wait_for_worker(&mut self, timeout: Duration) -> Result<()> {
+        let started = Instant::now();
+        while self.workbench.busy() {
+            if started.elapsed() > timeout {
+                return Err(Error::new(format!(
+                    "the throw took longer than {} s",
+                    timeout.as_secs()
+                )));
+            }
+            std::thread::sleep(Duration::from_millis(1));
+            self.frame(Vec::new(), 0.0);
+        }
+        Ok(())
+    }
+}
+
+/// Clicks each target, plays each throw, and renders the last frame when asked.
+pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Result<HeadlessReport> {
+    let dt = options.frame_dt_s;
+    let mut driver = Driver::new(config, options.size);
+    driver.workbench.playback_mut().speed = options.speed;
+    *driver.workbench.settings_mut() = options.settings;
+    // Two frames lay the window out: the viewport's rectangle is known after them.
+    driver.frame(Vec::new(), dt);
+    driver.frame(Vec::new(), dt);
+    for (k, &target) in options.targets.iter().enumerate() {
+        let pos = driver.workbench.screen_point_of(target).ok_or_else(|| {
+            Error::new(format!(
+                "--target: ({}, {}) is not in view of the camera",
+                target[0], target[1]
+            ))
+        })?;
+        let throws_before = driver.workbench.history().len();
+        driver.click(pos, dt);
+        driver.wait_for_worker(options.timeout)?;
+        if driver.workbench.history().len() != throws_before + 1 {
+            return Err(Error::new(format!(
+                "--target: ({}, {}): {}",
+                target[0],
+                target[1],
+                driver.workbench.status()
+            )));
+        }
+        let last = k + 1 == options.targets.len();
+        let stop_at = options.pause_at_s.filter(|_| last);
+        loop {
+            let playback = *driver.workbench.playback();
+            if let Some(at) = stop_at {
+                if playback.time_s >= at {
+                    driver.workbench.playback_mut().playing = false;
+                    driver.frame(Vec::new(), dt);
+                    break;
+                }
+            }
+            if !playback.playing {
+                break;
+            }
+            driver.frame(Vec::new(), dt);
+        }
+    }
+    // A last frame with the pointer gone, so that no hover state shows.
+    driver.frame(vec![Event::PointerGone], dt);
+    let screenshot = match &options.screenshot {
+        Some(path) => {
+            screenshot(&driver, path)?;
+            Some(path.clone())
+        }
+        None => None,
+    };
+    let d_m = driver.workbench.region().map(|r| r.d_m);
+    let throws = driver
+        .workbench
+        .history()
+        .iter()
+        .map(|e| HeadlessThrow {
+            target: e.target,
+            goal: e.goal,
+            category: e.category.to_string(),
+            predicted: [e.solution.predicted[0], e.solution.predicted[1]],
+            landing: e.landing_m(),
+            error_mm: e.error_mm(),
+            error_percent_of_d: d_m.map(|d| 0.1 * e.error_mm() / d),
+            solve_ms: e.solution.solve_ms,
+            simulate_ms: e.simulate_ms,
+            refine_throws: e.refinement.as_ref().map(|r| r.throws),
+            click_to_first_frame_ms: e.click_to_first_frame_ms.unwrap_or(f64::NAN),
+        })
+        .collect();
+    let recording = driver.workbench.recording_path().map(PathBuf::from);
+    Ok(HeadlessReport {
+        throws,
+        frames: driver.frames,
+        screenshot,
+        recording,
+    })
+}
+
+/// Renders the driver's last frame to a PNG at `path`.
+fn screenshot(driver: &Driver, path: &std::path::Path) -> Result<()> {
+    let _ = (driver, path);
+    Err(Error::new(
+        "--screenshot: the off-screen renderer is not built in yet",
+    ))
+}

@@ -1,0 +1,616 @@
+//! The workbench: click a target on the ground, watch the arm throw at it.
+//!
+//! [`Workbench`] holds the state and draws the whole window into an [`egui::Ui`]
+//! ([`Workbench::ui`]); it knows nothing of eframe, so the native window ([`native`]), the
+//! headless runner ([`headless`]) and the tests (egui_kittest) all drive the same code with
+//! the same clicks. The solver and the simulator run on a background thread
+//! (`worker`); results stream back over a channel. The playback clock is egui's input time,
+//! so a headless run that feeds fixed times is deterministic.
+
+mod panels;
+mod worker;
+
+pub mod headless;
+pub mod native;
+
+pub use worker::SolverSettings;
+
+use crate::actuation::Tau;
+use crate::dataset::workspace::{category, ReachableRegion};
+use crate::model::Model;
+use crate::record::Capture;
+use crate::render::camera::Camera;
+use crate::render::scene::{draw_scene, SceneAt, ThrowAnimation};
+use crate::scenario::Scenario;
+use crate::solve::goal::{Refinement, Solution};
+use crate::throw::ThrowOutcome;
+use egui::{PointerButton, Pos2, Rect, Sense};
+use std::path::PathBuf;
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::Instant;
+use worker::{Job, Update};
+
+/// The slowest playback: 1/20 of real time.
+pub const SLOWEST_SPEED: f64 = 0.05;
+/// The playback speed the workbench opens with (a 0.7 s throw then takes about 3 s).
+pub const DEFAULT_SPEED: f64 = 0.25;
+
+/// What the workbench starts with.
+#[derive(Debug, Clone)]
+pub struct WorkbenchConfig {
+    pub scenario: Scenario,
+    /// Where the scenario came from (a path, or "paper preset").
+    pub scenario_source: String,
+    pub model: Model,
+    /// Where the model came from (a path, or "shipped model").
+    pub model_source: String,
+    /// Where the session's recording is written (`recordings/`); `None`: not recorded.
+    pub recordings_dir: Option<PathBuf>,
+}
+
+impl WorkbenchConfig {
+    /// The paper preset and the shipped model, recording into `recordings_dir`.
+    pub fn shipped(recordings_dir: Option<PathBuf>) -> WorkbenchConfig {
+        WorkbenchConfig {
+            scenario: Scenario::paper(),
+            scenario_source: "paper preset".to_string(),
+            model: Model::shipped(),
+            model_source: "shipped model (assets/model.json)".to_string(),
+            recordings_dir,
+        }
+    }
+}
+
+/// One throw of the session.
+#[derive(Debug, Clone)]
+pub struct ThrowEntry {
+    pub id: u64,
+    /// The scenario it was thrown in.
+    pub scenario: Arc<Scenario>,
+    /// Where the user clicked.
+    pub target: [f64; 2],
+    /// What was aimed at: the target, or the nearest reachable point to it.
+    pub goal: [f64; 2],
+    /// A, B or C by distance (see [`category`]); '-' without a reachable region.
+    pub category: char,
+    pub solution: Solution,
+    /// The open-loop throw of the solved actuation.
+    pub open_loop: ThrowOutcome,
+    pub refinement: Option<Refinement>,
+    /// The throw shown: the refined one once it has arrived, else the open-loop one.
+    pub animation: Arc<ThrowAnimation>,
+    /// Wall time of the simulation of the open-loop throw.
+    pub simulate_ms: f64,
+    /// Wall time from the click to the first drawn frame of the throw.
+    pub click_to_first_frame_ms: Option<f64>,
+    /// The recording it was logged to, or why not (none until the worker is done with it).
+    pub recorded: Option<Result<PathBuf, String>>,
+    clicked_at: Instant,
+}
+
+impl ThrowEntry {
+    /// The forward actuation thrown (tau_ru = -tau).
+    pub fn tau(&self) -> Tau {
+        self.refinement
+            .as_ref()
+            .map_or(self.solution.tau, |r| r.tau)
+    }
+
+    /// The simulated landing of the throw shown.
+    pub fn landing_m(&self) -> [f64; 3] {
+        self.animation.capture().outcome.landing_point_m
+    }
+
+    /// The miss of the throw shown, in mm.
+    pub fn error_mm(&self) -> f64 {
+        let landing = self.landing_m();
+        1e3 * (landing[0] - self.goal[0]).hypot(landing[1] - self.goal[1])
+    }
+}
+
+/// The playback of the selected throw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Playback {
+    /// Time in the throw, from the start of the run-up.
+    pub time_s: f64,
+    pub playing: bool,
+    /// Simulated seconds per real second, in [SLOWEST_SPEED, 1].
+    pub speed: f64,
+    pub looping: bool,
+}
+
+/// A clicked goal whose throw has not been simulated yet.
+struct Pending {
+    id: u64,
+    scenario: Arc<Scenario>,
+    target: [f64; 2],
+    goal: [f64; 2],
+    clicked_at: Instant,
+    solution: Option<Solution>,
+}
+
+/// The workbench's state; draw it with [`Workbench::ui`].
+pub struct Workbench {
+    scenario: Arc<Scenario>,
+    scenario_source: String,
+    /// The scenario file field of the side panel.
+    scenario_path_text: String,
+    model: Arc<Model>,
+    model_source: String,
+    region: Option<Arc<ReachableRegion>>,
+    settings: SolverSettings,
+    camera: Camera,
+    playback: Playback,
+    last_input_time_s: Option<f64>,
+    history: Vec<ThrowEntry>,
+    selected: Option<usize>,
+    pending: Vec<Pending>,
+    /// Throws sent to the worker whose recording step has not reported back.
+    in_flight: usize,
+    next_id: u64,
+    jobs: Option<Sender<Job>>,
+    updates: Receiver<Update>,
+    worker: Option<JoinHandle<()>>,
+    recording_path: Option<PathBuf>,
+    /// The last message about the recording (saved, viewer opened, errors).
+    recording_status: String,
+    /// The last message about targets and scenarios.
+    status: String,
+    viewport_rect: Option<Rect>,
+}
+
+impl Workbench {
+    /// A workbench on `config`; starts its worker thread.
+    pub fn new(config: WorkbenchConfig) -> Workbench {
+        let model = Arc::new(config.model);
+        let region = model.workspace.clone().map(Arc::new);
+        let recording_path = config.recordings_dir.map(|dir| {
+            let seconds = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs());
+            dir.join(format!("session-{seconds}.rrd"))
+        });
+        let (jobs, job_rx) = mpsc::channel();
+        let (update_tx, updates) = mpsc::channel();
+        let worker = {
+            let (model, region, path) = (model.clone(), region.clone(), recording_path.clone());
+            std::thread::Builder::new()
+                .name("elastoss-workbench".to_string())
+                .spawn(move || worker::run(model, region, path, job_rx, update_tx))
+                .expect("the workbench thread starts")
+        };
+        Workbench {
+            scenario: Arc::new(config.scenario),
+            scenario_path_text: String::new(),
+            scenario_source: config.scenario_source,
+            model,
+            model_source: config.model_source,
+            region,
+            settings: SolverSettings::default(),
+            camera: Camera::orbit(),
+            playback: Playback {
+                time_s: 0.0,
+                playing: false,
+                speed: DEFAULT_SPEED,
+                looping: false,
+            },
+            last_input_time_s: None,
+            history: Vec::new(),
+            selected: None,
+            pending: Vec::new(),
+            in_flight: 0,
+            next_id: 1,
+            jobs: Some(jobs),
+            updates,
+            worker: Some(worker),
+            recording_path,
+            recording_status: String::new(),
+            status: "click on the ground to throw".to_string(),
+            viewport_rect: None,
+        }
+    }
+
+    /// Draws the whole window and handles its input.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        self.receive();
+        self.advance_playback(ui.ctx());
+        panels::side_panels(self, ui);
+        egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui));
+        if self.playback.playing || self.in_flight > 0 {
+            ui.ctx().request_repaint();
+        }
+    }
+
+    /// The throws of the session, oldest first.
+    pub fn history(&self) -> &[ThrowEntry] {
+        &self.history
+    }
+
+    /// The throw being shown.
+    pub fn selected(&self) -> Option<&ThrowEntry> {
+        self.selected.and_then(|k| self.history.get(k))
+    }
+
+    /// Shows throw `index` of the history from its start.
+    pub fn select(&mut self, index: usize) {
+        if index < self.history.len() {
+            self.selected = Some(index);
+            self.playback.time_s = 0.0;
+            self.playback.playing = true;
+        }
+    }
+
+    pub fn playback(&self) -> &Playback {
+        &self.playback
+    }
+
+    pub fn playback_mut(&mut self) -> &mut Playback {
+        &mut self.playback
+    }
+
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    pub fn camera_mut(&mut self) -> &mut Camera {
+        &mut self.camera
+    }
+
+    pub fn settings_mut(&mut self) -> &mut SolverSettings {
+        &mut self.settings
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    pub fn region(&self) -> Option<&ReachableRegion> {
+        self.region.as_deref()
+    }
+
+    /// The targets clicked whose throw is still being solved or simulated.
+    pub fn pending_targets(&self) -> Vec<[f64; 2]> {
+        self.pending.iter().map(|p| p.target).collect()
+    }
+
+    /// Whether the worker still has throws to finish (solve, simulation, refinement,
+    /// recording).
+    pub fn busy(&self) -> bool {
+        self.in_flight > 0
+    }
+
+    /// The file the session's recording goes to.
+    pub fn recording_path(&self) -> Option<&std::path::Path> {
+        self.recording_path.as_deref()
+    }
+
+    /// The last message about the recording.
+    pub fn recording_status(&self) -> &str {
+        &self.recording_status
+    }
+
+    /// The last message about targets and scenarios.
+    pub fn status(&self) -> &str {
+        &self.status
+    }
+
+    /// The viewport's rectangle in the last frame.
+    pub fn viewport_rect(&self) -> Option<Rect> {
+        self.viewport_rect
+    }
+
+    /// Where the ground point `p` appears on screen in the last frame's viewport.
+    pub fn screen_point_of(&self, p: [f64; 2]) -> Option<Pos2> {
+        let rect = self.viewport_rect?;
+        let screen = self
+            .camera
+            .project(rect, [p[0], p[1], self.scenario.ground_z_m])?;
+        rect.contains(screen).then_some(screen)
+    }
+
+    /// The scene the viewport shows now.
+    pub fn scene_now(&self) -> SceneAt {
+        let mut scene = match self.selected() {
+            Some(entry) => entry.animation.at(self.playback.time_s),
+            None => SceneAt::idle(&self.scenario, self.region.clone()),
+        };
+        let shown = self.selected().map(|e| e.id);
+        scene.targets = self
+            .history
+            .iter()
+            .filter(|e| Some(e.id) != shown)
+            .map(|e| e.goal)
+            .chain(self.pending.iter().map(|p| p.target))
+            .collect();
+        scene
+    }
+
+    /// Aims a throw at the ground point `target` (what a click in the viewport does).
+    pub fn throw_at(&mut self, ctx: &egui::Context, target: [f64; 2]) {
+        let goal = match &self.region {
+            Some(region) if !region.contains(target) => {
+                let (goal, distance) = region.nearest_reachable(target);
+                self.status = format!(
+                    "({:.3}, {:.3}) is outside the reachable workspace: throwing at the nearest reachable point ({:.3}, {:.3}), {:.3} m away",
+                    target[0], target[1], goal[0], goal[1], distance
+                );
+                goal
+            }
+            _ => {
+                self.status = format!("throwing at ({:.3}, {:.3})", target[0], target[1]);
+                target
+            }
+        };
+        let id = self.next_id;
+        self.next_id += 1;
+        let job = Job::Throw {
+            id,
+            goal,
+            scenario: self.scenario.clone(),
+            settings: self.settings,
+            repaint: ctx.clone(),
+        };
+        if self.send(job) {
+            self.in_flight += 1;
+            self.pending.push(Pending {
+                id,
+                scenario: self.scenario.clone(),
+                target,
+                goal,
+                clicked_at: Instant::now(),
+                solution: None,
+            });
+        }
+    }
+
+    /// Deletes throw `index` from the history.
+    pub fn delete(&mut self, index: usize) {
+        if index >= self.history.len() {
+            return;
+        }
+        self.history.remove(index);
+        self.selected = match self.selected {
+            Some(k) if k == index => None,
+            Some(k) if k > index => Some(k - 1),
+            other => other,
+        };
+    }
+
+    /// Empties the history.
+    pub fn clear(&mut self) {
+        self.history.clear();
+        self.selected = None;
+    }
+
+    /// Loads the scenario file at `path` for the next throws.
+    pub fn load_scenario(&mut self, path: &std::path::Path) -> crate::Result<()> {
+        let scenario = Scenario::load(path)?;
+        self.status = format!(
+            "scenario '{}' loaded from {}",
+            scenario.name,
+            path.display()
+        );
+        self.scenario = Arc::new(scenario);
+        self.scenario_source = path.display().to_string();
+        Ok(())
+    }
+
+    fn use_paper_scenario(&mut self) {
+        self.scenario = Arc::new(Scenario::paper());
+        self.scenario_source = "paper preset".to_string();
+        self.status = "scenario: the paper preset".to_string();
+    }
+
+    /// Completes the recording file; with `open_viewer`, opens it in the Rerun viewer after.
+    pub fn save_recording(&mut self, ctx: &egui::Context, open_viewer: bool) {
+        if open_viewer && !crate::record::viewer_on_path() {
+            self.recording_status = "no Rerun viewer: `rerun` is not on PATH (`pip install rerun-sdk==0.36.*` provides it)".to_string();
+            return;
+        }
+        let job = Job::Save {
+            open_viewer,
+            repaint: ctx.clone(),
+        };
+        if self.send(job) {
+            self.recording_status = "saving...".to_string();
+        }
+    }
+
+    fn send(&mut self, job: Job) -> bool {
+        let sent = self
+            .jobs
+            .as_ref()
+            .is_some_and(|jobs| jobs.send(job).is_ok());
+        if !sent {
+            self.status = "the workbench thread has stopped".to_string();
+        }
+        sent
+    }
+
+    /// Takes in what the worker has sent since the last frame.
+    fn receive(&mut self) {
+        while let Ok(update) = self.updates.try_recv() {
+            match update {
+                Update::Solved { id, solution } => {
+                    if let Some(p) = self.pending.iter_mut().find(|p| p.id == id) {
+                        p.solution = Some(solution);
+                    }
+                }
+                Update::Simulated {
+                    id,
+                    capture,
+                    simulate_ms,
+                } => self.simulated(id, capture, simulate_ms),
+                Update::Refined {
+                    id,
+                    refinement,
+                    capture,
+                } => {
+                    let region = self.region.clone();
+                    if let Some(entry) = self.history.iter_mut().find(|e| e.id == id) {
+                        entry.animation = Arc::new(ThrowAnimation::new(
+                            capture,
+                            &entry.scenario,
+                            Some(entry.goal),
+                            Some([entry.solution.predicted[0], entry.solution.predicted[1]]),
+                            region,
+                        ));
+                        entry.refinement = Some(refinement);
+                    }
+                }
+                Update::Failed { id, message } => {
+                    self.pending.retain(|p| p.id != id);
+                    self.in_flight = self.in_flight.saturating_sub(1);
+                    self.status = format!("throw failed: {message}");
+                }
+                Update::Recorded { id, result } => {
+                    self.in_flight = self.in_flight.saturating_sub(1);
+                    if let Err(message) = &result {
+                        self.recording_status = format!("not recorded: {message}");
+                    }
+                    if let Some(entry) = self.history.iter_mut().find(|e| e.id == id) {
+                        entry.recorded = Some(result);
+                    }
+                }
+                Update::Saved {
+                    result,
+                    open_viewer,
+                } => {
+                    self.recording_status = match result {
+                        Err(message) => format!("not saved: {message}"),
+                        Ok(path) if open_viewer => match open_in_viewer(&path) {
+                            Ok(()) => format!("saved {} and opened the viewer", path.display()),
+                            Err(message) => format!("saved {}; {message}", path.display()),
+                        },
+                        Ok(path) => format!("saved {}", path.display()),
+                    };
+                }
+            }
+        }
+    }
+
+    fn simulated(&mut self, id: u64, capture: Capture, simulate_ms: f64) {
+        let Some(index) = self.pending.iter().position(|p| p.id == id) else {
+            return;
+        };
+        let pending = self.pending.remove(index);
+        let Some(solution) = pending.solution else {
+            return;
+        };
+        let open_loop = capture.outcome;
+        let animation = ThrowAnimation::new(
+            capture,
+            &pending.scenario,
+            Some(pending.goal),
+            Some([solution.predicted[0], solution.predicted[1]]),
+            self.region.clone(),
+        );
+        self.history.push(ThrowEntry {
+            id,
+            scenario: pending.scenario,
+            target: pending.target,
+            goal: pending.goal,
+            category: self
+                .region
+                .as_ref()
+                .map_or('-', |r| category(pending.goal, r.d_m)),
+            solution,
+            open_loop,
+            refinement: None,
+            animation: Arc::new(animation),
+            simulate_ms,
+            click_to_first_frame_ms: None,
+            recorded: None,
+            clicked_at: pending.clicked_at,
+        });
+        self.select(self.history.len() - 1);
+    }
+
+    fn advance_playback(&mut self, ctx: &egui::Context) {
+        let now = ctx.input(|i| i.time);
+        // A long gap (the window was hidden) does not jump the playback.
+        let dt = self
+            .last_input_time_s
+            .map_or(0.0, |last| (now - last).clamp(0.0, 0.1));
+        self.last_input_time_s = Some(now);
+        let duration = match self.selected() {
+            Some(entry) => entry.animation.duration_s(),
+            None => return,
+        };
+        let playback = &mut self.playback;
+        if playback.playing {
+            playback.time_s += dt * playback.speed;
+            if playback.time_s >= duration {
+                if playback.looping {
+                    playback.time_s = 0.0;
+                } else {
+                    playback.time_s = duration;
+                    playback.playing = false;
+                }
+            }
+        }
+        playback.time_s = playback.time_s.clamp(0.0, duration);
+    }
+
+    /// The 3D view: orbit (left drag), pan (right or middle drag, or shift + left drag),
+    /// zoom (scroll), and a click on the ground sets a target.
+    fn viewport(&mut self, ui: &mut egui::Ui) {
+        let rect = ui.available_rect_before_wrap();
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        self.viewport_rect = Some(rect);
+        let shift = ui.input(|i| i.modifiers.shift);
+        if response.dragged_by(PointerButton::Primary) && !shift {
+            self.camera.orbit_by(rect, response.drag_delta());
+        } else if response.dragged_by(PointerButton::Secondary)
+            || response.dragged_by(PointerButton::Middle)
+            || response.dragged_by(PointerButton::Primary)
+        {
+            self.camera.pan_by(rect, response.drag_delta());
+        }
+        if response.hovered() {
+            let (scroll, pinch) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
+            let factor = (scroll as f64 * 0.002).exp() * pinch as f64;
+            if factor != 1.0 {
+                self.camera.zoom_by(factor);
+            }
+        }
+        if response.clicked() {
+            let picked = response
+                .interact_pointer_pos()
+                .and_then(|pos| self.camera.pick_ground(rect, pos, self.scenario.ground_z_m));
+            match picked {
+                Some(target) => self.throw_at(ui.ctx(), target),
+                None => self.status = "that is above the horizon: click on the ground".to_string(),
+            }
+        }
+        let scene = self.scene_now();
+        draw_scene(ui.painter(), rect, &self.camera, &scene);
+        if let Some(index) = self.selected {
+            let entry = &mut self.history[index];
+            if entry.click_to_first_frame_ms.is_none() {
+                entry.click_to_first_frame_ms =
+                    Some(entry.clicked_at.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+    }
+}
+
+impl Drop for Workbench {
+    /// Stops the worker after its last job, which completes the recording file.
+    fn drop(&mut self) {
+        self.jobs = None;
+        if let Some(worker) = self.worker.take() {
+            let _ = worker.join();
+        }
+    }
+}
+
+fn open_in_viewer(path: &std::path::Path) -> Result<(), String> {
+    std::process::Command::new("rerun")
+        .arg(path)
+        .spawn()
+        .map(|_| ())
+        .map_err(|e| format!("cannot start `rerun`: {e}"))
+}

@@ -1,0 +1,65 @@
+//! The workbench in a native window (eframe on OpenGL), or one line saying why not.
+
+use super::{Workbench, WorkbenchConfig};
+use crate::{Error, Result};
+
+/// The window's size when it opens, in points.
+pub const WINDOW_SIZE: [f32; 2] = [1440.0, 900.0];
+
+/// Why there is no window, in the one line plain `elastoss` prints: names the headless and
+/// command-line ways in.
+pub fn no_window(reason: &str) -> Error {
+    Error::new(format!(
+        "the workbench window cannot open ({reason}): run it headless with `elastoss app --headless --target x,y --screenshot F.png [--json]`, or use the command-line commands (`elastoss help`)"
+    ))
+}
+
+/// Whether a display server is named in the environment.
+pub fn display_available() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|name| std::env::var_os(name).is_some_and(|v| !v.is_empty()))
+}
+
+struct WorkbenchApp {
+    workbench: Workbench,
+}
+
+impl eframe::App for WorkbenchApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.workbench.ui(ui);
+    }
+}
+
+/// Opens the workbench window and returns when it is closed. Without a display, or when the
+/// window cannot be created, the error is [`no_window`]'s line.
+pub fn run_window(config: WorkbenchConfig) -> Result<()> {
+    if !display_available() {
+        return Err(no_window(
+            "no display: neither DISPLAY nor WAYLAND_DISPLAY is set",
+        ));
+    }
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("elastoss workbench")
+            .with_inner_size(WINDOW_SIZE),
+        ..eframe::NativeOptions::default()
+    };
+    eframe::run_native(
+        "elastoss",
+        options,
+        Box::new(move |_cc| {
+            Ok(Box::new(WorkbenchApp {
+                workbench: Workbench::new(config),
+            }))
+        }),
+    )
+    .map_err(|e| {
+        let reason = e
+            .to_string()
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        no_window(&format!("no usable display: {reason}"))
+    })
+}

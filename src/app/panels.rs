@@ -1,0 +1,364 @@
+//! The workbench's side panels: the current throw, solver settings, scenario, model and
+//! recording on the left; history and plots on the right; playback and camera at the bottom.
+
+use super::{Workbench, SLOWEST_SPEED};
+use crate::render::camera::Camera;
+use egui::{Color32, RichText};
+use egui_plot::{Line, Plot, PlotPoints, Points, VLine};
+
+/// Width of each side panel, in points (fixed: the layout, and so a snapshot, is stable).
+pub const SIDE_PANEL_WIDTH: f32 = 300.0;
+
+pub(super) fn side_panels(wb: &mut Workbench, ui: &mut egui::Ui) {
+    egui::Panel::bottom("playback")
+        .resizable(false)
+        .show(ui, |ui| playback_bar(wb, ui));
+    egui::Panel::left("throw")
+        .resizable(false)
+        .exact_size(SIDE_PANEL_WIDTH)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical()
+                .id_salt("left")
+                .show(ui, |ui| left_panel(wb, ui));
+        });
+    egui::Panel::right("history")
+        .resizable(false)
+        .exact_size(SIDE_PANEL_WIDTH)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical()
+                .id_salt("right")
+                .show(ui, |ui| right_panel(wb, ui));
+        });
+}
+
+fn fmt_point(p: [f64; 2]) -> String {
+    format!("({:.3}, {:.3}) m", p[0], p[1])
+}
+
+fn grid_row(ui: &mut egui::Ui, name: &str, value: impl Into<egui::WidgetText>) {
+    ui.label(name);
+    ui.label(value);
+    ui.end_row();
+}
+
+fn left_panel(wb: &mut Workbench, ui: &mut egui::Ui) {
+    ui.heading("elastoss workbench");
+    ui.label(RichText::new(wb.status.clone()).small());
+    ui.separator();
+    current_throw(wb, ui);
+    ui.separator();
+    ui.strong("Solver");
+    ui.checkbox(&mut wb.settings.refine, "Refine on the simulator");
+    ui.horizontal(|ui| {
+        let label = ui.label("Basin-Hopping iterations");
+        ui.add(egui::DragValue::new(&mut wb.settings.iterations).range(1..=1000))
+            .labelled_by(label.id);
+    });
+    ui.separator();
+    scenario_section(wb, ui);
+    ui.separator();
+    model_section(wb, ui);
+    ui.separator();
+    recording_section(wb, ui);
+}
+
+fn current_throw(wb: &mut Workbench, ui: &mut egui::Ui) {
+    ui.strong("Current throw");
+    let pending = wb.pending_targets();
+    if !pending.is_empty() {
+        ui.label(format!("solving {} target(s)...", pending.len()));
+    }
+    let d_m = wb.region.as_ref().map(|r| r.d_m);
+    let Some(entry) = wb.selected() else {
+        ui.label("none yet: click on the ground plane");
+        return;
+    };
+    egui::Grid::new("current")
+        .num_columns(2)
+        .striped(true)
+        .show(ui, |ui| {
+            grid_row(ui, "throw", format!("#{}", entry.id));
+            grid_row(ui, "goal", fmt_point(entry.goal));
+            if entry.target != entry.goal {
+                grid_row(ui, "clicked", fmt_point(entry.target));
+            }
+            grid_row(ui, "category", entry.category.to_string());
+            let tau = entry.tau();
+            grid_row(
+                ui,
+                "tau a1 a2 a3",
+                format!("{:+.3} {:+.3} {:+.3}", tau[0], tau[1], tau[2]),
+            );
+            grid_row(
+                ui,
+                "tau b1 b2 b3",
+                format!("{:+.3} {:+.3} {:+.3}", tau[3], tau[4], tau[5]),
+            );
+            let p = entry.solution.predicted;
+            grid_row(ui, "predicted landing", fmt_point([p[0], p[1]]));
+            let l = entry.landing_m();
+            grid_row(ui, "simulated landing", fmt_point([l[0], l[1]]));
+            let error = entry.error_mm();
+            let of_d = d_m.map_or(String::new(), |d| {
+                format!(" ({:.3} % of d)", 0.1 * error / d)
+            });
+            grid_row(ui, "error", format!("{error:.2} mm{of_d}"));
+            if let Some(r) = &entry.refinement {
+                let open = 1e3 * crate::solve::goal::miss_m(&entry.open_loop, entry.goal);
+                grid_row(
+                    ui,
+                    "refined",
+                    format!("{} throws (open loop {open:.2} mm)", r.throws),
+                );
+            }
+            grid_row(ui, "solve", format!("{:.2} ms", entry.solution.solve_ms));
+            grid_row(ui, "simulate", format!("{:.1} ms", entry.simulate_ms));
+            if let Some(ms) = entry.click_to_first_frame_ms {
+                grid_row(ui, "click to first frame", format!("{ms:.1} ms"));
+            }
+        });
+}
+
+fn scenario_section(wb: &mut Workbench, ui: &mut egui::Ui) {
+    ui.strong("Scenario");
+    ui.label(format!(
+        "in use: {} ({})",
+        wb.scenario.name, wb.scenario_source
+    ));
+    ui.horizontal(|ui| {
+        ui.add(
+            egui::TextEdit::singleline(&mut wb.scenario_path_text)
+                .hint_text("scenario file path")
+                .desired_width(170.0),
+        );
+        if ui.button("Load").clicked() {
+            let path = std::path::PathBuf::from(wb.scenario_path_text.trim());
+            if let Err(err) = wb.load_scenario(&path) {
+                wb.status = err.to_string();
+            }
+        }
+        if ui.button("Paper").clicked() {
+            wb.use_paper_scenario();
+        }
+    });
+    let s = wb.scenario.clone();
+    egui::CollapsingHeader::new("values")
+        .id_salt("scenario values")
+        .show(ui, |ui| {
+            egui::Grid::new("scenario").num_columns(2).show(ui, |ui| {
+                grid_row(ui, "rod length", format!("{} m", s.rod.length_m));
+                grid_row(ui, "elements", s.rod.elements.to_string());
+                grid_row(ui, "radius", format!("{} m", s.rod.radius_m));
+                grid_row(ui, "density", format!("{} kg/m^3", s.rod.density_kg_m3));
+                grid_row(
+                    ui,
+                    "Young's modulus",
+                    format!("{:e} Pa", s.rod.youngs_modulus_pa),
+                );
+                grid_row(
+                    ui,
+                    "shear modulus",
+                    format!("{:e} Pa", s.rod.shear_modulus_pa),
+                );
+                grid_row(ui, "damping", format!("{} 1/s", s.rod.damping_per_s));
+                grid_row(ui, "gravity", format!("{} m/s^2", s.gravity_m_s2));
+                grid_row(ui, "ground z", format!("{} m", s.ground_z_m));
+                let a = &s.actuation;
+                grid_row(
+                    ui,
+                    "torque density k",
+                    format!("{} N m/m", a.torque_density_scale_nm_per_m),
+                );
+                grid_row(ui, "tau bound", format!("{}", a.tau_bound));
+                grid_row(ui, "run-up", format!("{} s", a.run_up_s));
+                grid_row(ui, "forward", format!("{} s", a.forward_s));
+                grid_row(ui, "ramp", format!("{} s", a.ramp_s));
+                grid_row(ui, "release", format!("{} s", s.release_s));
+                grid_row(ui, "time step", format!("{:e} s", s.time_step_s));
+            });
+        });
+}
+
+fn model_section(wb: &mut Workbench, ui: &mut egui::Ui) {
+    ui.strong("Model");
+    let m = wb.model.clone();
+    ui.label(format!("in use: {}", wb.model_source));
+    egui::Grid::new("model").num_columns(2).show(ui, |ui| {
+        grid_row(
+            ui,
+            "network",
+            format!("{} units, {}", m.units(), m.activation.name()),
+        );
+        if let Some(t) = &m.trained_on {
+            grid_row(ui, "trained on", t.data.clone());
+        }
+        if let Some(metrics) = &m.metrics {
+            grid_row(
+                ui,
+                "test error",
+                format!(
+                    "mean {:.2} mm, max {:.2} mm",
+                    metrics.test_mean_mm, metrics.test_max_mm
+                ),
+            );
+        }
+        match &wb.region {
+            Some(r) => grid_row(
+                ui,
+                "workspace",
+                format!("d = {:.4} m, {} cells", r.d_m, r.covered.len()),
+            ),
+            None => grid_row(ui, "workspace", "not recorded in the model file"),
+        }
+    });
+}
+
+fn recording_section(wb: &mut Workbench, ui: &mut egui::Ui) {
+    ui.strong("Recording");
+    match &wb.recording_path {
+        Some(path) => {
+            ui.label(format!("session: {}", path.display()));
+            ui.horizontal(|ui| {
+                if ui.button("Save recording").clicked() {
+                    wb.save_recording(ui.ctx(), false);
+                }
+                if ui.button("Open in Rerun").clicked() {
+                    wb.save_recording(ui.ctx(), true);
+                }
+            });
+        }
+        None => {
+            ui.label("off (no recordings folder)");
+        }
+    }
+    if !wb.recording_status.is_empty() {
+        ui.label(RichText::new(wb.recording_status.clone()).small());
+    }
+}
+
+fn right_panel(wb: &mut Workbench, ui: &mut egui::Ui) {
+    ui.strong("History");
+    let mut select = None;
+    let mut delete = None;
+    if wb.history.is_empty() {
+        ui.label("no throws yet");
+    }
+    for (k, entry) in wb.history.iter().enumerate() {
+        ui.horizontal(|ui| {
+            let text = format!(
+                "#{} {} {} {:.2} mm",
+                entry.id,
+                fmt_point(entry.goal),
+                entry.category,
+                entry.error_mm()
+            );
+            if ui.selectable_label(wb.selected == Some(k), text).clicked() {
+                select = Some(k);
+            }
+            if ui.small_button("Delete").clicked() {
+                delete = Some(k);
+            }
+        });
+    }
+    if let Some(k) = select {
+        wb.select(k);
+    }
+    if let Some(k) = delete {
+        wb.delete(k);
+    }
+    if !wb.history.is_empty() && ui.button("Clear history").clicked() {
+        wb.clear();
+    }
+    ui.separator();
+    ui.strong("Tip speed");
+    let time = wb.playback.time_s;
+    let series = wb
+        .selected()
+        .map(|e| (e.animation.tip_speed_m_s(), e.animation.release_s()));
+    Plot::new("tip speed")
+        .height(170.0)
+        .x_axis_label("t (s)")
+        .y_axis_label("m/s")
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .include_x(0.0)
+        .include_y(0.0)
+        .show(ui, |plot| {
+            if let Some((speeds, release_s)) = series {
+                plot.line(
+                    Line::new("tip speed", PlotPoints::from(speeds))
+                        .color(Color32::from_rgb(230, 140, 60)),
+                );
+                plot.vline(VLine::new("release", release_s).color(Color32::from_rgb(250, 220, 80)));
+                plot.vline(VLine::new("now", time).color(Color32::GRAY));
+            }
+        });
+    ui.strong("Error history");
+    let errors: Vec<[f64; 2]> = wb
+        .history
+        .iter()
+        .map(|e| [e.id as f64, e.error_mm()])
+        .collect();
+    Plot::new("error history")
+        .height(150.0)
+        .x_axis_label("throw")
+        .y_axis_label("mm")
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .include_y(0.0)
+        .show(ui, |plot| {
+            if !errors.is_empty() {
+                plot.line(Line::new("error", PlotPoints::from(errors.clone())));
+                plot.points(Points::new("error", PlotPoints::from(errors)).radius(3.0));
+            }
+        });
+}
+
+fn playback_bar(wb: &mut Workbench, ui: &mut egui::Ui) {
+    let duration = wb.selected().map(|e| e.animation.duration_s());
+    ui.horizontal(|ui| {
+        let playback = &mut wb.playback;
+        let label = if playback.playing { "Pause" } else { "Play" };
+        if ui
+            .add_enabled(duration.is_some(), egui::Button::new(label))
+            .clicked()
+        {
+            if !playback.playing && duration.is_some_and(|d| playback.time_s >= d) {
+                playback.time_s = 0.0;
+            }
+            playback.playing = !playback.playing;
+        }
+        ui.checkbox(&mut playback.looping, "Loop");
+        ui.add(
+            egui::Slider::new(&mut playback.speed, SLOWEST_SPEED..=1.0)
+                .logarithmic(true)
+                .text("speed (x real time)"),
+        );
+        ui.separator();
+        ui.spacing_mut().slider_width = 360.0;
+        let mut time = playback.time_s;
+        let end = duration.unwrap_or(0.0);
+        let slider = ui.add_enabled(
+            duration.is_some(),
+            egui::Slider::new(&mut time, 0.0..=end.max(1e-3))
+                .text("time (s)")
+                .fixed_decimals(3),
+        );
+        if slider.changed() {
+            playback.time_s = time;
+        }
+        ui.separator();
+        ui.label("camera");
+        for (name, preset) in [
+            ("Orbit", Camera::orbit()),
+            ("Side", Camera::side()),
+            ("Top", Camera::top()),
+        ] {
+            if ui.button(name).clicked() {
+                wb.camera = preset;
+            }
+        }
+    });
+}
