@@ -139,7 +139,7 @@ impl Camera {
         ]
     }
 
-    fn to_screen(&self, rect: Rect, v: [f64; 3]) -> Pos2 {
+    fn screen_of(&self, rect: Rect, v: [f64; 3]) -> Pos2 {
         let f = Self::focal(rect, self.fov_y_rad);
         let c = rect.center();
         Pos2::new(
@@ -151,7 +151,7 @@ impl Camera {
     /// Where the world point `p_m` appears in `rect`; `None` when it is behind the eye.
     pub fn project(&self, rect: Rect, p_m: [f64; 3]) -> Option<Pos2> {
         let v = self.view(&self.basis(), p_m);
-        (v[2] > NEAR_M).then(|| self.to_screen(rect, v))
+        (v[2] > NEAR_M).then(|| self.screen_of(rect, v))
     }
 
     /// The part of the segment a-b in front of the eye, on screen.
@@ -170,7 +170,7 @@ impl Camera {
         } else if b[2] <= NEAR_M {
             b = clip(a, b);
         }
-        Some([self.to_screen(rect, a), self.to_screen(rect, b)])
+        Some([self.screen_of(rect, a), self.screen_of(rect, b)])
     }
 
     /// Screen points per metre for a length lying across the view at `p_m` (for drawing the

@@ -464,7 +464,10 @@ fn draw_rings(view: &View, scene: &SceneAt) {
         for (r, name) in [(0.5 * d, "A|B"), (d, "B|C")] {
             view.ground_circle([0.0, 0.0], r, Stroke::new(1.5, palette::CATEGORY_RING));
             view.label(
-                view.ground([-r * 0.7071, r * 0.7071]),
+                view.ground([
+                    -r * std::f64::consts::FRAC_1_SQRT_2,
+                    r * std::f64::consts::FRAC_1_SQRT_2,
+                ]),
                 Align2::RIGHT_BOTTOM,
                 name,
                 11.0,
