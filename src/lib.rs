@@ -19,6 +19,7 @@ pub mod model;
 pub mod plot;
 pub mod progress;
 pub mod record;
+pub mod render;
 pub mod rod;
 pub mod scenario;
 pub mod solve;

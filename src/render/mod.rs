@@ -1,0 +1,10 @@
+//! Off-screen images of egui drawings without a GPU: the workbench's screenshots, its
+//! snapshot tests and the demo videos all come from one CPU rasteriser of egui's tessellated
+//! output, so they are the same pixels on every machine.
+//!
+//! - [`raster`]: the rasteriser ([`raster::Canvas`]) and the texture store it samples.
+//! - [`offscreen`]: an egui context run for one frame at a given size and scale, rasterised
+//!   ([`offscreen::Offscreen`]), PNG files, and the rasteriser as egui_kittest's renderer.
+
+pub mod offscreen;
+pub mod raster;
