@@ -202,3 +202,52 @@ fn history_select_delete_clear() {
     harness.step();
     assert!(harness.state().history().is_empty());
 }
+
+/// The whole window mid-throw, rendered by the CPU rasteriser, against the snapshot in
+/// tests/snapshots/app_window.png (`UPDATE_SNAPSHOTS=1` rewrites it). The wall-clock timings
+/// (solve, simulation, click to first frame) are masked: they differ from run to run.
+///
+/// Tolerance: egui_kittest's per-pixel colour threshold (0.6, its default) and at most 500
+/// differing pixels of the 1.15 million: the model's f32 kernel may round differently on a
+/// CPU without AVX2, which can move the arm's edge by a pixel here and there; a moved panel,
+/// a missing shape or a changed text differs in thousands of pixels.
+#[test]
+fn snapshot_of_the_window_mid_throw() {
+    use elastoss::render::offscreen::RasterTestRenderer;
+    let size = [1280.0, 900.0];
+    let mut harness = Harness::builder()
+        .with_size(size)
+        .with_step_dt(STEP_S)
+        .renderer(RasterTestRenderer::new())
+        .build_ui_state(
+            |ui, wb: &mut Workbench| wb.ui(ui),
+            Workbench::new(WorkbenchConfig::shipped(None)),
+        );
+    harness.step();
+    harness.step();
+    for goal in [[-0.8, 0.9], GOAL] {
+        let n = harness.state().history().len();
+        let pos = harness.state().screen_point_of(goal).unwrap();
+        click(&mut harness, pos);
+        step_until(&mut harness, move |wb| wb.history().len() == n + 1);
+    }
+    // Mid-flight of the second throw, paused.
+    let playback = harness.state_mut().playback_mut();
+    playback.playing = false;
+    playback.time_s = 0.3;
+    harness.remove_cursor();
+    harness.step();
+    harness.step();
+    for row in ["solve", "simulate", "click to first frame"] {
+        let r = harness.get_by_label(row).rect();
+        let panel_right = elastoss::app::SIDE_PANEL_WIDTH;
+        harness.mask(egui::Rect::from_min_max(
+            r.min,
+            egui::pos2(panel_right, r.max.y),
+        ));
+    }
+    let options = egui_kittest::SnapshotOptions::new()
+        .threshold(0.6)
+        .max_failed_pixels(500);
+    harness.snapshot_options("app_window", &options);
+}

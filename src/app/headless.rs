@@ -8,8 +8,10 @@
 //! playback is the same whatever the machine's speed.
 
 use super::{Workbench, WorkbenchConfig};
+use crate::render::offscreen::{save_png, RasterTestRenderer};
 use crate::{Error, Result};
 use egui::{Event, Modifiers, PointerButton, Pos2, RawInput, Rect, Vec2};
+use egui_kittest::TestRenderer;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -85,23 +87,26 @@ pub struct Driver {
     size: Vec2,
     time_s: f64,
     pub frames: u64,
-    /// The last frame's output (shapes, textures delta).
+    /// The last frame's output (its shapes are what [`Driver::render`] draws).
     pub output: Option<egui::FullOutput>,
-    /// Every texture change so far, for a renderer that starts at the end.
-    pub textures: egui::TexturesDelta,
+    /// Takes every frame's texture changes (the font atlas), so that any frame can be drawn.
+    renderer: RasterTestRenderer,
 }
 
 impl Driver {
     /// A workbench of `size` points.
     pub fn new(config: WorkbenchConfig, size: [u32; 2]) -> Driver {
+        let ctx = egui::Context::default();
+        // The kittest harness's theme: headless pictures and snapshots look alike.
+        ctx.set_theme(egui::Theme::Dark);
         Driver {
-            ctx: egui::Context::default(),
+            ctx,
             workbench: Workbench::new(config),
             size: Vec2::new(size[0] as f32, size[1] as f32),
             time_s: 0.0,
             frames: 0,
             output: None,
-            textures: egui::TexturesDelta::default(),
+            renderer: RasterTestRenderer::new(),
         }
     }
 
@@ -116,8 +121,7 @@ impl Driver {
         };
         let workbench = &mut self.workbench;
         let mut output = self.ctx.run_ui(input, |ui| workbench.ui(ui));
-        self.textures
-            .append(std::mem::take(&mut output.textures_delta));
+        self.renderer.handle_delta(&mut output.textures_delta);
         self.output = Some(output);
         self.time_s += dt_s;
         self.frames += 1;
@@ -134,6 +138,17 @@ impl Driver {
         self.frame(vec![Event::PointerMoved(pos)], dt_s);
         self.frame(vec![button(true)], dt_s);
         self.frame(vec![button(false)], dt_s);
+    }
+
+    /// The last frame, rasterised on the CPU.
+    pub fn render(&mut self) -> Result<image::RgbaImage> {
+        let output = self
+            .output
+            .as_ref()
+            .ok_or_else(|| Error::new("no frame has been run yet"))?;
+        self.renderer
+            .render(&self.ctx, output)
+            .map_err(|e| Error::new(format!("cannot render the window: {e}")))
     }
 
     /// Repeats frames without moving the clock until the worker has finished every throw.
@@ -201,7 +216,7 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
     driver.frame(vec![Event::PointerGone], dt);
     let screenshot = match &options.screenshot {
         Some(path) => {
-            screenshot(&driver, path)?;
+            save_png(&driver.render()?, path)?;
             Some(path.clone())
         }
         None => None,
@@ -232,12 +247,4 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
         screenshot,
         recording,
     })
-}
-
-/// Renders the driver's last frame to a PNG at `path`.
-fn screenshot(driver: &Driver, path: &std::path::Path) -> Result<()> {
-    let _ = (driver, path);
-    Err(Error::new(
-        "--screenshot: the off-screen renderer is not built in yet",
-    ))
 }

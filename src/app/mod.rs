@@ -13,6 +13,7 @@ mod worker;
 pub mod headless;
 pub mod native;
 
+pub use panels::SIDE_PANEL_WIDTH;
 pub use worker::SolverSettings;
 
 use crate::actuation::Tau;
@@ -85,8 +86,9 @@ pub struct ThrowEntry {
     pub simulate_ms: f64,
     /// Wall time from the click to the first drawn frame of the throw.
     pub click_to_first_frame_ms: Option<f64>,
-    /// The recording it was logged to, or why not (none until the worker is done with it).
-    pub recorded: Option<Result<PathBuf, String>>,
+    /// The recording it was logged to (`Ok(None)`: recordings are off), or why not; `None`
+    /// until the worker is done with it.
+    pub recorded: Option<Result<Option<PathBuf>, String>>,
     clicked_at: Instant,
 }
 

@@ -72,7 +72,7 @@ pub(crate) enum Update {
     },
     Recorded {
         id: u64,
-        result: Result<PathBuf, String>,
+        result: Result<Option<PathBuf>, String>,
     },
     Saved {
         result: Result<PathBuf, String>,
@@ -98,11 +98,11 @@ struct Recording {
 }
 
 impl Recording {
-    fn add(&mut self, throw: Logged) -> Result<PathBuf, String> {
-        let path = self
-            .path
-            .clone()
-            .ok_or_else(|| "recordings are off".to_string())?;
+    /// Logs a throw; `None` when recordings are off.
+    fn add(&mut self, throw: Logged) -> Result<Option<PathBuf>, String> {
+        let Some(path) = self.path.clone() else {
+            return Ok(None);
+        };
         if self.session.is_none() {
             self.session = Some(self.reopen(&path)?);
         }
@@ -116,7 +116,7 @@ impl Recording {
             )
             .map_err(|e| e.to_string())?;
         self.logged.push(throw);
-        Ok(path)
+        Ok(Some(path))
     }
 
     /// A new session file at `path` holding the throws logged so far.
