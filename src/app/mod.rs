@@ -19,9 +19,9 @@ pub use worker::SolverSettings;
 use crate::actuation::Tau;
 use crate::dataset::workspace::{category, ReachableRegion};
 use crate::model::Model;
-use crate::record::Capture;
+use crate::record::{Capture, RodFrame};
 use crate::render::camera::Camera;
-use crate::render::scene::{draw_scene, SceneAt, ThrowAnimation};
+use crate::render::scene::{draw_scene, rod_between_frames, SceneAt, ThrowAnimation};
 use crate::scenario::Scenario;
 use crate::solve::goal::{Refinement, Solution};
 use crate::throw::ThrowOutcome;
@@ -131,6 +131,9 @@ struct Pending {
     goal: [f64; 2],
     clicked_at: Instant,
     solution: Option<Solution>,
+    /// The rod so far, while the throw is being simulated.
+    frames: Vec<RodFrame>,
+    click_to_first_frame_ms: Option<f64>,
 }
 
 /// The workbench's state; draw it with [`Workbench::ui`].
@@ -149,6 +152,9 @@ pub struct Workbench {
     history: Vec<ThrowEntry>,
     selected: Option<usize>,
     pending: Vec<Pending>,
+    /// The pending throw being played while its frames stream in (shown instead of the
+    /// selected one).
+    streaming: Option<u64>,
     /// Throws sent to the worker whose recording step has not reported back.
     in_flight: usize,
     next_id: u64,
@@ -202,6 +208,7 @@ impl Workbench {
             history: Vec::new(),
             selected: None,
             pending: Vec::new(),
+            streaming: None,
             in_flight: 0,
             next_id: 1,
             jobs: Some(jobs),
@@ -220,7 +227,9 @@ impl Workbench {
         self.advance_playback(ui.ctx());
         panels::side_panels(self, ui);
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui));
-        if self.playback.playing || self.in_flight > 0 {
+        // While a throw is being solved, no frames are drawn: the worker wakes the UI with
+        // each result, and meanwhile has the CPU to itself.
+        if self.playback.playing {
             ui.ctx().request_repaint();
         }
     }
@@ -238,6 +247,7 @@ impl Workbench {
     /// Shows throw `index` of the history from its start.
     pub fn select(&mut self, index: usize) {
         if index < self.history.len() {
+            self.streaming = None;
             self.selected = Some(index);
             self.playback.time_s = 0.0;
             self.playback.playing = true;
@@ -314,19 +324,53 @@ impl Workbench {
 
     /// The scene the viewport shows now.
     pub fn scene_now(&self) -> SceneAt {
-        let mut scene = match self.selected() {
-            Some(entry) => entry.animation.at(self.playback.time_s),
-            None => SceneAt::idle(&self.scenario, self.region.clone()),
+        let mut scene = match (self.streamed(), self.selected()) {
+            (Some(pending), _) => {
+                // The throw as far as it is simulated: the object is still with the tip.
+                let mut scene = SceneAt::idle(&pending.scenario, self.region.clone());
+                scene.time_s = self.playback.time_s;
+                scene.rod_nodes_m = rod_between_frames(&pending.frames, self.playback.time_s);
+                scene.object_m = Some(scene.tip_m());
+                scene.goal = Some(pending.goal);
+                scene.predicted_landing_m = pending
+                    .solution
+                    .as_ref()
+                    .map(|s| [s.predicted[0], s.predicted[1]]);
+                scene
+            }
+            (None, Some(entry)) => entry.animation.at(self.playback.time_s),
+            (None, None) => SceneAt::idle(&self.scenario, self.region.clone()),
         };
-        let shown = self.selected().map(|e| e.id);
+        let shown = self.streaming.or(self.selected().map(|e| e.id));
         scene.targets = self
             .history
             .iter()
             .filter(|e| Some(e.id) != shown)
             .map(|e| e.goal)
-            .chain(self.pending.iter().map(|p| p.target))
+            .chain(
+                self.pending
+                    .iter()
+                    .filter(|p| Some(p.id) != shown)
+                    .map(|p| p.target),
+            )
             .collect();
         scene
+    }
+
+    /// How long the throw on screen lasts (so far, while it streams in).
+    pub fn shown_duration_s(&self) -> Option<f64> {
+        match self.streamed() {
+            Some(p) => p.frames.last().map(|f| f.time_s),
+            None => self.selected().map(|e| e.animation.duration_s()),
+        }
+    }
+
+    /// The pending throw shown while it streams in, once it has frames.
+    fn streamed(&self) -> Option<&Pending> {
+        let id = self.streaming?;
+        self.pending
+            .iter()
+            .find(|p| p.id == id && !p.frames.is_empty())
     }
 
     /// Aims a throw at the ground point `target` (what a click in the viewport does).
@@ -363,6 +407,8 @@ impl Workbench {
                 goal,
                 clicked_at: Instant::now(),
                 solution: None,
+                frames: Vec::new(),
+                click_to_first_frame_ms: None,
             });
         }
     }
@@ -440,6 +486,7 @@ impl Workbench {
                         p.solution = Some(solution);
                     }
                 }
+                Update::Frames { id, frames } => self.frames_arrived(id, frames),
                 Update::Simulated {
                     id,
                     capture,
@@ -464,6 +511,9 @@ impl Workbench {
                 }
                 Update::Failed { id, message } => {
                     self.pending.retain(|p| p.id != id);
+                    if self.streaming == Some(id) {
+                        self.streaming = None;
+                    }
                     self.in_flight = self.in_flight.saturating_sub(1);
                     self.status = format!("throw failed: {message}");
                 }
@@ -490,6 +540,21 @@ impl Workbench {
                     };
                 }
             }
+        }
+    }
+
+    /// The first frames of a throw start its playback, if it is the latest one clicked.
+    fn frames_arrived(&mut self, id: u64, frames: Vec<RodFrame>) {
+        let newest = self.pending.iter().map(|p| p.id).max();
+        let Some(pending) = self.pending.iter_mut().find(|p| p.id == id) else {
+            return;
+        };
+        let first = pending.frames.is_empty();
+        pending.frames.extend(frames);
+        if first && newest == Some(id) {
+            self.streaming = Some(id);
+            self.playback.time_s = 0.0;
+            self.playback.playing = true;
         }
     }
 
@@ -523,11 +588,20 @@ impl Workbench {
             refinement: None,
             animation: Arc::new(animation),
             simulate_ms,
-            click_to_first_frame_ms: None,
+            click_to_first_frame_ms: pending.click_to_first_frame_ms,
             recorded: None,
             clicked_at: pending.clicked_at,
         });
-        self.select(self.history.len() - 1);
+        match self.streaming {
+            // It was playing as it streamed in: it goes on from where it is.
+            Some(shown) if shown == id => {
+                self.streaming = None;
+                self.selected = Some(self.history.len() - 1);
+            }
+            // A later throw is on screen already.
+            Some(_) => {}
+            None => self.select(self.history.len() - 1),
+        }
     }
 
     fn advance_playback(&mut self, ctx: &egui::Context) {
@@ -537,6 +611,15 @@ impl Workbench {
             .last_input_time_s
             .map_or(0.0, |last| (now - last).clamp(0.0, 0.1));
         self.last_input_time_s = Some(now);
+        if let Some(streamed) = self.streamed() {
+            // Played up to the last frame simulated so far, where it waits for more.
+            let simulated_s = streamed.frames.last().map_or(0.0, |f| f.time_s);
+            let playback = &mut self.playback;
+            if playback.playing {
+                playback.time_s = (playback.time_s + dt * playback.speed).min(simulated_s);
+            }
+            return;
+        }
         let duration = match self.selected() {
             Some(entry) => entry.animation.duration_s(),
             None => return,
@@ -589,7 +672,13 @@ impl Workbench {
         }
         let scene = self.scene_now();
         draw_scene(ui.painter(), rect, &self.camera, &scene);
-        if let Some(index) = self.selected {
+        if let Some(id) = self.streaming {
+            if let Some(p) = self.pending.iter_mut().find(|p| p.id == id) {
+                if !p.frames.is_empty() && p.click_to_first_frame_ms.is_none() {
+                    p.click_to_first_frame_ms = Some(p.clicked_at.elapsed().as_secs_f64() * 1e3);
+                }
+            }
+        } else if let Some(index) = self.selected {
             let entry = &mut self.history[index];
             if entry.click_to_first_frame_ms.is_none() {
                 entry.click_to_first_frame_ms =

@@ -317,7 +317,7 @@ fn right_panel(wb: &mut Workbench, ui: &mut egui::Ui) {
 }
 
 fn playback_bar(wb: &mut Workbench, ui: &mut egui::Ui) {
-    let duration = wb.selected().map(|e| e.animation.duration_s());
+    let duration = wb.shown_duration_s();
     ui.horizontal(|ui| {
         let playback = &mut wb.playback;
         let label = if playback.playing { "Pause" } else { "Play" };

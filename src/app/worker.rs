@@ -6,7 +6,7 @@
 use crate::actuation::{Actuation, Tau};
 use crate::dataset::workspace::ReachableRegion;
 use crate::model::{Model, Predictor};
-use crate::record::{self, Capture, RecordOptions, Session};
+use crate::record::{self, Capture, RecordOptions, RodFrame, Session};
 use crate::scenario::Scenario;
 use crate::solve::goal::{refine, GoalSolver, Refinement, Solution, SolveOptions};
 use crate::solve::goal::{REFINE_MAX_THROWS, REFINE_TOLERANCE_OF_D};
@@ -14,6 +14,10 @@ use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
 use std::time::Instant;
+
+/// Rod frames per streamed chunk: 10 ms of the throw at the display rate, simulated in a few
+/// milliseconds, so the playback starts long before the throw is finished.
+const STREAM_CHUNK_FRAMES: usize = 10;
 
 /// Solver settings chosen in the side panel.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,6 +59,11 @@ pub(crate) enum Update {
     Solved {
         id: u64,
         solution: Solution,
+    },
+    /// Rod frames of the throw being simulated, in order, before it is complete.
+    Frames {
+        id: u64,
+        frames: Vec<RodFrame>,
     },
     Simulated {
         id: u64,
@@ -247,8 +256,20 @@ fn throw_at(
     });
     let started = Instant::now();
     let actuation = Actuation::mirrored(tau);
-    let capture = record::capture(scenario, &actuation, record::DEFAULT_FRAME_RATE_HZ)
-        .map_err(|e| e.to_string())?;
+    let mut chunk = Vec::with_capacity(STREAM_CHUNK_FRAMES);
+    let capture = record::capture_streamed(
+        scenario,
+        &actuation,
+        record::DEFAULT_FRAME_RATE_HZ,
+        &mut |frame| {
+            chunk.push(frame.clone());
+            if chunk.len() == STREAM_CHUNK_FRAMES {
+                let frames = std::mem::replace(&mut chunk, Vec::with_capacity(STREAM_CHUNK_FRAMES));
+                send(Update::Frames { id, frames });
+            }
+        },
+    )
+    .map_err(|e| e.to_string())?;
     let simulate_ms = started.elapsed().as_secs_f64() * 1e3;
     let outcome = capture.outcome;
     send(Update::Simulated {

@@ -26,6 +26,17 @@ pub struct Capture {
 /// Simulates the throw to the end of the forward phase (the arm's follow-through is part of
 /// what a viewer wants to see) and keeps the rod at about `frame_rate_hz` of simulated time.
 pub fn capture(scenario: &Scenario, actuation: &Actuation, frame_rate_hz: f64) -> Result<Capture> {
+    capture_streamed(scenario, actuation, frame_rate_hz, &mut |_| {})
+}
+
+/// [`capture`], showing each frame to `on_frame` as soon as it is simulated (the workbench
+/// starts its playback before the throw is finished).
+pub fn capture_streamed(
+    scenario: &Scenario,
+    actuation: &Actuation,
+    frame_rate_hz: f64,
+    on_frame: &mut dyn FnMut(&RodFrame),
+) -> Result<Capture> {
     let mut frames = Vec::new();
     let outcome = throw_observed(
         scenario,
@@ -33,10 +44,12 @@ pub fn capture(scenario: &Scenario, actuation: &Actuation, frame_rate_hz: f64) -
         Extent::ToEnd,
         frame_rate_hz,
         &mut |rod| {
-            frames.push(RodFrame {
+            let frame = RodFrame {
                 time_s: rod.time_s(),
                 nodes_m: rod.positions(),
-            });
+            };
+            on_frame(&frame);
+            frames.push(frame);
         },
     )?;
     Ok(Capture { frames, outcome })

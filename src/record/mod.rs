@@ -16,7 +16,7 @@ mod scene;
 mod stream;
 mod style;
 
-pub use capture::{capture, Capture, RodFrame};
+pub use capture::{capture, capture_streamed, Capture, RodFrame};
 pub use scene::{error_mm, TIMELINE};
 pub use stream::{viewer_on_path, Live, DEFAULT_VIEWER_ADDR};
 

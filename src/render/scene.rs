@@ -19,7 +19,7 @@
 
 pub use super::camera::{Camera, Ray};
 use crate::dataset::workspace::{category, ReachableRegion};
-use crate::record::Capture;
+use crate::record::{Capture, RodFrame};
 use crate::scenario::Scenario;
 use crate::throw::{flight_position, ReleaseState};
 use egui::{Align2, Color32, FontId, Mesh, Painter, Pos2, Rect, Shape, Stroke, Vec2};
@@ -168,21 +168,7 @@ impl ThrowAnimation {
 
     /// The arm's nodes at `t_s`, interpolated linearly between the two nearest frames.
     pub fn rod_at(&self, t_s: f64) -> Vec<[f64; 3]> {
-        let frames = &self.capture.frames;
-        let after = frames.partition_point(|f| f.time_s <= t_s);
-        if after == 0 {
-            return frames[0].nodes_m.clone();
-        }
-        if after == frames.len() {
-            return frames[after - 1].nodes_m.clone();
-        }
-        let (a, b) = (&frames[after - 1], &frames[after]);
-        let s = (t_s - a.time_s) / (b.time_s - a.time_s);
-        a.nodes_m
-            .iter()
-            .zip(&b.nodes_m)
-            .map(|(p, q)| std::array::from_fn(|k| p[k] + s * (q[k] - p[k])))
-            .collect()
+        rod_between_frames(&self.capture.frames, t_s)
     }
 
     /// The object's position at `t_s`.
@@ -253,6 +239,25 @@ impl ThrowAnimation {
             })
             .collect()
     }
+}
+
+/// The arm's nodes at `t_s` from `frames` (in time order, at least one), interpolated
+/// linearly between the two nearest; held at the first and last frame outside them.
+pub fn rod_between_frames(frames: &[RodFrame], t_s: f64) -> Vec<[f64; 3]> {
+    let after = frames.partition_point(|f| f.time_s <= t_s);
+    if after == 0 {
+        return frames[0].nodes_m.clone();
+    }
+    if after == frames.len() {
+        return frames[after - 1].nodes_m.clone();
+    }
+    let (a, b) = (&frames[after - 1], &frames[after]);
+    let s = (t_s - a.time_s) / (b.time_s - a.time_s);
+    a.nodes_m
+        .iter()
+        .zip(&b.nodes_m)
+        .map(|(p, q)| std::array::from_fn(|k| p[k] + s * (q[k] - p[k])))
+        .collect()
 }
 
 /// Colours of the scene (fixed, independent of the UI theme, so that pictures are stable).
