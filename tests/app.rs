@@ -251,3 +251,155 @@ fn snapshot_of_the_window_mid_throw() {
         .max_failed_pixels(500);
     harness.snapshot_options("app_window", &options);
 }
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("elastoss-app-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The entity paths of a recording's data (not its blueprint).
+fn recorded_entities(path: &std::path::Path) -> Vec<String> {
+    use re_sdk::log::{Chunk, LogMsg};
+    let file = std::fs::File::open(path).expect("the recording exists");
+    let mut entities = Vec::new();
+    for msg in re_log_encoding::DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        if let LogMsg::ArrowMsg(store, arrow) = msg.expect("the recording decodes") {
+            if !store.is_blueprint() {
+                let chunk = Chunk::from_arrow_msg(&arrow).expect("a chunk");
+                entities.push(chunk.entity_path().to_string());
+            }
+        }
+    }
+    entities
+}
+
+/// Every throw goes to the session's recording; Save recording completes the file with the
+/// throws so far, and recording goes on: after closing, the file holds every throw.
+#[test]
+fn throws_are_recorded_and_save_completes_the_file() {
+    let dir = scratch("recording");
+    let mut harness = Harness::builder()
+        .with_size(SIZE)
+        .with_step_dt(STEP_S)
+        .build_ui_state(
+            |ui, wb: &mut Workbench| wb.ui(ui),
+            Workbench::new(WorkbenchConfig::shipped(Some(dir.clone()))),
+        );
+    harness.step();
+    harness.step();
+    let path = harness.state().recording_path().unwrap().to_path_buf();
+    assert_eq!(path.parent(), Some(dir.as_path()));
+    let pos = harness.state().screen_point_of(GOAL).unwrap();
+    click(&mut harness, pos);
+    step_until(&mut harness, |wb| {
+        wb.history().first().is_some_and(|e| e.recorded.is_some())
+    });
+    assert_eq!(
+        harness.state().history()[0].recorded,
+        Some(Ok(Some(path.clone())))
+    );
+    harness.get_by_label("Save recording").click();
+    harness.step();
+    step_until(&mut harness, |wb| {
+        wb.recording_status().starts_with("saved")
+    });
+    let saved = recorded_entities(&path);
+    assert!(
+        saved.iter().any(|e| e.starts_with("/throws/0/")),
+        "{saved:?}"
+    );
+    assert!(!saved.iter().any(|e| e.starts_with("/throws/1/")));
+
+    let pos = harness.state().screen_point_of([-0.4, 0.3]).unwrap();
+    click(&mut harness, pos);
+    step_until(&mut harness, |wb| {
+        wb.history().get(1).is_some_and(|e| e.recorded.is_some())
+    });
+    drop(harness);
+    let closed = recorded_entities(&path);
+    assert!(closed.iter().any(|e| e.starts_with("/throws/0/")));
+    assert!(
+        closed.iter().any(|e| e.starts_with("/throws/1/")),
+        "{closed:?}"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(leftovers.len(), 1, "only the recording: {leftovers:?}");
+}
+
+fn elastoss() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_elastoss"))
+}
+
+#[test]
+fn without_a_display_plain_elastoss_says_so_in_one_line() {
+    let out = elastoss()
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("no display"), "{stderr}");
+    assert!(stderr.contains("elastoss app --headless"), "{stderr}");
+    assert!(stderr.contains("elastoss help"), "{stderr}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn headless_run_clicks_each_target_and_renders_the_window() {
+    let dir = scratch("headless");
+    let shot = dir.join("app.png");
+    let out = elastoss()
+        .current_dir(&dir)
+        .args([
+            "app",
+            "--headless",
+            "--target",
+            "0.6,0.45",
+            "--target",
+            "-0.4,0.3",
+            "--size",
+            "800x600",
+            "--screenshot",
+            shot.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let throws = report["throws"].as_array().unwrap();
+    assert_eq!(throws.len(), 2);
+    for (throw, target) in throws.iter().zip([[0.6, 0.45], [-0.4, 0.3]]) {
+        let goal: Vec<f64> = serde_json::from_value(throw["goal"].clone()).unwrap();
+        assert!((goal[0] - target[0]).hypot(goal[1] - target[1]) < PICK_TOLERANCE_M);
+        assert!(throw["error_mm"].as_f64().unwrap() < 50.0);
+        assert!(throw["click_to_first_frame_ms"]
+            .as_f64()
+            .unwrap()
+            .is_finite());
+    }
+    let image = image::open(&shot).unwrap();
+    assert_eq!((image.width(), image.height()), (800, 600));
+    // The session recording went to ./recordings.
+    let recording = report["recording"].as_str().unwrap();
+    assert!(dir.join(recording).is_file(), "{recording}");
+
+    let bad = elastoss()
+        .args(["app", "--headless", "--size", "12x"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--size"));
+}
