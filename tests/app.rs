@@ -403,3 +403,27 @@ fn headless_run_clicks_each_target_and_renders_the_window() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--size"));
 }
+
+/// With refinement on, the throw shown becomes the refined one once it arrives, and it lands
+/// closer: within the refinement's tolerance of 0.01 % of d (0.13 mm for d = 1.27 m), against
+/// the open loop's millimetres.
+#[test]
+fn refinement_replaces_the_throw_with_a_closer_one() {
+    let mut harness = harness();
+    harness.state_mut().settings_mut().refine = true;
+    let pos = harness.state().screen_point_of(GOAL).unwrap();
+    click(&mut harness, pos);
+    step_until(&mut harness, |wb| {
+        wb.history().first().is_some_and(|e| e.refinement.is_some())
+    });
+    let entry = harness.state().history()[0].clone();
+    let d_m = harness.state().region().unwrap().d_m;
+    let open_loop_mm = 1e3 * elastoss::solve::goal::miss_m(&entry.open_loop, entry.goal);
+    assert!(entry.error_mm() < open_loop_mm);
+    assert!(entry.error_mm() < 0.1 * d_m, "{} mm", entry.error_mm());
+    assert_eq!(entry.tau(), entry.refinement.as_ref().unwrap().tau);
+    assert_eq!(
+        entry.landing_m(),
+        entry.refinement.as_ref().unwrap().landing
+    );
+}
