@@ -275,81 +275,24 @@ fn train_command(args: &[String]) -> Result<()> {
         vec![base]
     };
     elastoss::interrupt::install_ctrl_c_handler();
-    let stop = elastoss::interrupt::stop_flag();
-    let mut results = Vec::new();
-    let mut best: Option<model::Model> = None;
-    for (k, config) in configs.iter().enumerate() {
-        let label = model::label(config);
-        let mut bar = elastoss::progress::Progress::new(
-            &format!("train {}/{} {label}", k + 1, configs.len()),
-            "epochs",
-            config.max_epochs as u64,
-            0,
-        );
-        let trained = model::fit(
-            &data,
-            config,
-            &mut |p| {
-                bar.note = format!("val {:.3e} best@{}", p.validation_loss, p.best_epoch);
-                bar.update(p.epoch as u64);
-            },
-            stop,
-        )?;
-        let info = trained.training.clone().expect("training info");
-        bar.finish(info.epochs as u64);
-        let metrics = trained.metrics.expect("test metrics");
-        results.push(serde_json::json!({
-            "configuration": label,
-            "units": config.units,
-            "activation": config.activation.name(),
-            "normalization": config.normalization.name(),
-            "test_mean_mm": metrics.test_mean_mm,
-            "test_max_mm": metrics.test_max_mm,
-            "epochs": info.epochs,
-            "best_epoch": info.best_epoch,
-            "seconds": info.seconds,
-            "seconds_per_epoch": info.seconds / info.epochs.max(1) as f64,
-        }));
-        if best
-            .as_ref()
-            .is_none_or(|b| metrics.test_mean_mm < b.metrics.expect("metrics").test_mean_mm)
-        {
-            best = Some(trained);
-        }
-        if stop.load(std::sync::atomic::Ordering::Relaxed) {
-            break;
-        }
-    }
-    let best = best.expect("at least one configuration");
-    best.save(&out)?;
+    let sweep = model::run_sweep(&data, &configs, None, elastoss::interrupt::stop_flag())?;
+    sweep.best_model.save(&out)?;
     if flags.switch("--sweep") {
-        let table = serde_json::to_string_pretty(&results).expect("results serialise");
+        let table = serde_json::to_string_pretty(&sweep.results).expect("results serialise");
         elastoss::files::write_atomically(&out.with_extension("sweep.json"), table.as_bytes())?;
-        let rows: Vec<elastoss::plot::ConfigurationError> = results
-            .iter()
-            .map(|r| elastoss::plot::ConfigurationError {
-                label: r["configuration"].as_str().unwrap_or("").to_string(),
-                mean_mm: r["test_mean_mm"].as_f64().unwrap_or(f64::NAN),
-                max_mm: r["test_max_mm"].as_f64().unwrap_or(f64::NAN),
-            })
-            .collect();
-        elastoss::plot::configuration_errors_figure(&out.with_extension("sweep.png"), &rows)?;
+        model::sweep_figure(&out.with_extension("sweep.png"), &sweep.results)?;
     }
     if flags.switch("--json") {
         if flags.switch("--sweep") {
-            print_json(&serde_json::Value::Array(results));
+            print_json(&serde_json::to_value(&sweep.results).expect("results serialise"));
         } else {
-            print_json(&results[0]);
+            print_json(&serde_json::to_value(&sweep.results[0]).expect("results serialise"));
         }
     } else {
-        for r in &results {
+        for r in &sweep.results {
             println!(
                 "{:<24} test mean {:.3} mm, max {:.3} mm, {} epochs in {:.1} s",
-                r["configuration"].as_str().unwrap_or(""),
-                r["test_mean_mm"].as_f64().unwrap_or(f64::NAN),
-                r["test_max_mm"].as_f64().unwrap_or(f64::NAN),
-                r["epochs"],
-                r["seconds"].as_f64().unwrap_or(f64::NAN)
+                r.configuration, r.test_mean_mm, r.test_max_mm, r.epochs, r.seconds
             );
         }
         println!("model written to {}", out.display());
