@@ -8,6 +8,7 @@
 //! - [`rod`]: the discrete Cosserat rod and its position-Verlet time stepper.
 //! - [`throw`]: one throw: wind-up, swing, release, ballistic flight to the ground.
 //! - [`solve`]: bounded L-BFGS and Basin-Hopping, the optimisers of the inverse.
+//! - [`reproduce`]: the paper's whole experiment and its report, resumable stage by stage.
 
 pub mod actuation;
 pub mod cli;
@@ -19,6 +20,7 @@ pub mod model;
 pub mod plot;
 pub mod progress;
 pub mod record;
+pub mod reproduce;
 pub mod rod;
 pub mod scenario;
 pub mod solve;

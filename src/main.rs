@@ -24,6 +24,8 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
   record     --scenario F --tau a1,...,b3 [--tau-ru ...] [--target x,y] --out R.rrd [--rate HZ]
              [--open-at start|landing] [--connect [ADDR]] [--spawn]  one throw as a Rerun recording
+  reproduce  [--scenario F] [--out DIR] [--quick] [--levels ...] [--max-epochs N] [--patience N]
+             [--goals N] [--seed S] [--threads N]   the paper's experiment end to end: DIR/report.md
   help     this text
 
 --scenario takes a scenario file, or `paper` for the embedded preset (the default).";
@@ -53,6 +55,7 @@ fn run(args: &[String]) -> Result<()> {
         "solve" => solve_command(rest),
         "evaluate" => evaluate_command(rest),
         "record" => record_command(rest),
+        "reproduce" => reproduce_command(rest),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
             Ok(())
@@ -198,20 +201,24 @@ fn workspace_command(args: &[String]) -> Result<()> {
     } else {
         println!("rows                          {}", stats.rows);
         println!(
-            "d (half side of the square)   {:.4} m   (paper: 1.256 m)",
-            stats.d_m
+            "d (half side of the square)   {:.4} m   (paper: {} m)",
+            stats.d_m,
+            workspace::PAPER_D_M
         );
         println!(
-            "farthest landing (diagonal)   {:.4} m   (paper: 3.55 m)",
-            stats.farthest_landing_m
+            "farthest landing (diagonal)   {:.4} m   (paper: {} m)",
+            stats.farthest_landing_m,
+            workspace::PAPER_FARTHEST_LANDING_M
         );
         println!(
-            "arm's own reach (diagonal)    {:.4} m   (paper: 1.37 m)",
-            stats.reach_m
+            "arm's own reach (diagonal)    {:.4} m   (paper: {} m)",
+            stats.reach_m,
+            workspace::PAPER_REACH_M
         );
         println!(
-            "workspace growth              {:.1} %   (paper: ~260 %)",
-            stats.growth_percent
+            "workspace growth              {:.1} %   (paper: ~{} %)",
+            stats.growth_percent,
+            workspace::PAPER_GROWTH_PERCENT
         );
         println!(
             "farthest landing from base    {:.4} m",
@@ -689,6 +696,72 @@ fn record_command(args: &[String]) -> Result<()> {
             println!("error             {error:.1} mm");
         }
         println!("rod frames        {}", recorded.rod_frames);
+    }
+    Ok(())
+}
+
+fn reproduce_command(args: &[String]) -> Result<()> {
+    use elastoss::reproduce::{reproduce, ReproduceOptions};
+    let flags = Flags::parse(
+        "reproduce",
+        args,
+        &[
+            "--scenario",
+            "--out",
+            "--levels",
+            "--max-epochs",
+            "--patience",
+            "--goals",
+            "--seed",
+            "--threads",
+        ],
+        &["--quick", "--json"],
+    )?;
+    let scenario = load_scenario(&flags)?;
+    let quick = flags.switch("--quick");
+    let out = flags.path("--out").unwrap_or_else(|| {
+        if quick {
+            "reproduce-quick"
+        } else {
+            "reproduce"
+        }
+        .into()
+    });
+    let defaults = if quick {
+        ReproduceOptions::quick(out, threads(&flags)?)
+    } else {
+        ReproduceOptions::full(out, threads(&flags)?)
+    };
+    let options = ReproduceOptions {
+        levels: match flags.value("--levels") {
+            Some(text) => dataset::parse_levels(text)?,
+            None => defaults.levels.clone(),
+        },
+        max_epochs: flags.number("--max-epochs", defaults.max_epochs)?,
+        patience: flags.number("--patience", defaults.patience)?,
+        goals: flags.number("--goals", defaults.goals)?,
+        seed: flags.number("--seed", defaults.seed)?,
+        ..defaults
+    };
+    elastoss::interrupt::install_ctrl_c_handler();
+    let report = reproduce(&scenario, &options, elastoss::interrupt::stop_flag())?;
+    let path = options.out.join("report.md");
+    if flags.switch("--json") {
+        print_json(&serde_json::json!({
+            "report": path,
+            "seconds": report.total_seconds,
+            "stages": report.stages,
+        }));
+    } else {
+        for s in &report.stages {
+            let how = if s.reused { "reused" } else { "computed" };
+            println!("{:<10} {:>9.1} s  {how:<8}  {}", s.name, s.seconds, s.what);
+        }
+        println!(
+            "report written to {} ({:.1} s)",
+            path.display(),
+            report.total_seconds
+        );
     }
     Ok(())
 }

@@ -10,10 +10,17 @@
 
 use super::{Dataset, RowParts};
 use crate::{Error, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+/// The paper's workspace figures (for columns labelled as the paper's only): d, the farthest
+/// landing (the square's diagonal), the arm's own reach, the growth in percent (about 260 %).
+pub const PAPER_D_M: f64 = 1.256;
+pub const PAPER_FARTHEST_LANDING_M: f64 = 3.55;
+pub const PAPER_REACH_M: f64 = 1.37;
+pub const PAPER_GROWTH_PERCENT: f64 = 260.0;
 
 /// Workspace statistics of a dataset.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WorkspaceStats {
     pub d_m: f64,
     pub farthest_landing_m: f64,
@@ -67,7 +74,7 @@ pub fn workspace_figure(
 /// The region of the ground the dataset's throws cover: the cells of a square grid that hold
 /// at least one landing. Goals are drawn from it, and a goal outside it is unreachable.
 /// Model files carry it (field `workspace`), so a model knows its own reach.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReachableRegion {
     /// Half side d of the landing square.
     pub d_m: f64,

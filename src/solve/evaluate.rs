@@ -10,7 +10,7 @@ use crate::scenario::Scenario;
 use crate::throw::{throw, Extent};
 use crate::{Error, Result};
 use rand::SeedableRng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -46,7 +46,7 @@ impl Default for EvaluateOptions {
 }
 
 /// One goal's result.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct GoalResult {
     pub goal: [f64; 2],
     pub category: char,
@@ -62,7 +62,7 @@ pub struct GoalResult {
 }
 
 /// Errors of one category, in mm and in percent of d.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct CategoryStats {
     pub throws: usize,
     pub max_mm: f64,
@@ -72,7 +72,7 @@ pub struct CategoryStats {
 }
 
 /// The whole evaluation.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Evaluation {
     pub d_m: f64,
     /// Open loop, by category A, B, C and all.

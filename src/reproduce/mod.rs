@@ -1,0 +1,386 @@
+//! The paper's whole experiment from one call: the grid of throws, the workspace figures, the
+//! 12-configuration comparison, the best model, Table 2 over many goals (open loop and refined on
+//! the simulator), and a report (`report.md` + `report.json`) with every table and figure.
+//!
+//! Each stage writes its outputs into the run's folder and is entered in `manifest.json` with a
+//! key (a checksum of everything it depends on), its wall time and a digest of its main output.
+//! A later run reuses a stage whose key is unchanged and whose outputs are still there and match
+//! the digest; anything downstream of a changed stage is computed again. Inside a stage, the
+//! dataset resumes its partial file and the sweep its per-configuration checkpoints, so an
+//! interrupted run loses at most one configuration's training.
+
+mod report;
+
+use crate::dataset::workspace::{self, ReachableRegion, WorkspaceStats};
+use crate::dataset::{self, Checksum, Dataset, GenerateOptions};
+use crate::model::{self, Model, Predictor, SweepResult, TrainConfig};
+use crate::scenario::Scenario;
+use crate::solve::evaluate::{evaluate, write_figures, EvaluateOptions, Evaluation};
+use crate::solve::goal::SolveOptions;
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+pub use report::{Report, StageSummary};
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct ReproduceOptions {
+    /// The run's folder.
+    pub out: PathBuf,
+    /// "full" or "quick", for the report.
+    pub mode: &'static str,
+    /// Grid levels of every actuation value.
+    pub levels: Vec<f64>,
+    /// Epochs at most per configuration.
+    pub max_epochs: usize,
+    /// Early-stopping patience.
+    pub patience: usize,
+    /// Goals of Table 2.
+    pub goals: usize,
+    /// Seeds the split, the training, the goals and the searches.
+    pub seed: u64,
+    pub threads: usize,
+}
+
+impl ReproduceOptions {
+    /// The paper's experiment: the 6^6 grid, up to 2500 epochs, 1502 goals.
+    pub fn full(out: PathBuf, threads: usize) -> ReproduceOptions {
+        let defaults = TrainConfig::default();
+        ReproduceOptions {
+            out,
+            mode: "full",
+            levels: dataset::PAPER_LEVELS.to_vec(),
+            max_epochs: defaults.max_epochs,
+            patience: defaults.patience,
+            goals: 1502,
+            seed: 1,
+            threads,
+        }
+    }
+
+    /// A few minutes' version: 3 levels (3^6 = 729 throws), at most 300 epochs with patience
+    /// 30, 300 goals. Its numbers are not the paper's experiment; the report says so.
+    pub fn quick(out: PathBuf, threads: usize) -> ReproduceOptions {
+        ReproduceOptions {
+            mode: "quick",
+            levels: vec![0.5, 0.0, -0.5],
+            max_epochs: 300,
+            patience: 30,
+            goals: 300,
+            ..ReproduceOptions::full(out, threads)
+        }
+    }
+}
+
+/// One stage's entry in `manifest.json`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+struct StageRecord {
+    key: String,
+    /// Wall time of the run that computed it.
+    seconds: f64,
+    /// Checksum of the stage's main output.
+    digest: String,
+}
+
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct Manifest {
+    format: String,
+    stages: BTreeMap<String, StageRecord>,
+}
+
+/// `manifest.json`'s format tag.
+pub const MANIFEST_FORMAT: &str = "elastoss-reproduce/1";
+
+/// Runs (or resumes) the experiment and writes the report; `stop` interrupts between and inside
+/// stages, keeping what is finished.
+pub fn reproduce(
+    scenario: &Scenario,
+    options: &ReproduceOptions,
+    stop: &AtomicBool,
+) -> Result<Report> {
+    let run_start = Instant::now();
+    let dir = &options.out;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
+    let mut run = Run {
+        dir,
+        manifest: load_manifest(&dir.join("manifest.json"))?,
+        summaries: Vec::new(),
+    };
+    let scenario_json = serde_json::to_string(scenario).expect("a scenario serialises");
+    let scenario_digest = digest(scenario_json.as_bytes());
+    let interrupted = |stage: &str| {
+        Error::new(format!(
+            "reproduce: interrupted during {stage}; run the same command again to resume"
+        ))
+    };
+
+    // 1. The grid of throws.
+    let data_path = dir.join("data.csv");
+    let key = digest(
+        format!(
+            "{scenario_json}|{:?}|{}",
+            options.levels,
+            dataset::CRATE_VERSION
+        )
+        .as_bytes(),
+    );
+    let data = run.stage(
+        "dataset",
+        &format!("{} throws", grid_rows(options)),
+        &key,
+        |record| {
+            let data = Dataset::load(&data_path).ok()?;
+            (data.checksum == record.digest).then_some(data)
+        },
+        || {
+            let generate_options = GenerateOptions {
+                out: data_path.clone(),
+                levels: options.levels.clone(),
+                shard: None,
+                resume: true,
+                threads: options.threads,
+            };
+            dataset::generate(scenario, &generate_options, stop)?;
+            if stop.load(Ordering::Relaxed) {
+                return Err(interrupted("the dataset"));
+            }
+            let data = Dataset::load(&data_path)?;
+            let checksum = data.checksum.clone();
+            Ok((data, checksum))
+        },
+    )?;
+
+    // 2. The workspace (Figure 3c).
+    let workspace_path = dir.join("workspace.json");
+    let stats = run.stage(
+        "workspace",
+        "d, reach, growth, Figure 3c",
+        &digest(data.checksum.as_bytes()),
+        |record| {
+            let text = std::fs::read(&workspace_path).ok()?;
+            (digest(&text) == record.digest && dir.join("workspace.png").exists())
+                .then(|| serde_json::from_slice::<WorkspaceStats>(&text).ok())?
+        },
+        || {
+            let stats = workspace::workspace_stats(&data)?;
+            workspace::workspace_figure(&data, &stats, &dir.join("workspace.png"))?;
+            let text = serde_json::to_vec_pretty(&stats).expect("stats serialise");
+            crate::files::write_atomically(&workspace_path, &text)?;
+            Ok((stats, digest(&text)))
+        },
+    )?;
+
+    // 3. The 12 configurations (Table 1, Figure 4) and the best model.
+    let base = TrainConfig {
+        seed: options.seed,
+        max_epochs: options.max_epochs,
+        patience: options.patience,
+        ..TrainConfig::default()
+    };
+    let configs = model::sweep_configurations(&base);
+    let sweep_path = dir.join("sweep.json");
+    let model_path = dir.join("model.json");
+    let (results, best_model) = run.stage(
+        "sweep",
+        &format!("{} configurations, best model", configs.len()),
+        &digest(format!("{}|{configs:?}", data.checksum).as_bytes()),
+        |record| {
+            let model_bytes = std::fs::read(&model_path).ok()?;
+            let results: Vec<SweepResult> =
+                serde_json::from_slice(&std::fs::read(&sweep_path).ok()?).ok()?;
+            let model = Model::load(&model_path).ok()?;
+            (digest(&model_bytes) == record.digest && dir.join("sweep.png").exists())
+                .then_some((results, model))
+        },
+        || {
+            let sweep = model::run_sweep(&data, &configs, Some(&dir.join("sweep")), stop)?;
+            let text = serde_json::to_vec_pretty(&sweep.results).expect("results serialise");
+            crate::files::write_atomically(&sweep_path, &text)?;
+            model::sweep_figure(&dir.join("sweep.png"), &sweep.results)?;
+            sweep.best_model.save(&model_path)?;
+            let model_digest = digest(&read(&model_path)?);
+            Ok(((sweep.results, sweep.best_model), model_digest))
+        },
+    )?;
+    let model_digest = digest(&read(&model_path)?);
+
+    // 4. Table 2: goals over the reachable workspace, open loop and refined (Figure 7).
+    let evaluation_path = dir.join("evaluation.json");
+    let evaluate_options = EvaluateOptions {
+        goals: options.goals,
+        seed: options.seed,
+        refine: true,
+        threads: options.threads,
+        solve: SolveOptions {
+            seed: options.seed,
+            ..SolveOptions::default()
+        },
+        ..EvaluateOptions::default()
+    };
+    let evaluation = run.stage(
+        "evaluate",
+        &format!("{} goals, open loop and refined", options.goals),
+        &digest(
+            format!(
+                "{model_digest}|{scenario_json}|{}|{}|{}|{}|{:?}",
+                data.checksum,
+                evaluate_options.goals,
+                evaluate_options.seed,
+                evaluate_options.refine_tolerance_of_d,
+                evaluate_options.solve
+            )
+            .as_bytes(),
+        ),
+        |record| {
+            let text = std::fs::read(&evaluation_path).ok()?;
+            let figures = [
+                "goals.png",
+                "errors.png",
+                "refined_errors.png",
+                "solve_times.png",
+            ];
+            (digest(&text) == record.digest && figures.iter().all(|f| dir.join(f).exists()))
+                .then(|| serde_json::from_slice::<Evaluation>(&text).ok())?
+        },
+        || {
+            let region = ReachableRegion::of_dataset(&data)?;
+            let predictor = Predictor::new(&best_model);
+            let evaluation = evaluate(scenario, &predictor, &region, &evaluate_options, stop)
+                .map_err(|e| {
+                    if stop.load(Ordering::Relaxed) {
+                        interrupted("the evaluation")
+                    } else {
+                        e
+                    }
+                })?;
+            write_figures(&evaluation, dir)?;
+            let text = serde_json::to_vec_pretty(&evaluation).expect("an evaluation serialises");
+            crate::files::write_atomically(&evaluation_path, &text)?;
+            Ok((evaluation, digest(&text)))
+        },
+    )?;
+
+    // 5. The report.
+    let report = Report {
+        mode: options.mode.to_string(),
+        crate_version: dataset::CRATE_VERSION.to_string(),
+        scenario: scenario.name.clone(),
+        scenario_digest,
+        levels: options.levels.clone(),
+        seed: options.seed,
+        threads: options.threads,
+        stages: run.summaries,
+        total_seconds: run_start.elapsed().as_secs_f64(),
+        dataset_rows: data.rows.len(),
+        dataset_checksum: data.checksum.clone(),
+        workspace: stats,
+        sweep: results,
+        best_configuration: model::label(
+            &best_model
+                .training
+                .as_ref()
+                .ok_or_else(|| Error::new("model.json: has no training record"))?
+                .config,
+        ),
+        model_digest,
+        evaluation,
+    };
+    report.write(dir)?;
+    Ok(report)
+}
+
+/// Rows of the run's grid.
+fn grid_rows(options: &ReproduceOptions) -> usize {
+    options.levels.len().pow(model::TAU as u32)
+}
+
+/// `fnv1a64:...` of some bytes.
+fn digest(bytes: &[u8]) -> String {
+    let mut checksum = Checksum::default();
+    checksum.update(bytes);
+    checksum.label()
+}
+
+fn read(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| Error::io("read", path, e))
+}
+
+fn load_manifest(path: &Path) -> Result<Manifest> {
+    if !path.exists() {
+        return Ok(Manifest {
+            format: MANIFEST_FORMAT.to_string(),
+            ..Manifest::default()
+        });
+    }
+    let text = read(path)?;
+    let manifest: Manifest = serde_json::from_slice(&text)
+        .map_err(|e| Error::new(format!("{}: not a reproduce manifest: {e}", path.display())))?;
+    if manifest.format != MANIFEST_FORMAT {
+        return Err(Error::new(format!(
+            "{}: format is {:?}, expected {MANIFEST_FORMAT:?}",
+            path.display(),
+            manifest.format
+        )));
+    }
+    Ok(manifest)
+}
+
+/// The stages' bookkeeping during one run.
+struct Run<'a> {
+    dir: &'a Path,
+    manifest: Manifest,
+    summaries: Vec<StageSummary>,
+}
+
+impl Run<'_> {
+    /// Reuses the stage when the manifest has it with this key and `reuse` finds its outputs
+    /// matching; otherwise computes it (`compute` returns the value and its output's digest)
+    /// and enters it in the manifest.
+    fn stage<T>(
+        &mut self,
+        name: &str,
+        what: &str,
+        key: &str,
+        reuse: impl FnOnce(&StageRecord) -> Option<T>,
+        compute: impl FnOnce() -> Result<(T, String)>,
+    ) -> Result<T> {
+        let known = self.manifest.stages.get(name).filter(|r| r.key == key);
+        if let Some(record) = known {
+            if let Some(value) = reuse(record) {
+                eprintln!("reproduce: {name}: reused ({what})");
+                self.summaries.push(StageSummary {
+                    name: name.to_string(),
+                    what: what.to_string(),
+                    seconds: record.seconds,
+                    reused: true,
+                });
+                return Ok(value);
+            }
+        }
+        eprintln!("reproduce: {name}: computing ({what})");
+        let start = Instant::now();
+        let (value, digest) = compute()?;
+        let seconds = start.elapsed().as_secs_f64();
+        self.manifest.stages.insert(
+            name.to_string(),
+            StageRecord {
+                key: key.to_string(),
+                seconds,
+                digest,
+            },
+        );
+        let text = serde_json::to_vec_pretty(&self.manifest).expect("a manifest serialises");
+        crate::files::write_atomically(&self.dir.join("manifest.json"), &text)?;
+        self.summaries.push(StageSummary {
+            name: name.to_string(),
+            what: what.to_string(),
+            seconds,
+            reused: false,
+        });
+        Ok(value)
+    }
+}

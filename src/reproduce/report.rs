@@ -1,0 +1,281 @@
+//! `report.md` and `report.json`: every number in them comes from the run's stage outputs; the
+//! paper's numbers appear only in columns labelled as the paper's.
+
+use crate::dataset::workspace::{
+    WorkspaceStats, PAPER_D_M, PAPER_FARTHEST_LANDING_M, PAPER_GROWTH_PERCENT, PAPER_REACH_M,
+};
+use crate::model::SweepResult;
+use crate::solve::evaluate::{CategoryStats, Evaluation, PAPER_TABLE_2};
+use crate::Result;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::Path;
+
+/// The configuration the paper found best (its Figure 4).
+pub const PAPER_BEST_CONFIGURATION: &str = "64 relu zscore";
+
+/// One stage as the report shows it.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageSummary {
+    pub name: String,
+    pub what: String,
+    /// Wall time of the run that computed it (an earlier run's when reused).
+    pub seconds: f64,
+    pub reused: bool,
+}
+
+/// Everything the report shows (`report.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub mode: String,
+    pub crate_version: String,
+    pub scenario: String,
+    pub scenario_digest: String,
+    pub levels: Vec<f64>,
+    pub seed: u64,
+    pub threads: usize,
+    pub stages: Vec<StageSummary>,
+    /// This run's wall time (reused stages cost only their loading).
+    pub total_seconds: f64,
+    pub dataset_rows: usize,
+    pub dataset_checksum: String,
+    pub workspace: WorkspaceStats,
+    pub sweep: Vec<SweepResult>,
+    pub best_configuration: String,
+    pub model_digest: String,
+    pub evaluation: Evaluation,
+}
+
+impl Report {
+    /// Writes `report.md` and `report.json` into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let json = serde_json::to_vec_pretty(self).expect("a report serialises");
+        crate::files::write_atomically(&dir.join("report.json"), &json)?;
+        crate::files::write_atomically(&dir.join("report.md"), self.markdown().as_bytes())
+    }
+
+    /// The report as Markdown; figures are linked by their file names in the same folder.
+    pub fn markdown(&self) -> String {
+        let mut md = String::new();
+        let w = &mut md;
+        let _ = writeln!(
+            w,
+            "# Reproduction of \"Open-loop Control of a Soft Arm in Throwing Tasks\"\n"
+        );
+        let _ = writeln!(
+            w,
+            "Made by `elastoss reproduce` ({} run), elastoss {}, scenario `{}`, seed {}, threads: {}, {} {}.",
+            self.mode,
+            self.crate_version,
+            self.scenario,
+            self.seed,
+            self.threads,
+            std::env::consts::OS,
+            std::env::consts::ARCH
+        );
+        if self.mode != "full" {
+            let _ = writeln!(
+                w,
+                "\nThis is a reduced run (smaller grid, fewer epochs and goals): its numbers show \
+                 the method working, not the paper's experiment."
+            );
+        }
+        let _ = writeln!(
+            w,
+            "\nEvery number below was computed by this run; columns headed *paper* are the \
+             paper's published values, for comparison.\n"
+        );
+
+        let _ = writeln!(w, "## Stages\n");
+        let _ = writeln!(w, "| stage | what | wall time | this run |");
+        let _ = writeln!(w, "|---|---|---:|---|");
+        for s in &self.stages {
+            let how = if s.reused {
+                "reused (time of the run that computed it)"
+            } else {
+                "computed"
+            };
+            let _ = writeln!(
+                w,
+                "| {} | {} | {} | {how} |",
+                s.name,
+                s.what,
+                seconds(s.seconds)
+            );
+        }
+        let stage_total: f64 = self.stages.iter().map(|s| s.seconds).sum();
+        let _ = writeln!(
+            w,
+            "| all | sum of the stages | {} | this run: {} |\n",
+            seconds(stage_total),
+            seconds(self.total_seconds)
+        );
+
+        let ws = &self.workspace;
+        let _ = writeln!(w, "## Workspace (the paper's Figure 3c)\n");
+        let _ = writeln!(
+            w,
+            "From {} throws over the grid of levels {:?}.\n",
+            self.dataset_rows, self.levels
+        );
+        let _ = writeln!(w, "| figure | ours | paper |");
+        let _ = writeln!(w, "|---|---:|---:|");
+        let _ = writeln!(
+            w,
+            "| d (half side of the square of landings) | {:.4} m | {PAPER_D_M} m |",
+            ws.d_m
+        );
+        let _ = writeln!(
+            w,
+            "| farthest landing (the square's diagonal) | {:.4} m | {PAPER_FARTHEST_LANDING_M} m |",
+            ws.farthest_landing_m
+        );
+        let _ = writeln!(
+            w,
+            "| the arm's own reach (diagonal) | {:.4} m | {PAPER_REACH_M} m |",
+            ws.reach_m
+        );
+        let _ = writeln!(
+            w,
+            "| growth of the workspace | {:.1} % | about {PAPER_GROWTH_PERCENT} % |",
+            ws.growth_percent
+        );
+        let _ = writeln!(w, "\n![Workspace](workspace.png)\n");
+
+        let _ = writeln!(
+            w,
+            "## Direct model: the configurations (the paper's Table 1 and Figure 4)\n"
+        );
+        let _ = writeln!(
+            w,
+            "One hidden layer, Adam (learning rate 1e-3), batch 64, MSE on z-scored outputs, early \
+             stopping; errors on the held-out 10 % of the throws.\n"
+        );
+        let _ = writeln!(
+            w,
+            "| configuration | test mean [mm] | test max [mm] | epochs | best epoch | ms / epoch | |"
+        );
+        let _ = writeln!(w, "|---|---:|---:|---:|---:|---:|---|");
+        for r in &self.sweep {
+            let mut marks = Vec::new();
+            if r.configuration == self.best_configuration {
+                marks.push("best here");
+            }
+            if r.configuration == PAPER_BEST_CONFIGURATION {
+                marks.push("the paper's choice");
+            }
+            let _ = writeln!(
+                w,
+                "| {} | {:.3} | {:.3} | {} | {} | {:.3} | {} |",
+                r.configuration,
+                r.test_mean_mm,
+                r.test_max_mm,
+                r.epochs,
+                r.best_epoch,
+                1e3 * r.seconds_per_epoch,
+                marks.join(", ")
+            );
+        }
+        let _ = writeln!(
+            w,
+            "\nThe best configuration, `{}`, is saved as `model.json` ({}).\n",
+            self.best_configuration, self.model_digest
+        );
+        let _ = writeln!(w, "![Configurations](sweep.png)\n");
+
+        let ev = &self.evaluation;
+        let _ = writeln!(w, "## Throwing at goals (the paper's Table 2)\n");
+        let _ = writeln!(
+            w,
+            "{} goals drawn uniformly over the reachable workspace, categorised by distance from \
+             the base (A < d/2 <= B < d <= C, d = {:.4} m); each solved with Basin-Hopping on the \
+             model, thrown in the simulator and measured.\n",
+            ev.goals.len(),
+            ev.d_m
+        );
+        let _ = writeln!(w, "### Open loop\n");
+        table_2(w, &ev.categories, true);
+        if let Some(refined) = &ev.refined_categories {
+            let _ = writeln!(
+                w,
+                "\n### Refined on the simulator (beyond the paper)\n\nAfter the open-loop throw, \
+                 tau is corrected from the simulator's own miss with the model's Jacobian.\n"
+            );
+            table_2(w, refined, false);
+        }
+        let _ = writeln!(
+            w,
+            "\nSolve time per goal (Basin-Hopping on the model): median {:.4} ms, max {:.3} ms.\n",
+            ev.solve_ms_median, ev.solve_ms_max
+        );
+        let _ = writeln!(w, "![Goals by category and error](goals.png)\n");
+        let _ = writeln!(w, "![Open-loop errors](errors.png)\n");
+        if ev.refined_categories.is_some() {
+            let _ = writeln!(w, "![Refined errors](refined_errors.png)\n");
+        }
+        let _ = writeln!(w, "![Solve times](solve_times.png)\n");
+
+        let _ = writeln!(w, "## Versions and checksums\n");
+        let _ = writeln!(w, "| item | value |");
+        let _ = writeln!(w, "|---|---|");
+        let _ = writeln!(w, "| elastoss | {} |", self.crate_version);
+        let _ = writeln!(
+            w,
+            "| scenario `{}` (its JSON) | {} |",
+            self.scenario, self.scenario_digest
+        );
+        let _ = writeln!(
+            w,
+            "| dataset `data.csv` ({} rows) | {} |",
+            self.dataset_rows, self.dataset_checksum
+        );
+        let _ = writeln!(w, "| model `model.json` | {} |", self.model_digest);
+        let _ = writeln!(w, "| model file format | {} |", crate::model::MODEL_FORMAT);
+        let _ = writeln!(
+            w,
+            "| dataset sidecar format | {} |",
+            crate::dataset::SIDECAR_FORMAT
+        );
+        md
+    }
+}
+
+fn seconds(s: f64) -> String {
+    format!("{s:.1} s")
+}
+
+/// Table 2 in Markdown, with the paper's columns when `with_paper`.
+fn table_2(w: &mut String, ours: &BTreeMap<String, CategoryStats>, with_paper: bool) {
+    let paper_head = if with_paper {
+        " paper throws | paper max [mm] | paper max [%] | paper mean [mm] | paper mean [%] |"
+    } else {
+        ""
+    };
+    let _ = writeln!(
+        w,
+        "| category | throws | max [mm] | max [% of d] | mean [mm] | mean [% of d] |{paper_head}"
+    );
+    let _ = writeln!(
+        w,
+        "|---|---:|---:|---:|---:|---:|{}",
+        if with_paper {
+            "---:|---:|---:|---:|---:|"
+        } else {
+            ""
+        }
+    );
+    for (name, n, max_mm, max_pc, mean_mm, mean_pc) in PAPER_TABLE_2 {
+        let Some(s) = ours.get(name) else { continue };
+        let paper = if with_paper {
+            format!(" {n} | {max_mm} | {max_pc} | {mean_mm} | {mean_pc} |")
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            w,
+            "| {name} | {} | {:.3} | {:.4} | {:.3} | {:.4} |{paper}",
+            s.throws, s.max_mm, s.max_percent, s.mean_mm, s.mean_percent
+        );
+    }
+}
