@@ -62,14 +62,14 @@ impl ReproduceOptions {
         }
     }
 
-    /// A few minutes' version: 3 levels (3^6 = 729 throws), at most 300 epochs with patience
-    /// 30, 300 goals. Its numbers are not the paper's experiment; the report says so.
+    /// A few minutes' version: 3 levels (3^6 = 729 throws), at most 1000 epochs with patience
+    /// 50, 300 goals. Its numbers are not the paper's experiment; the report says so.
     pub fn quick(out: PathBuf, threads: usize) -> ReproduceOptions {
         ReproduceOptions {
             mode: "quick",
             levels: vec![0.5, 0.0, -0.5],
-            max_epochs: 300,
-            patience: 30,
+            max_epochs: 1000,
+            patience: 50,
             goals: 300,
             ..ReproduceOptions::full(out, threads)
         }
