@@ -157,6 +157,11 @@ fn quick_run_writes_a_report_whose_numbers_are_the_stages_outputs_and_reuses_sta
     assert!(reused(&second).iter().all(|(_, r)| *r), "{second}");
     let again = read_json(&dir.join("report.json"));
     assert_eq!(again["evaluation"], report_json["evaluation"]);
+    assert_eq!(
+        report_json["evaluation"]["categories"],
+        evaluation["categories"]
+    );
+    assert_eq!(report_json["evaluation"]["goal_count"], 12);
     assert_eq!(again["sweep"], report_json["sweep"]);
     let third = reproduce(&dir, "13");
     assert_eq!(

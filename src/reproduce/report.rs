@@ -44,7 +44,21 @@ pub struct Report {
     pub sweep: Vec<SweepResult>,
     pub best_configuration: String,
     pub model_digest: String,
+    /// The evaluation without its per-goal list (that is `evaluation.json`).
+    #[serde(serialize_with = "without_goals")]
     pub evaluation: Evaluation,
+}
+
+fn without_goals<S: serde::Serializer>(
+    ev: &Evaluation,
+    serializer: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    let mut value = serde_json::to_value(ev).map_err(serde::ser::Error::custom)?;
+    if let Some(object) = value.as_object_mut() {
+        object.remove("goals");
+        object.insert("goal_count".into(), ev.goals.len().into());
+    }
+    value.serialize(serializer)
 }
 
 impl Report {
