@@ -1,11 +1,14 @@
 //! The loops of one rod step, each a function of plain slices.
 //!
-//! Every output is a `&mut` slice parameter, which the compiler knows aliases nothing
-//! else, so each loop vectorises without run-time overlap checks. The maths of each loop
-//! is documented on [`super::Rod::step`].
+//! Every loop runs over whole chunks of [`LANES`] entries (`chunks` of them, covering the
+//! n + 1 nodes) as [`F4`] values: the rod's arrays are padded so that no loop has a scalar
+//! remainder, and each operation is one vector instruction. Padding entries are kept inert
+//! (zero velocities, rest frames, zero loads, see [`super::Rod`]), so they never touch the
+//! real elements. The maths of each loop is documented on [`super::Rod::step`].
 
 #![allow(clippy::too_many_arguments)]
 
+use super::lanes::{chunks as lanes, chunks_mut as lanes_mut, Real, F4, LANES};
 use super::rotation::{
     exp_coefficients_series, exp_rotation, mat_mul, relative_rotation_parts,
     relative_rotation_series, relative_rotation_vector, rotation_from_coefficients,
@@ -19,21 +22,52 @@ pub struct Vec3s<'a> {
     pub z: &'a [f64],
 }
 
+/// Three components, written.
+pub struct Vec3sMut<'a> {
+    pub x: &'a mut [f64],
+    pub y: &'a mut [f64],
+    pub z: &'a mut [f64],
+}
+
 /// Nine director components (row-major), read-only.
 pub type Frames<'a> = [&'a [f64]; 9];
 
-/// x < limit, false for NaN: a NaN takes the exact (and then divergence-reporting) path.
-#[inline(always)]
-fn below(x: f64, limit: f64) -> bool {
-    x < limit
+/// x + h v, entry by entry.
+pub fn drifted(x: &[f64], v: &[f64], h: f64) -> Vec<f64> {
+    x.iter().zip(v).map(|(x, v)| x + h * v).collect()
 }
 
-/// x += h v.
+/// The nine director columns from entry `offset` on, as `chunks` chunks. Written out (not
+/// `map`ped) so that the compiler sees every length and drops the loops' bounds checks.
 #[inline(always)]
-pub fn drift(x: &mut [f64], v: &[f64], h: f64) {
-    for (x, v) in x.iter_mut().zip(v) {
-        *x += h * v;
-    }
+fn lanes9<'a>(q: &Frames<'a>, offset: usize, chunks: usize) -> [&'a [[f64; LANES]]; 9] {
+    [
+        lanes(&q[0][offset..], chunks),
+        lanes(&q[1][offset..], chunks),
+        lanes(&q[2][offset..], chunks),
+        lanes(&q[3][offset..], chunks),
+        lanes(&q[4][offset..], chunks),
+        lanes(&q[5][offset..], chunks),
+        lanes(&q[6][offset..], chunks),
+        lanes(&q[7][offset..], chunks),
+        lanes(&q[8][offset..], chunks),
+    ]
+}
+
+/// Chunk `i` of nine columns.
+#[inline(always)]
+fn load9<C: std::ops::Deref<Target = [[f64; LANES]]>>(columns: &[C; 9], i: usize) -> [F4; 9] {
+    [
+        F4(columns[0][i]),
+        F4(columns[1][i]),
+        F4(columns[2][i]),
+        F4(columns[3][i]),
+        F4(columns[4][i]),
+        F4(columns[5][i]),
+        F4(columns[6][i]),
+        F4(columns[7][i]),
+        F4(columns[8][i]),
+    ]
 }
 
 /// Constants of the element loop.
@@ -43,11 +77,16 @@ pub struct ElementConstants {
     pub inertia: [f64; 3],
 }
 
-/// Per element: length, dilatation, the shear/stretch force f_e (lab frame) and the
+/// Per element in `chunks` chunks: length, dilatation, the shear/stretch force f_e (lab
+/// frame, written at index e + 1 so that node i finds f_i - f_(i-1) at i + 1 and i) and the
 /// element-local torques (shear couple, Lagrangian transport, unsteady dilatation, external).
+/// Positions are those half a step ahead. Forces and torques of the padding (elements from
+/// `elements` on) are set to zero.
 #[inline(always)]
 pub fn element_loads(
     c: &ElementConstants,
+    chunks: usize,
+    elements: usize,
     q: Frames<'_>,
     p: Vec3s<'_>,
     v: Vec3s<'_>,
@@ -56,39 +95,57 @@ pub fn element_loads(
     couple_d2: &[f64],
     length: &mut [f64],
     dilatation: &mut [f64],
-    fx: &mut [f64],
-    fy: &mut [f64],
-    fz: &mut [f64],
-    tx: &mut [f64],
-    ty: &mut [f64],
-    tz: &mut [f64],
+    f: Vec3sMut<'_>,
+    t: Vec3sMut<'_>,
 ) {
-    let n = length.len();
+    let k = F4::splat;
     let l_hat = c.element_length_m;
     let inv_l_hat = 1.0 / l_hat;
-    let [s0, s1, s2] = c.shear_stiffness;
-    let [j0, j1, j2] = c.inertia;
-    let q = q.map(|column| &column[..n]);
-    let (px, py, pz) = (&p.x[..=n], &p.y[..=n], &p.z[..=n]);
-    let (vx, vy, vz) = (&v.x[..=n], &v.y[..=n], &v.z[..=n]);
-    let (wx, wy, wz) = (&w.x[..n], &w.y[..n], &w.z[..n]);
-    let (couple_d1, couple_d2) = (&couple_d1[..n], &couple_d2[..n]);
-    let (dilatation, fx, fy, fz) = (
-        &mut dilatation[..n],
-        &mut fx[..n],
-        &mut fy[..n],
-        &mut fz[..n],
+    let (l_hat, inv_l_hat) = (k(l_hat), k(inv_l_hat));
+    let (one, s0, s1, s2) = (
+        k(1.0),
+        k(c.shear_stiffness[0]),
+        k(c.shear_stiffness[1]),
+        k(c.shear_stiffness[2]),
     );
-    let (tx, ty, tz) = (&mut tx[..n], &mut ty[..n], &mut tz[..n]);
-    for e in 0..n {
-        let (q0, q1, q2) = (q[0][e], q[1][e], q[2][e]);
-        let (q3, q4, q5) = (q[3][e], q[4][e], q[5][e]);
-        let (q6, q7, q8) = (q[6][e], q[7][e], q[8][e]);
-        let (ex, ey, ez) = (px[e + 1] - px[e], py[e + 1] - py[e], pz[e + 1] - pz[e]);
+    let (j0, j1, j2) = (k(c.inertia[0]), k(c.inertia[1]), k(c.inertia[2]));
+    let q = lanes9(&q, 0, chunks);
+    let (px, py, pz) = (lanes(p.x, chunks), lanes(p.y, chunks), lanes(p.z, chunks));
+    let (px1, py1, pz1) = (
+        lanes(&p.x[1..], chunks),
+        lanes(&p.y[1..], chunks),
+        lanes(&p.z[1..], chunks),
+    );
+    let (vx, vy, vz) = (lanes(v.x, chunks), lanes(v.y, chunks), lanes(v.z, chunks));
+    let (vx1, vy1, vz1) = (
+        lanes(&v.x[1..], chunks),
+        lanes(&v.y[1..], chunks),
+        lanes(&v.z[1..], chunks),
+    );
+    let (wx, wy, wz) = (lanes(w.x, chunks), lanes(w.y, chunks), lanes(w.z, chunks));
+    let (couple_d1, couple_d2) = (lanes(couple_d1, chunks), lanes(couple_d2, chunks));
+    let (length, dilatation) = (lanes_mut(length, chunks), lanes_mut(dilatation, chunks));
+    let (fx, fy, fz) = (
+        lanes_mut(&mut f.x[1..], chunks),
+        lanes_mut(&mut f.y[1..], chunks),
+        lanes_mut(&mut f.z[1..], chunks),
+    );
+    let (tx, ty, tz) = (
+        lanes_mut(t.x, chunks),
+        lanes_mut(t.y, chunks),
+        lanes_mut(t.z, chunks),
+    );
+    for e in 0..chunks {
+        let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = load9(&q, e);
+        let (ex, ey, ez) = (
+            F4(px1[e]) - F4(px[e]),
+            F4(py1[e]) - F4(py[e]),
+            F4(pz1[e]) - F4(pz[e]),
+        );
         let l = (ex * ex + ey * ey + ez * ez).sqrt();
         let dil = l * inv_l_hat;
-        length[e] = l;
-        dilatation[e] = dil;
+        length[e] = l.0;
+        dilatation[e] = dil.0;
         // The edge in the element frame, Q t.
         let (a0, a1, a2) = (
             q0 * ex + q1 * ey + q2 * ez,
@@ -99,12 +156,12 @@ pub fn element_loads(
         let (n0, n1, n2) = (
             s0 * (a0 * inv_l_hat),
             s1 * (a1 * inv_l_hat),
-            s2 * (a2 * inv_l_hat - 1.0),
+            s2 * (a2 * inv_l_hat - one),
         );
-        let inv_dil = 1.0 / dil;
-        fx[e] = (q0 * n0 + q3 * n1 + q6 * n2) * inv_dil;
-        fy[e] = (q1 * n0 + q4 * n1 + q7 * n2) * inv_dil;
-        fz[e] = (q2 * n0 + q5 * n1 + q8 * n2) * inv_dil;
+        let inv_dil = one / dil;
+        fx[e] = ((q0 * n0 + q3 * n1 + q6 * n2) * inv_dil).0;
+        fy[e] = ((q1 * n0 + q4 * n1 + q7 * n2) * inv_dil).0;
+        fz[e] = ((q2 * n0 + q5 * n1 + q8 * n2) * inv_dil).0;
         // (Q t / l x n) l_hat
         let scale = l_hat / l;
         let (u0, u1, u2) = (a0 * scale, a1 * scale, a2 * scale);
@@ -112,223 +169,305 @@ pub fn element_loads(
         let mut t1 = u2 * n0 - u0 * n2;
         let mut t2 = u0 * n1 - u1 * n0;
         // (J w / e) x w + (J w / e^2) de/dt, de/dt = t . (v_(e+1) - v_e) / (l l_hat).
-        let (w0, w1, w2) = (wx[e], wy[e], wz[e]);
+        let (w0, w1, w2) = (F4(wx[e]), F4(wy[e]), F4(wz[e]));
         let (k0, k1, k2) = (j0 * w0 * inv_dil, j1 * w1 * inv_dil, j2 * w2 * inv_dil);
-        t0 += k1 * w2 - k2 * w1;
-        t1 += k2 * w0 - k0 * w2;
-        t2 += k0 * w1 - k1 * w0;
-        let (dvx, dvy, dvz) = (vx[e + 1] - vx[e], vy[e + 1] - vy[e], vz[e + 1] - vz[e]);
+        t0 = t0 + (k1 * w2 - k2 * w1);
+        t1 = t1 + (k2 * w0 - k0 * w2);
+        t2 = t2 + (k0 * w1 - k1 * w0);
+        let (dvx, dvy, dvz) = (
+            F4(vx1[e]) - F4(vx[e]),
+            F4(vy1[e]) - F4(vy[e]),
+            F4(vz1[e]) - F4(vz[e]),
+        );
         let rate = (ex * dvx + ey * dvy + ez * dvz) / (l * l_hat) * inv_dil;
-        tx[e] = t0 + k0 * rate + couple_d1[e];
-        ty[e] = t1 + k1 * rate + couple_d2[e];
-        tz[e] = t2 + k2 * rate;
+        tx[e] = (t0 + k0 * rate + F4(couple_d1[e])).0;
+        ty[e] = (t1 + k1 * rate + F4(couple_d2[e])).0;
+        tz[e] = (t2 + k2 * rate).0;
+    }
+    for component in [f.x, f.y, f.z] {
+        component[elements + 1..].fill(0.0);
+    }
+    for component in [t.x, t.y, t.z] {
+        component[elements..].fill(0.0);
     }
 }
 
-/// Per Voronoi region: the rotation vector phi_j with Q_(j+1) = exp(-[phi]x) Q_j
-/// (kappa_j = phi_j / D_hat). Branch-free by the series; large angles are redone exactly.
+/// The bending terms of one Voronoi region from its rotation vector phi and the lengths of
+/// its two elements: tau = B kappa (kappa = phi / D_hat), d = tau / eps^3 and
+/// a = (kappa x tau) D_hat / eps^3 / 2.
 #[inline(always)]
-pub fn neighbour_rotations(q: Frames<'_>, kx: &mut [f64], ky: &mut [f64], kz: &mut [f64]) {
-    let m = kx.len();
-    let q = q.map(|column| &column[..=m]);
-    let (ky, kz) = (&mut ky[..m], &mut kz[..m]);
-    let mut any_large = false;
-    for j in 0..m {
-        let prev: [f64; 9] = std::array::from_fn(|k| q[k][j]);
-        let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
-        let (s, one_plus_cos) = relative_rotation_parts(&prev, &next);
-        let (phi, u) = relative_rotation_series(s, one_plus_cos);
-        any_large |= !(below(u, LOG_SERIES_LIMIT) && below(0.5, one_plus_cos));
-        kx[j] = phi[0];
-        ky[j] = phi[1];
-        kz[j] = phi[2];
-    }
-    if any_large {
-        for j in 0..m {
-            let prev: [f64; 9] = std::array::from_fn(|k| q[k][j]);
-            let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
-            [kx[j], ky[j], kz[j]] = relative_rotation_vector(&prev, &next);
-        }
-    }
+fn bending_at<T: Real>(
+    l_hat: f64,
+    bend_stiffness: [f64; 3],
+    phi: [T; 3],
+    length_prev: T,
+    length_next: T,
+) -> ([T; 3], [T; 3]) {
+    let c = T::splat;
+    let inv_l_hat = c(1.0 / l_hat);
+    let (b0, b1, b2) = (
+        c(bend_stiffness[0]),
+        c(bend_stiffness[1]),
+        c(bend_stiffness[2]),
+    );
+    let (k0, k1, k2) = (phi[0] * inv_l_hat, phi[1] * inv_l_hat, phi[2] * inv_l_hat);
+    let (c0, c1, c2) = (b0 * k0, b1 * k1, b2 * k2);
+    let eps = c(0.5) * (length_prev + length_next) * inv_l_hat;
+    let inv_eps3 = c(1.0) / (eps * eps * eps);
+    let g = c(0.5) * c(l_hat) * inv_eps3;
+    (
+        [c0 * inv_eps3, c1 * inv_eps3, c2 * inv_eps3],
+        [
+            (k1 * c2 - k2 * c1) * g,
+            (k2 * c0 - k0 * c2) * g,
+            (k0 * c1 - k1 * c0) * g,
+        ],
+    )
 }
 
-/// Per Voronoi region: tau = B kappa, and the two bending terms before they are spread onto
-/// elements: d = tau / eps^3 and a = (kappa x tau) D_hat / eps^3 / 2.
+/// Per Voronoi region j in `chunks` chunks (between elements j and j + 1): the rotation
+/// vector phi_j with Q_(j+1) = exp(-[phi]x) Q_j, and from it the bending terms d and a (see
+/// [`bending_at`]), written at index j + 1 so that element e finds its two regions at e + 1
+/// and e. Branch-free by the series; if any of the `regions` real ones (those where
+/// `real_region` is nonzero) has too large an angle, they are all redone exactly. Regions
+/// from `regions` on are set to zero.
 #[inline(always)]
 pub fn bending_terms(
     element_length_m: f64,
     bend_stiffness: [f64; 3],
-    phi: Vec3s<'_>,
+    chunks: usize,
+    regions: usize,
+    real_region: &[f64],
+    q: Frames<'_>,
     length: &[f64],
-    dx: &mut [f64],
-    dy: &mut [f64],
-    dz: &mut [f64],
-    ax: &mut [f64],
-    ay: &mut [f64],
-    az: &mut [f64],
+    d: Vec3sMut<'_>,
+    a: Vec3sMut<'_>,
 ) {
-    let m = dx.len();
     let l_hat = element_length_m;
-    let inv_l_hat = 1.0 / l_hat;
-    let [b0, b1, b2] = bend_stiffness;
-    let (px, py, pz) = (&phi.x[..m], &phi.y[..m], &phi.z[..m]);
-    let length = &length[..=m];
-    let (dy, dz, ax, ay, az) = (
-        &mut dy[..m],
-        &mut dz[..m],
-        &mut ax[..m],
-        &mut ay[..m],
-        &mut az[..m],
+    let prev_frames = lanes9(&q, 0, chunks);
+    let next_frames = lanes9(&q, 1, chunks);
+    let (length_prev, length_next) = (lanes(length, chunks), lanes(&length[1..], chunks));
+    let real_region = lanes(real_region, chunks);
+    let (dx, dy, dz) = (
+        lanes_mut(&mut d.x[1..], chunks),
+        lanes_mut(&mut d.y[1..], chunks),
+        lanes_mut(&mut d.z[1..], chunks),
     );
-    for j in 0..m {
-        let (k0, k1, k2) = (px[j] * inv_l_hat, py[j] * inv_l_hat, pz[j] * inv_l_hat);
-        let (c0, c1, c2) = (b0 * k0, b1 * k1, b2 * k2);
-        let eps = 0.5 * (length[j] + length[j + 1]) * inv_l_hat;
-        let inv_eps3 = 1.0 / (eps * eps * eps);
-        dx[j] = c0 * inv_eps3;
-        dy[j] = c1 * inv_eps3;
-        dz[j] = c2 * inv_eps3;
-        let g = 0.5 * l_hat * inv_eps3;
-        ax[j] = (k1 * c2 - k2 * c1) * g;
-        ay[j] = (k2 * c0 - k0 * c2) * g;
-        az[j] = (k0 * c1 - k1 * c0) * g;
+    let (ax, ay, az) = (
+        lanes_mut(&mut a.x[1..], chunks),
+        lanes_mut(&mut a.y[1..], chunks),
+        lanes_mut(&mut a.z[1..], chunks),
+    );
+    let mut any_large = false;
+    for j in 0..chunks {
+        let prev = load9(&prev_frames, j);
+        let next = load9(&next_frames, j);
+        let (s, one_plus_cos) = relative_rotation_parts(&prev, &next);
+        let (phi, u) = relative_rotation_series(s, one_plus_cos);
+        for lane in 0..LANES {
+            let series_exact = (u.0[lane] < LOG_SERIES_LIMIT) & (0.5 < one_plus_cos.0[lane]);
+            any_large |= (real_region[j][lane] != 0.0) & !series_exact;
+        }
+        let (dj, aj) = bending_at(
+            l_hat,
+            bend_stiffness,
+            phi,
+            F4(length_prev[j]),
+            F4(length_next[j]),
+        );
+        (dx[j], dy[j], dz[j]) = (dj[0].0, dj[1].0, dj[2].0);
+        (ax[j], ay[j], az[j]) = (aj[0].0, aj[1].0, aj[2].0);
+    }
+    let (dx, dy, dz) = (&mut d.x[1..], &mut d.y[1..], &mut d.z[1..]);
+    let (ax, ay, az) = (&mut a.x[1..], &mut a.y[1..], &mut a.z[1..]);
+    if any_large {
+        for j in 0..regions {
+            let prev: [f64; 9] = std::array::from_fn(|k| q[k][j]);
+            let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
+            let phi = relative_rotation_vector(&prev, &next);
+            let (dj, aj) = bending_at(l_hat, bend_stiffness, phi, length[j], length[j + 1]);
+            [dx[j], dy[j], dz[j]] = dj;
+            [ax[j], ay[j], az[j]] = aj;
+        }
+    }
+    for component in [dx, dy, dz, ax, ay, az] {
+        component[regions..].fill(0.0);
     }
 }
 
-/// Spreads Voronoi values onto the n elements: t_e += (d_e - d_(e-1)) + (a_e + a_(e-1)),
-/// with zero beyond the ends (the difference Delta and the two-point average).
-#[inline(always)]
-pub fn spread_onto_elements(d: &[f64], a: &[f64], t: &mut [f64]) {
-    let m = d.len();
-    let (a, t) = (&a[..m], &mut t[..=m]);
-    t[0] += d[0] + a[0];
-    for e in 1..m {
-        t[e] += (d[e] - d[e - 1]) + (a[e] + a[e - 1]);
-    }
-    t[m] += -d[m - 1] + a[m - 1];
-}
-
-/// w += dt e J^-1 T, then damped; element 0 is clamped at rest. Returns whether all are finite.
+/// w += dt e J^-1 T with T the element torque plus the bending terms spread onto the element,
+/// (d_e - d_(e-1)) + (a_e + a_(e-1)) (zero beyond the ends), then damped; element 0 is
+/// clamped at rest. Returns whether all are finite.
 #[inline(always)]
 pub fn kick_elements(
     step_over_inertia: [f64; 3],
     damping: f64,
+    chunks: usize,
     dilatation: &[f64],
     t: Vec3s<'_>,
-    wx: &mut [f64],
-    wy: &mut [f64],
-    wz: &mut [f64],
+    d: Vec3s<'_>,
+    a: Vec3s<'_>,
+    w: Vec3sMut<'_>,
 ) -> bool {
-    let n = wx.len();
-    let (dilatation, tx, ty, tz) = (&dilatation[..n], &t.x[..n], &t.y[..n], &t.z[..n]);
-    let (wy, wz) = (&mut wy[..n], &mut wz[..n]);
-    let [i0, i1, i2] = step_over_inertia;
-    let mut finite = true;
-    for e in 1..n {
-        let d = dilatation[e];
-        wx[e] = (wx[e] + i0 * d * tx[e]) * damping;
-        wy[e] = (wy[e] + i1 * d * ty[e]) * damping;
-        wz[e] = (wz[e] + i2 * d * tz[e]) * damping;
-        finite &= (wx[e] + wy[e] + wz[e]).is_finite();
-    }
-    wx[0] = 0.0;
-    wy[0] = 0.0;
-    wz[0] = 0.0;
-    finite
-}
-
-/// v += dt (F + gravity) / m with F_i = f_i - f_(i-1), then damped; node 0 is clamped.
-/// Returns whether all are finite.
-#[inline(always)]
-pub fn kick_nodes(
-    step_over_mass: &[f64],
-    gravity_step: f64,
-    damping: f64,
-    f: Vec3s<'_>,
-    vx: &mut [f64],
-    vy: &mut [f64],
-    vz: &mut [f64],
-) -> bool {
-    let n = f.x.len();
-    let (fx, fy, fz) = (&f.x[..n], &f.y[..n], &f.z[..n]);
-    let (vx, vy, vz, step) = (
-        &mut vx[..=n],
-        &mut vy[..=n],
-        &mut vz[..=n],
-        &step_over_mass[..=n],
+    let dilatation = lanes(dilatation, chunks);
+    let (tx, ty, tz) = (lanes(t.x, chunks), lanes(t.y, chunks), lanes(t.z, chunks));
+    let (dx, dy, dz) = (lanes(d.x, chunks), lanes(d.y, chunks), lanes(d.z, chunks));
+    let (dx1, dy1, dz1) = (
+        lanes(&d.x[1..], chunks),
+        lanes(&d.y[1..], chunks),
+        lanes(&d.z[1..], chunks),
     );
+    let (ax, ay, az) = (lanes(a.x, chunks), lanes(a.y, chunks), lanes(a.z, chunks));
+    let (ax1, ay1, az1) = (
+        lanes(&a.x[1..], chunks),
+        lanes(&a.y[1..], chunks),
+        lanes(&a.z[1..], chunks),
+    );
+    let (wx, wy, wz) = (
+        lanes_mut(w.x, chunks),
+        lanes_mut(w.y, chunks),
+        lanes_mut(w.z, chunks),
+    );
+    let (i0, i1, i2) = (
+        F4::splat(step_over_inertia[0]),
+        F4::splat(step_over_inertia[1]),
+        F4::splat(step_over_inertia[2]),
+    );
+    let damping = F4::splat(damping);
     let mut finite = true;
-    for i in 1..n {
-        vx[i] = (vx[i] + step[i] * (fx[i] - fx[i - 1])) * damping;
-        vy[i] = (vy[i] + step[i] * (fy[i] - fy[i - 1])) * damping;
-        vz[i] = (vz[i] + step[i] * (fz[i] - fz[i - 1]) - gravity_step) * damping;
-        finite &= (vx[i] + vy[i] + vz[i]).is_finite();
+    for e in 0..chunks {
+        let dil = F4(dilatation[e]);
+        let t0 = F4(tx[e]) + ((F4(dx1[e]) - F4(dx[e])) + (F4(ax1[e]) + F4(ax[e])));
+        let t1 = F4(ty[e]) + ((F4(dy1[e]) - F4(dy[e])) + (F4(ay1[e]) + F4(ay[e])));
+        let t2 = F4(tz[e]) + ((F4(dz1[e]) - F4(dz[e])) + (F4(az1[e]) + F4(az[e])));
+        let w0 = (F4(wx[e]) + i0 * dil * t0) * damping;
+        let w1 = (F4(wy[e]) + i1 * dil * t1) * damping;
+        let w2 = (F4(wz[e]) + i2 * dil * t2) * damping;
+        finite &= (w0 + w1 + w2).all_finite();
+        (wx[e], wy[e], wz[e]) = (w0.0, w1.0, w2.0);
     }
-    vx[n] = (vx[n] - step[n] * fx[n - 1]) * damping;
-    vy[n] = (vy[n] - step[n] * fy[n - 1]) * damping;
-    vz[n] = (vz[n] - step[n] * fz[n - 1] - gravity_step) * damping;
-    finite &= (vx[n] + vy[n] + vz[n]).is_finite();
-    vx[0] = 0.0;
-    vy[0] = 0.0;
-    vz[0] = 0.0;
+    w.x[0] = 0.0;
+    w.y[0] = 0.0;
+    w.z[0] = 0.0;
     finite
 }
 
-/// Q_e = exp(-[w_e h]x) Q_e for elements 1.. (element 0 is clamped). Branch-free by the
+/// Per node in `chunks` chunks: v += dt (F + gravity) / m with F_i = f_i - f_(i-1) (f stored
+/// one index up), then damped; then the positions drift a half step to the full step and on
+/// by another half step, ahead for the next step's loads. Node 0 (clamped) and the padding
+/// have zero `step_over_mass` and `gravity_step`, so they stay at rest. Returns whether all
+/// velocities are finite.
+#[inline(always)]
+pub fn kick_and_drift_nodes(
+    step_over_mass: &[f64],
+    gravity_step: &[f64],
+    damping: f64,
+    half_dt: f64,
+    chunks: usize,
+    f: Vec3s<'_>,
+    v: Vec3sMut<'_>,
+    position: Vec3sMut<'_>,
+    position_ahead: Vec3sMut<'_>,
+) -> bool {
+    let (fx, fy, fz) = (lanes(f.x, chunks), lanes(f.y, chunks), lanes(f.z, chunks));
+    let (fx1, fy1, fz1) = (
+        lanes(&f.x[1..], chunks),
+        lanes(&f.y[1..], chunks),
+        lanes(&f.z[1..], chunks),
+    );
+    let (step, gravity_step) = (lanes(step_over_mass, chunks), lanes(gravity_step, chunks));
+    let (vx, vy, vz) = (
+        lanes_mut(v.x, chunks),
+        lanes_mut(v.y, chunks),
+        lanes_mut(v.z, chunks),
+    );
+    let (x, y, z) = (
+        lanes_mut(position.x, chunks),
+        lanes_mut(position.y, chunks),
+        lanes_mut(position.z, chunks),
+    );
+    let (xa, ya, za) = (
+        lanes_mut(position_ahead.x, chunks),
+        lanes_mut(position_ahead.y, chunks),
+        lanes_mut(position_ahead.z, chunks),
+    );
+    let (damping, h) = (F4::splat(damping), F4::splat(half_dt));
+    let mut finite = true;
+    for i in 0..chunks {
+        let s = F4(step[i]);
+        let v0 = (F4(vx[i]) + s * (F4(fx1[i]) - F4(fx[i]))) * damping;
+        let v1 = (F4(vy[i]) + s * (F4(fy1[i]) - F4(fy[i]))) * damping;
+        let v2 = (F4(vz[i]) + s * (F4(fz1[i]) - F4(fz[i])) - F4(gravity_step[i])) * damping;
+        finite &= (v0 + v1 + v2).all_finite();
+        let (x0, x1, x2) = (F4(xa[i]) + h * v0, F4(ya[i]) + h * v1, F4(za[i]) + h * v2);
+        (vx[i], vy[i], vz[i]) = (v0.0, v1.0, v2.0);
+        (x[i], y[i], z[i]) = (x0.0, x1.0, x2.0);
+        (xa[i], ya[i], za[i]) = ((x0 + h * v0).0, (x1 + h * v1).0, (x2 + h * v2).0);
+    }
+    finite
+}
+
+/// Q_e = exp(-[w_e h]x) Q_e for the elements in `chunks` chunks (a zero w, as for the
+/// clamped element 0 and the padding, turns by exactly the identity). Branch-free by the
 /// series; a turn too large for it (|w| h >= 0.1) is redone exactly.
 #[inline(always)]
-pub fn turn_directors(
-    h: f64,
-    w: Vec3s<'_>,
-    q0: &mut [f64],
-    q1: &mut [f64],
-    q2: &mut [f64],
-    q3: &mut [f64],
-    q4: &mut [f64],
-    q5: &mut [f64],
-    q6: &mut [f64],
-    q7: &mut [f64],
-    q8: &mut [f64],
-) {
-    let n = q0.len();
-    let (wx, wy, wz) = (&w.x[..n], &w.y[..n], &w.z[..n]);
-    let mut q = [q0, q1, q2, q3, q4, q5, q6, q7, q8];
-    for column in q.iter_mut() {
-        *column = &mut std::mem::take(column)[..n];
-    }
+pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
+    let (wx, wy, wz) = (lanes(w.x, chunks), lanes(w.y, chunks), lanes(w.z, chunks));
+    // Nine separate locals (not an array indexed in a loop), so the compiler keeps their
+    // lengths and drops the bounds checks.
     let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = q;
+    let (q0, q1, q2) = (
+        lanes_mut(q0, chunks),
+        lanes_mut(q1, chunks),
+        lanes_mut(q2, chunks),
+    );
+    let (q3, q4, q5) = (
+        lanes_mut(q3, chunks),
+        lanes_mut(q4, chunks),
+        lanes_mut(q5, chunks),
+    );
+    let (q6, q7, q8) = (
+        lanes_mut(q6, chunks),
+        lanes_mut(q7, chunks),
+        lanes_mut(q8, chunks),
+    );
+    let step = F4::splat(h);
     let mut any_large = false;
-    for e in 1..n {
-        let phi = [h * wx[e], h * wy[e], h * wz[e]];
+    for e in 0..chunks {
+        let phi = [step * F4(wx[e]), step * F4(wy[e]), step * F4(wz[e])];
         let theta2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2];
-        any_large |= !below(theta2, EXP_SERIES_LIMIT);
+        any_large |= theta2.any_not_below(EXP_SERIES_LIMIT);
         let (a, b) = exp_coefficients_series(theta2);
         let r = rotation_from_coefficients(phi, a, b);
         let old = [
-            q0[e], q1[e], q2[e], q3[e], q4[e], q5[e], q6[e], q7[e], q8[e],
+            F4(q0[e]),
+            F4(q1[e]),
+            F4(q2[e]),
+            F4(q3[e]),
+            F4(q4[e]),
+            F4(q5[e]),
+            F4(q6[e]),
+            F4(q7[e]),
+            F4(q8[e]),
         ];
         // A large turn keeps the old frame here and is redone below.
-        let small = theta2 < EXP_SERIES_LIMIT;
-        let new = mat_mul(&r, &old).map(|value| value);
-        let pick = |k: usize| if small { new[k] } else { old[k] };
-        [
-            q0[e], q1[e], q2[e], q3[e], q4[e], q5[e], q6[e], q7[e], q8[e],
-        ] = std::array::from_fn(pick);
+        let new = mat_mul(&r, &old);
+        let pick = |k: usize| theta2.select_below(EXP_SERIES_LIMIT, new[k], old[k]).0;
+        (q0[e], q1[e], q2[e]) = (pick(0), pick(1), pick(2));
+        (q3[e], q4[e], q5[e]) = (pick(3), pick(4), pick(5));
+        (q6[e], q7[e], q8[e]) = (pick(6), pick(7), pick(8));
     }
     if any_large {
-        for e in 1..n {
-            let phi = [h * wx[e], h * wy[e], h * wz[e]];
-            if !below(
-                phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2],
-                EXP_SERIES_LIMIT,
-            ) {
-                let old = [
-                    q0[e], q1[e], q2[e], q3[e], q4[e], q5[e], q6[e], q7[e], q8[e],
-                ];
+        let mut columns = [q0, q1, q2, q3, q4, q5, q6, q7, q8];
+        for e in 0..chunks * LANES {
+            let (c, lane) = (e / LANES, e % LANES);
+            let phi = [h * wx[c][lane], h * wy[c][lane], h * wz[c][lane]];
+            if !(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2] < EXP_SERIES_LIMIT) {
+                let old: [f64; 9] = std::array::from_fn(|k| columns[k][c][lane]);
                 let new = mat_mul(&exp_rotation(phi), &old);
-                [
-                    q0[e], q1[e], q2[e], q3[e], q4[e], q5[e], q6[e], q7[e], q8[e],
-                ] = new;
+                for (column, value) in columns.iter_mut().zip(new) {
+                    column[c][lane] = value;
+                }
             }
         }
     }

@@ -10,13 +10,16 @@
 //! 3. kick: v += dt F/m, w += dt e J^-1 T; clamp node 0 and element 0; damp both by exp(-gamma dt);
 //! 4. half-step drift again.
 //!
-//! The two director half-drifts of consecutive steps use the same w and compose exactly
-//! into one full-step rotation, so the rod keeps its directors half a step ahead
-//! and turns them once per step; [`Rod::directors`] gives the frames at the full step.
-//! State is stored component by component (structure of arrays) so the per-element loops
-//! vectorise; nothing allocates while stepping.
+//! The two half-drifts of consecutive steps use the same velocities, so the rod keeps its
+//! positions and directors half a step ahead (drift 4 of one step followed at once by drift 1
+//! of the next): the positions are stored at both the full step and half a step on, and the
+//! directors turn once per step by the composed full-step rotation; [`Rod::directors`] gives
+//! the frames at the full step. State is stored component by component (structure of arrays,
+//! padded to whole vector lanes) so the per-element loops vectorise; nothing allocates while
+//! stepping.
 
 mod kernels;
+pub mod lanes;
 pub mod rotation;
 
 use crate::scenario::Scenario;
@@ -91,32 +94,50 @@ pub const REST_DIRECTORS: [f64; 9] = [1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -
 type Soa3 = [Vec<f64>; 3];
 
 /// A rod's state and the scratch space of one step.
+///
+/// Every array has `width + 1` entries, `width` being the n + 1 nodes rounded up to whole
+/// vector lanes, so that the step's loops all run over `width` entries without a scalar
+/// remainder (and the `+ 1` lets a loop read its neighbour at index `width`). The padding
+/// beyond node n and element n - 1 is inert: nodes at rest with zero mass factor and
+/// gravity, elements in the rest frame at zero angular velocity, loads zeroed.
 #[derive(Debug, Clone)]
 pub struct Rod {
     model: RodModel,
-    /// dt / m_i per node.
+    /// Entries per loop: n + 1 rounded up to a multiple of [`lanes::LANES`].
+    width: usize,
+    /// dt / m_i per node; zero for the clamped node 0 and the padding.
     step_over_mass: Vec<f64>,
+    /// dt g per node; zero for node 0 and the padding.
+    gravity_step: Vec<f64>,
     /// dt / J per element axis.
     step_over_inertia: [f64; 3],
     /// exp(-gamma dt): the damper's factor per step.
     damping_factor: f64,
+    /// 1 for the n - 1 Voronoi regions, 0 for the padding.
+    real_region: Vec<f64>,
     steps_done: usize,
+    /// Node positions at the current step.
     position: Soa3,
+    /// Node positions half a step ahead, x + dt/2 v: where the next step's loads are taken.
+    position_ahead: Soa3,
     velocity: Soa3,
     /// Directors half a step ahead of the positions (see the module docs): entry k of the
-    /// row-major frame of element e at `directors[k * n + e]`.
+    /// row-major frame of element e at `directors[k * (width + 1) + e]`.
     directors: Vec<f64>,
     omega: Soa3,
+    /// The external couples of the step, copied into padded arrays.
+    couple_d1: Vec<f64>,
+    couple_d2: Vec<f64>,
     // Scratch, per element.
     length: Vec<f64>,
     dilatation: Vec<f64>,
+    /// f_e of element e at index e + 1 (index 0 stays zero).
     force: Soa3,
     torque: Soa3,
-    // Scratch, per Voronoi region: Delta and Average terms of the bending torque.
+    // Scratch, per Voronoi region j at index j + 1 (index 0 stays zero): the Delta and
+    // Average terms of the bending torque.
     bend_difference: Soa3,
     bend_average: Soa3,
-    /// Scratch: the rotation vector between neighbouring elements (kappa * D_hat).
-    rotation_vector: Soa3,
 }
 
 impl Rod {
@@ -124,36 +145,64 @@ impl Rod {
     pub fn new(model: RodModel) -> Rod {
         let n = model.elements;
         let l_hat = model.element_length_m;
-        let soa = |len: usize| [vec![0.0; len], vec![0.0; len], vec![0.0; len]];
-        let mut position = soa(n + 1);
+        let dt = model.time_step_s;
+        let width = (n + 1).div_ceil(lanes::LANES) * lanes::LANES;
+        let len = width + 1;
+        let soa = || [vec![0.0; len], vec![0.0; len], vec![0.0; len]];
+        // The padding nodes continue the straight line, so that padding elements keep a
+        // finite nonzero length.
+        let mut position = soa();
         for (i, z) in position[2].iter_mut().enumerate() {
             *z = -(i as f64) * l_hat;
         }
+        let velocity = soa();
+        let position_ahead =
+            std::array::from_fn(|k| kernels::drifted(&position[k], &velocity[k], 0.5 * dt));
         let directors = REST_DIRECTORS
             .iter()
-            .flat_map(|&value| std::iter::repeat_n(value, n))
+            .flat_map(|&value| std::iter::repeat_n(value, len))
             .collect();
+        let real_node = |i: usize| (1..=n).contains(&i);
         Rod {
-            step_over_mass: model
-                .node_mass_kg
-                .iter()
-                .map(|m| model.time_step_s / m)
+            width,
+            step_over_mass: (0..len)
+                .map(|i| {
+                    if real_node(i) {
+                        dt / model.node_mass_kg[i]
+                    } else {
+                        0.0
+                    }
+                })
                 .collect(),
-            step_over_inertia: model.inertia.map(|j| model.time_step_s / j),
-            damping_factor: (-model.damping_per_s * model.time_step_s).exp(),
+            gravity_step: (0..len)
+                .map(|i| {
+                    if real_node(i) {
+                        dt * model.gravity_m_s2
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+            step_over_inertia: model.inertia.map(|j| dt / j),
+            damping_factor: (-model.damping_per_s * dt).exp(),
+            real_region: (0..len)
+                .map(|j| if j + 1 < n { 1.0 } else { 0.0 })
+                .collect(),
             model,
             steps_done: 0,
             position,
-            velocity: soa(n + 1),
+            position_ahead,
+            velocity,
             directors,
-            omega: soa(n),
-            length: vec![l_hat; n],
-            dilatation: vec![1.0; n],
-            force: soa(n),
-            torque: soa(n),
-            bend_difference: soa(n - 1),
-            bend_average: soa(n - 1),
-            rotation_vector: soa(n - 1),
+            omega: soa(),
+            couple_d1: vec![0.0; len],
+            couple_d2: vec![0.0; len],
+            length: vec![l_hat; len],
+            dilatation: vec![1.0; len],
+            force: soa(),
+            torque: soa(),
+            bend_difference: soa(),
+            bend_average: soa(),
         }
     }
 
@@ -219,7 +268,7 @@ impl Rod {
     }
 
     fn leading_directors(&self, e: usize) -> [f64; 9] {
-        std::array::from_fn(|k| self.directors[k * self.model.elements + e])
+        std::array::from_fn(|k| self.directors[k * (self.width + 1) + e])
     }
 
     /// The director frame of element `e` at the current step (rows d1, d2, d3).
@@ -237,8 +286,10 @@ impl Rod {
         if i == 0 {
             return;
         }
-        for (component, value) in self.velocity.iter_mut().zip(v) {
-            component[i] = value;
+        let h = 0.5 * self.model.time_step_s;
+        for k in 0..3 {
+            self.velocity[k][i] = v[k];
+            self.position_ahead[k][i] = self.position[k][i] + h * v[k];
         }
     }
 
@@ -253,9 +304,9 @@ impl Rod {
         for (component, value) in self.omega.iter_mut().zip(w) {
             component[e] = value;
         }
-        let n = self.model.elements;
+        let stride = self.width + 1;
         for (k, value) in lead.into_iter().enumerate() {
-            self.directors[k * n + e] = value;
+            self.directors[k * stride + e] = value;
         }
     }
 
@@ -347,102 +398,75 @@ impl Rod {
     fn step_kernel(&mut self, couple_d1: &[f64], couple_d2: &[f64]) -> bool {
         let model = &self.model;
         let n = model.elements;
+        let width = self.width;
+        let chunks = width / lanes::LANES;
         let dt = model.time_step_s;
-        let half_dt = 0.5 * dt;
         let damping = self.damping_factor;
+        self.couple_d1[..n].copy_from_slice(couple_d1);
+        self.couple_d2[..n].copy_from_slice(couple_d2);
 
-        // 1. Half-step drift of the positions (the directors already lead by half a step).
-        for k in 0..3 {
-            kernels::drift(&mut self.position[k], &self.velocity[k], half_dt);
-        }
-
-        // 2. Loads at t + dt/2: per element, then bending per Voronoi region.
+        // 1. The positions and directors already lead by half a step (the previous step's
+        //    last drift): loads at t + dt/2, per element, then bending per Voronoi region.
         let constants = kernels::ElementConstants {
             element_length_m: model.element_length_m,
             shear_stiffness: model.shear_stiffness,
             inertia: model.inertia,
         };
-        let [fx, fy, fz] = &mut self.force;
-        let [tx, ty, tz] = &mut self.torque;
+        let frames = frames(&self.directors, width + 1);
         kernels::element_loads(
             &constants,
-            frames(&self.directors, n),
-            soa3(&self.position),
+            chunks,
+            n,
+            frames,
+            soa3(&self.position_ahead),
             soa3(&self.velocity),
             soa3(&self.omega),
-            couple_d1,
-            couple_d2,
+            &self.couple_d1,
+            &self.couple_d2,
             &mut self.length,
             &mut self.dilatation,
-            fx,
-            fy,
-            fz,
-            tx,
-            ty,
-            tz,
+            soa3_mut(&mut self.force),
+            soa3_mut(&mut self.torque),
         );
-        let [kx, ky, kz] = &mut self.rotation_vector;
-        kernels::neighbour_rotations(frames(&self.directors, n), kx, ky, kz);
-        let [dx, dy, dz] = &mut self.bend_difference;
-        let [ax, ay, az] = &mut self.bend_average;
         kernels::bending_terms(
             model.element_length_m,
             model.bend_stiffness,
-            soa3(&self.rotation_vector),
+            chunks,
+            n - 1,
+            &self.real_region,
+            frames,
             &self.length,
-            dx,
-            dy,
-            dz,
-            ax,
-            ay,
-            az,
+            soa3_mut(&mut self.bend_difference),
+            soa3_mut(&mut self.bend_average),
         );
-        kernels::spread_onto_elements(dx, ax, tx);
-        kernels::spread_onto_elements(dy, ay, ty);
-        kernels::spread_onto_elements(dz, az, tz);
 
-        // 3. Kick, clamp and damp.
-        let [wx, wy, wz] = &mut self.omega;
+        // 2. Kick, clamp and damp; the nodes drift to the full step and half a step on.
         let finite_w = kernels::kick_elements(
             self.step_over_inertia,
             damping,
+            chunks,
             &self.dilatation,
             soa3(&self.torque),
-            wx,
-            wy,
-            wz,
+            soa3(&self.bend_difference),
+            soa3(&self.bend_average),
+            soa3_mut(&mut self.omega),
         );
-        let [vx, vy, vz] = &mut self.velocity;
-        let finite_v = kernels::kick_nodes(
+        let finite_v = kernels::kick_and_drift_nodes(
             &self.step_over_mass,
-            dt * model.gravity_m_s2,
+            &self.gravity_step,
             damping,
+            0.5 * dt,
+            chunks,
             soa3(&self.force),
-            vx,
-            vy,
-            vz,
+            soa3_mut(&mut self.velocity),
+            soa3_mut(&mut self.position),
+            soa3_mut(&mut self.position_ahead),
         );
 
-        // 4. Second half-step drift of the positions; the directors turn a full step,
-        //    which is this step's second half and the next step's first.
-        for k in 0..3 {
-            kernels::drift(&mut self.position[k], &self.velocity[k], half_dt);
-        }
-        let mut columns = self.directors.chunks_exact_mut(n);
-        let mut column = || columns.next().expect("nine director columns");
-        kernels::turn_directors(
-            dt,
-            soa3(&self.omega),
-            column(),
-            column(),
-            column(),
-            column(),
-            column(),
-            column(),
-            column(),
-            column(),
-            column(),
-        );
+        // 3. The directors turn a full step: this step's second half and the next step's first.
+        let mut columns = self.directors.chunks_exact_mut(width + 1);
+        let columns = std::array::from_fn(|_| columns.next().expect("nine director columns"));
+        kernels::turn_directors(dt, chunks, soa3(&self.omega), columns);
         finite_w && finite_v
     }
 }
@@ -455,8 +479,13 @@ fn soa3(v: &Soa3) -> kernels::Vec3s<'_> {
     }
 }
 
-fn frames(directors: &[f64], n: usize) -> kernels::Frames<'_> {
-    std::array::from_fn(|k| &directors[k * n..(k + 1) * n])
+fn soa3_mut(v: &mut Soa3) -> kernels::Vec3sMut<'_> {
+    let [x, y, z] = v;
+    kernels::Vec3sMut { x, y, z }
+}
+
+fn frames(directors: &[f64], stride: usize) -> kernels::Frames<'_> {
+    std::array::from_fn(|k| &directors[k * stride..(k + 1) * stride])
 }
 
 /// The parts of a rod's mechanical energy, in J.

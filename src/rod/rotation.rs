@@ -12,7 +12,10 @@
 //!
 //! Both are evaluated without trigonometric calls for the small angles of a time step or of
 //! neighbouring elements, with series truncated far below f64 resolution, and fall back to
-//! the closed forms for larger angles.
+//! the closed forms for larger angles. The series are generic over [`Real`] so that the
+//! rod's vector loops and the scalar fallbacks evaluate the very same formulas.
+
+use super::lanes::Real;
 
 /// Below this theta^2 the series of a and b are exact to f64 (truncation < theta^12 / 13!).
 pub const EXP_SERIES_LIMIT: f64 = 1e-2;
@@ -22,23 +25,26 @@ pub const LOG_SERIES_LIMIT: f64 = 1e-2;
 /// (a, b) = (sin(theta)/theta, (1 - cos(theta))/theta^2) by their series in theta^2;
 /// exact to f64 below [`EXP_SERIES_LIMIT`]. Branch-free, so loops over elements vectorise.
 #[inline(always)]
-pub fn exp_coefficients_series(theta2: f64) -> (f64, f64) {
+pub fn exp_coefficients_series<T: Real>(theta2: T) -> (T, T) {
     // Multiplications by constant reciprocals: divisions would dominate the step.
     let t = theta2;
-    let a = 1.0
-        - t * (1.0 / 6.0)
-            * (1.0
-                - t * (1.0 / 20.0)
-                    * (1.0
-                        - t * (1.0 / 42.0) * (1.0 - t * (1.0 / 72.0) * (1.0 - t * (1.0 / 110.0)))));
-    let b = 0.5
-        * (1.0
-            - t * (1.0 / 12.0)
-                * (1.0
-                    - t * (1.0 / 30.0)
-                        * (1.0
-                            - t * (1.0 / 56.0)
-                                * (1.0 - t * (1.0 / 90.0) * (1.0 - t * (1.0 / 132.0))))));
+    let c = T::splat;
+    let one = c(1.0);
+    let a = one
+        - t * c(1.0 / 6.0)
+            * (one
+                - t * c(1.0 / 20.0)
+                    * (one
+                        - t * c(1.0 / 42.0)
+                            * (one - t * c(1.0 / 72.0) * (one - t * c(1.0 / 110.0)))));
+    let b = c(0.5)
+        * (one
+            - t * c(1.0 / 12.0)
+                * (one
+                    - t * c(1.0 / 30.0)
+                        * (one
+                            - t * c(1.0 / 56.0)
+                                * (one - t * c(1.0 / 90.0) * (one - t * c(1.0 / 132.0))))));
     (a, b)
 }
 
@@ -56,18 +62,19 @@ pub fn exp_coefficients(theta2: f64) -> (f64, f64) {
 
 /// exp(-[phi]x) = I - a [phi]x + b [phi]x^2, row-major, from given (a, b).
 #[inline(always)]
-pub fn rotation_from_coefficients(phi: [f64; 3], a: f64, b: f64) -> [f64; 9] {
+pub fn rotation_from_coefficients<T: Real>(phi: [T; 3], a: T, b: T) -> [T; 9] {
     let [p0, p1, p2] = phi;
+    let one = T::splat(1.0);
     [
-        1.0 - b * (p1 * p1 + p2 * p2),
+        one - b * (p1 * p1 + p2 * p2),
         a * p2 + b * p0 * p1,
         -a * p1 + b * p0 * p2,
         -a * p2 + b * p0 * p1,
-        1.0 - b * (p0 * p0 + p2 * p2),
+        one - b * (p0 * p0 + p2 * p2),
         a * p0 + b * p1 * p2,
         a * p1 + b * p0 * p2,
         -a * p0 + b * p1 * p2,
-        1.0 - b * (p0 * p0 + p1 * p1),
+        one - b * (p0 * p0 + p1 * p1),
     ]
 }
 
@@ -81,9 +88,9 @@ pub fn exp_rotation(phi: [f64; 3]) -> [f64; 9] {
 /// The skew part s = (P21 - P12, P02 - P20, P10 - P01) and 1 + cos(theta) = (1 + tr P) / 2
 /// of P = next prev^T, for two director frames given as rows.
 #[inline(always)]
-pub fn relative_rotation_parts(prev: &[f64; 9], next: &[f64; 9]) -> ([f64; 3], f64) {
-    let row = |m: &[f64; 9], r: usize| [m[3 * r], m[3 * r + 1], m[3 * r + 2]];
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+pub fn relative_rotation_parts<T: Real>(prev: &[T; 9], next: &[T; 9]) -> ([T; 3], T) {
+    let row = |m: &[T; 9], r: usize| [m[3 * r], m[3 * r + 1], m[3 * r + 2]];
+    let dot = |a: [T; 3], b: [T; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let (n0, n1, n2) = (row(next, 0), row(next, 1), row(next, 2));
     let (p0, p1, p2) = (row(prev, 0), row(prev, 1), row(prev, 2));
     let s = [
@@ -91,21 +98,26 @@ pub fn relative_rotation_parts(prev: &[f64; 9], next: &[f64; 9]) -> ([f64; 3], f
         dot(n0, p2) - dot(n2, p0),
         dot(n1, p0) - dot(n0, p1),
     ];
-    (s, 0.5 * (1.0 + dot(n0, p0) + dot(n1, p1) + dot(n2, p2)))
+    (
+        s,
+        T::splat(0.5) * (T::splat(1.0) + dot(n0, p0) + dot(n1, p1) + dot(n2, p2)),
+    )
 }
 
 /// The series part of the inverse: with u = tan^2(theta/2) = s^2 / (4 (1 + cos)^2),
 /// phi = -s / (1 + cos) * atan(t)/t and atan(t)/t = sum (-u)^k / (2k + 1).
 /// Returns (phi, u); phi is exact to f64 when u < [`LOG_SERIES_LIMIT`]. Branch-free.
 #[inline(always)]
-pub fn relative_rotation_series(s: [f64; 3], one_plus_cos: f64) -> ([f64; 3], f64) {
-    let inv = 1.0 / one_plus_cos;
-    let u = 0.25 * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * inv * inv;
-    let atan_over_t = 1.0
-        - u * (1.0 / 3.0
-            - u * (1.0 / 5.0
-                - u * (1.0 / 7.0
-                    - u * (1.0 / 9.0 - u * (1.0 / 11.0 - u * (1.0 / 13.0 - u * (1.0 / 15.0)))))));
+pub fn relative_rotation_series<T: Real>(s: [T; 3], one_plus_cos: T) -> ([T; 3], T) {
+    let c = T::splat;
+    let inv = c(1.0) / one_plus_cos;
+    let u = c(0.25) * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * inv * inv;
+    let atan_over_t = c(1.0)
+        - u * (c(1.0 / 3.0)
+            - u * (c(1.0 / 5.0)
+                - u * (c(1.0 / 7.0)
+                    - u * (c(1.0 / 9.0)
+                        - u * (c(1.0 / 11.0) - u * (c(1.0 / 13.0) - u * c(1.0 / 15.0)))))));
     let f = -atan_over_t * inv;
     ([f * s[0], f * s[1], f * s[2]], u)
 }
@@ -136,14 +148,20 @@ pub fn relative_rotation_vector(prev: &[f64; 9], next: &[f64; 9]) -> [f64; 3] {
 
 /// Row-major product a * b.
 #[inline(always)]
-pub fn mat_mul(a: &[f64; 9], b: &[f64; 9]) -> [f64; 9] {
-    let mut out = [0.0; 9];
-    for r in 0..3 {
-        for c in 0..3 {
-            out[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
-        }
-    }
-    out
+pub fn mat_mul<T: Real>(a: &[T; 9], b: &[T; 9]) -> [T; 9] {
+    let entry =
+        |r: usize, c: usize| a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
+    [
+        entry(0, 0),
+        entry(0, 1),
+        entry(0, 2),
+        entry(1, 0),
+        entry(1, 1),
+        entry(1, 2),
+        entry(2, 0),
+        entry(2, 1),
+        entry(2, 2),
+    ]
 }
 
 #[cfg(test)]
