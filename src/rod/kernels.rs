@@ -143,7 +143,10 @@ pub fn element_loads(
             F4(pz1[e]) - F4(pz[e]),
         );
         let l = (ex * ex + ey * ey + ez * ez).sqrt();
+        // One division per element: 1 / e, l_hat / l and 1 / (l l_hat) all follow from 1 / l.
+        let inv_l = one / l;
         let dil = l * inv_l_hat;
+        let inv_dil = l_hat * inv_l;
         length[e] = l.0;
         dilatation[e] = dil.0;
         // The edge in the element frame, Q t.
@@ -158,13 +161,11 @@ pub fn element_loads(
             s1 * (a1 * inv_l_hat),
             s2 * (a2 * inv_l_hat - one),
         );
-        let inv_dil = one / dil;
         fx[e] = ((q0 * n0 + q3 * n1 + q6 * n2) * inv_dil).0;
         fy[e] = ((q1 * n0 + q4 * n1 + q7 * n2) * inv_dil).0;
         fz[e] = ((q2 * n0 + q5 * n1 + q8 * n2) * inv_dil).0;
         // (Q t / l x n) l_hat
-        let scale = l_hat / l;
-        let (u0, u1, u2) = (a0 * scale, a1 * scale, a2 * scale);
+        let (u0, u1, u2) = (a0 * inv_dil, a1 * inv_dil, a2 * inv_dil);
         let mut t0 = u1 * n2 - u2 * n1;
         let mut t1 = u2 * n0 - u0 * n2;
         let mut t2 = u0 * n1 - u1 * n0;
@@ -179,7 +180,7 @@ pub fn element_loads(
             F4(vy1[e]) - F4(vy[e]),
             F4(vz1[e]) - F4(vz[e]),
         );
-        let rate = (ex * dvx + ey * dvy + ez * dvz) / (l * l_hat) * inv_dil;
+        let rate = (ex * dvx + ey * dvy + ez * dvz) * (inv_l * inv_l_hat) * inv_dil;
         tx[e] = (t0 + k0 * rate + F4(couple_d1[e])).0;
         ty[e] = (t1 + k1 * rate + F4(couple_d2[e])).0;
         tz[e] = (t2 + k2 * rate).0;
@@ -192,37 +193,50 @@ pub fn element_loads(
     }
 }
 
-/// The bending terms of one Voronoi region from its rotation vector phi and the lengths of
-/// its two elements: tau = B kappa (kappa = phi / D_hat), d = tau / eps^3 and
-/// a = (kappa x tau) D_hat / eps^3 / 2.
+/// The bending terms of one Voronoi region from its rotation vector phi and 1 / eps^3:
+/// tau = B kappa (kappa = phi / D_hat), d = tau / eps^3 and a = (kappa x tau) D_hat / eps^3 / 2.
+/// B is diagonal, so kappa x tau = (k1 k2 (B2 - B1), k2 k0 (B0 - B2), k0 k1 (B1 - B0)): with
+/// the constants folded, d = phi (B / D_hat) / eps^3 and a_0 = phi1 phi2 (B2 - B1) / (2 D_hat)
+/// / eps^3 and so on.
 #[inline(always)]
-fn bending_at<T: Real>(
-    l_hat: f64,
-    bend_stiffness: [f64; 3],
-    phi: [T; 3],
-    length_prev: T,
-    length_next: T,
-) -> ([T; 3], [T; 3]) {
-    let c = T::splat;
-    let inv_l_hat = c(1.0 / l_hat);
-    let (b0, b1, b2) = (
-        c(bend_stiffness[0]),
-        c(bend_stiffness[1]),
-        c(bend_stiffness[2]),
+fn bending_at<T: Real>(c: &BendConstants, phi: [T; 3], inv_eps3: T) -> ([T; 3], [T; 3]) {
+    let k = T::splat;
+    let [p0, p1, p2] = phi;
+    let (g0, g1, g2) = (
+        k(c.cross[0]) * inv_eps3,
+        k(c.cross[1]) * inv_eps3,
+        k(c.cross[2]) * inv_eps3,
     );
-    let (k0, k1, k2) = (phi[0] * inv_l_hat, phi[1] * inv_l_hat, phi[2] * inv_l_hat);
-    let (c0, c1, c2) = (b0 * k0, b1 * k1, b2 * k2);
-    let eps = c(0.5) * (length_prev + length_next) * inv_l_hat;
-    let inv_eps3 = c(1.0) / (eps * eps * eps);
-    let g = c(0.5) * c(l_hat) * inv_eps3;
     (
-        [c0 * inv_eps3, c1 * inv_eps3, c2 * inv_eps3],
         [
-            (k1 * c2 - k2 * c1) * g,
-            (k2 * c0 - k0 * c2) * g,
-            (k0 * c1 - k1 * c0) * g,
+            p0 * k(c.direct[0]) * inv_eps3,
+            p1 * k(c.direct[1]) * inv_eps3,
+            p2 * k(c.direct[2]) * inv_eps3,
         ],
+        [p1 * p2 * g0, p2 * p0 * g1, p0 * p1 * g2],
     )
+}
+
+/// The constants of [`bending_at`].
+struct BendConstants {
+    /// B / D_hat.
+    direct: [f64; 3],
+    /// (B2 - B1, B0 - B2, B1 - B0) / (2 D_hat).
+    cross: [f64; 3],
+}
+
+impl BendConstants {
+    fn new(element_length_m: f64, [b0, b1, b2]: [f64; 3]) -> BendConstants {
+        let l_hat = element_length_m;
+        BendConstants {
+            direct: [b0 / l_hat, b1 / l_hat, b2 / l_hat],
+            cross: [
+                (b2 - b1) / (2.0 * l_hat),
+                (b0 - b2) / (2.0 * l_hat),
+                (b1 - b0) / (2.0 * l_hat),
+            ],
+        }
+    }
 }
 
 /// Per Voronoi region j in `chunks` chunks (between elements j and j + 1): the rotation
@@ -243,7 +257,8 @@ pub fn bending_terms(
     d: Vec3sMut<'_>,
     a: Vec3sMut<'_>,
 ) {
-    let l_hat = element_length_m;
+    let constants = BendConstants::new(element_length_m, bend_stiffness);
+    let half_over_l_hat = 0.5 / element_length_m;
     let prev_frames = lanes9(&q, 0, chunks);
     let next_frames = lanes9(&q, 1, chunks);
     let (length_prev, length_next) = (lanes(length, chunks), lanes(&length[1..], chunks));
@@ -258,23 +273,23 @@ pub fn bending_terms(
         lanes_mut(&mut a.y[1..], chunks),
         lanes_mut(&mut a.z[1..], chunks),
     );
+    let one = F4::splat(1.0);
+    let half_over_l_hat_lanes = F4::splat(half_over_l_hat);
     let mut any_large = false;
     for j in 0..chunks {
         let prev = load9(&prev_frames, j);
         let next = load9(&next_frames, j);
         let (s, one_plus_cos) = relative_rotation_parts(&prev, &next);
-        let (phi, u) = relative_rotation_series(s, one_plus_cos);
+        // The Voronoi dilatation; one division gives both 1 / (1 + cos) and 1 / eps^3.
+        let eps = (F4(length_prev[j]) + F4(length_next[j])) * half_over_l_hat_lanes;
+        let eps3 = eps * eps * eps;
+        let inv_both = one / (one_plus_cos * eps3);
+        let (phi, u) = relative_rotation_series(s, inv_both * eps3);
         for lane in 0..LANES {
             let series_exact = (u.0[lane] < LOG_SERIES_LIMIT) & (0.5 < one_plus_cos.0[lane]);
             any_large |= (real_region[j][lane] != 0.0) & !series_exact;
         }
-        let (dj, aj) = bending_at(
-            l_hat,
-            bend_stiffness,
-            phi,
-            F4(length_prev[j]),
-            F4(length_next[j]),
-        );
+        let (dj, aj) = bending_at(&constants, phi, inv_both * one_plus_cos);
         (dx[j], dy[j], dz[j]) = (dj[0].0, dj[1].0, dj[2].0);
         (ax[j], ay[j], az[j]) = (aj[0].0, aj[1].0, aj[2].0);
     }
@@ -285,7 +300,8 @@ pub fn bending_terms(
             let prev: [f64; 9] = std::array::from_fn(|k| q[k][j]);
             let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
             let phi = relative_rotation_vector(&prev, &next);
-            let (dj, aj) = bending_at(l_hat, bend_stiffness, phi, length[j], length[j + 1]);
+            let eps = (length[j] + length[j + 1]) * half_over_l_hat;
+            let (dj, aj) = bending_at(&constants, phi, 1.0 / (eps * eps * eps));
             [dx[j], dy[j], dz[j]] = dj;
             [ax[j], ay[j], az[j]] = aj;
         }
@@ -409,7 +425,8 @@ pub fn kick_and_drift_nodes(
 
 /// Q_e = exp(-[w_e h]x) Q_e for the elements in `chunks` chunks (a zero w, as for the
 /// clamped element 0 and the padding, turns by exactly the identity). Branch-free by the
-/// series; a turn too large for it (|w| h >= 0.1) is redone exactly.
+/// series; a turn too large for it (|w| h >= 0.0316, see [`EXP_SERIES_LIMIT`]) is redone
+/// exactly.
 #[inline(always)]
 pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
     let (wx, wy, wz) = (lanes(w.x, chunks), lanes(w.y, chunks), lanes(w.z, chunks));

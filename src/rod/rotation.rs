@@ -17,34 +17,23 @@
 
 use super::lanes::Real;
 
-/// Below this theta^2 the series of a and b are exact to f64 (truncation < theta^12 / 13!).
-pub const EXP_SERIES_LIMIT: f64 = 1e-2;
+/// Below this theta^2 the series of a and b are exact to f64 (truncation < theta^8 / 9!,
+/// under 3e-18). A time step turns an element by far less: at most theta^2 ~ 1e-6 over the
+/// corners of the paper's actuation box.
+pub const EXP_SERIES_LIMIT: f64 = 1e-3;
 /// Below this tan^2(theta/2) the atan series is exact to f64 (truncation < 0.01^8 / 17).
 pub const LOG_SERIES_LIMIT: f64 = 1e-2;
 
-/// (a, b) = (sin(theta)/theta, (1 - cos(theta))/theta^2) by their series in theta^2;
-/// exact to f64 below [`EXP_SERIES_LIMIT`]. Branch-free, so loops over elements vectorise.
+/// (a, b) = (sin(theta)/theta, (1 - cos(theta))/theta^2) by their series in theta^2 (four
+/// terms, Horner form); exact to f64 below [`EXP_SERIES_LIMIT`]. Branch-free, so loops over
+/// elements vectorise.
 #[inline(always)]
 pub fn exp_coefficients_series<T: Real>(theta2: T) -> (T, T) {
-    // Multiplications by constant reciprocals: divisions would dominate the step.
+    // Multiplications by constant coefficients: divisions would dominate the step.
     let t = theta2;
     let c = T::splat;
-    let one = c(1.0);
-    let a = one
-        - t * c(1.0 / 6.0)
-            * (one
-                - t * c(1.0 / 20.0)
-                    * (one
-                        - t * c(1.0 / 42.0)
-                            * (one - t * c(1.0 / 72.0) * (one - t * c(1.0 / 110.0)))));
-    let b = c(0.5)
-        * (one
-            - t * c(1.0 / 12.0)
-                * (one
-                    - t * c(1.0 / 30.0)
-                        * (one
-                            - t * c(1.0 / 56.0)
-                                * (one - t * c(1.0 / 90.0) * (one - t * c(1.0 / 132.0))))));
+    let a = c(1.0) + t * (c(-1.0 / 6.0) + t * (c(1.0 / 120.0) + t * c(-1.0 / 5040.0)));
+    let b = c(0.5) + t * (c(-1.0 / 24.0) + t * (c(1.0 / 720.0) + t * c(-1.0 / 40320.0)));
     (a, b)
 }
 
@@ -106,11 +95,12 @@ pub fn relative_rotation_parts<T: Real>(prev: &[T; 9], next: &[T; 9]) -> ([T; 3]
 
 /// The series part of the inverse: with u = tan^2(theta/2) = s^2 / (4 (1 + cos)^2),
 /// phi = -s / (1 + cos) * atan(t)/t and atan(t)/t = sum (-u)^k / (2k + 1).
+/// Takes 1 / (1 + cos) (callers often get it together with other reciprocals).
 /// Returns (phi, u); phi is exact to f64 when u < [`LOG_SERIES_LIMIT`]. Branch-free.
 #[inline(always)]
-pub fn relative_rotation_series<T: Real>(s: [T; 3], one_plus_cos: T) -> ([T; 3], T) {
+pub fn relative_rotation_series<T: Real>(s: [T; 3], inv_one_plus_cos: T) -> ([T; 3], T) {
     let c = T::splat;
-    let inv = c(1.0) / one_plus_cos;
+    let inv = inv_one_plus_cos;
     let u = c(0.25) * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) * inv * inv;
     let atan_over_t = c(1.0)
         - u * (c(1.0 / 3.0)
@@ -138,7 +128,7 @@ pub fn relative_rotation_exact(s: [f64; 3], one_plus_cos: f64) -> [f64; 3] {
 #[inline(always)]
 pub fn relative_rotation_vector(prev: &[f64; 9], next: &[f64; 9]) -> [f64; 3] {
     let (s, one_plus_cos) = relative_rotation_parts(prev, next);
-    let (phi, u) = relative_rotation_series(s, one_plus_cos);
+    let (phi, u) = relative_rotation_series(s, 1.0 / one_plus_cos);
     if one_plus_cos > 0.5 && u < LOG_SERIES_LIMIT {
         phi
     } else {
@@ -191,7 +181,7 @@ mod tests {
 
     #[test]
     fn series_match_closed_forms_across_the_switch() {
-        for &theta in &[1e-6, 1e-3, 0.05, 0.0999, 0.1001, 0.3, 1.0] {
+        for &theta in &[1e-6, 1e-3, 0.02, 0.0316, 0.0317, 0.3, 1.0] {
             let phi = [theta * 0.6, -theta * 0.8, 0.0];
             let (ours, exact) = (exp_rotation(phi), reference_exp(phi));
             for k in 0..9 {
