@@ -10,9 +10,8 @@
 
 use super::lanes::{chunks as lanes, chunks_mut as lanes_mut, Real, F4, LANES};
 use super::rotation::{
-    exp_coefficients_series, exp_rotation, mat_mul, relative_rotation_parts,
-    relative_rotation_series, relative_rotation_vector, rotation_from_coefficients,
-    EXP_SERIES_LIMIT, LOG_SERIES_LIMIT,
+    dot, exp_coefficients_series, relative_rotation_parts, relative_rotation_series,
+    relative_rotation_vector, rotation_increment, turn, turned, EXP_SERIES_LIMIT, LOG_SERIES_LIMIT,
 };
 
 /// Three components, read-only.
@@ -101,13 +100,11 @@ pub fn element_loads(
     let k = F4::splat;
     let l_hat = c.element_length_m;
     let inv_l_hat = 1.0 / l_hat;
+    let [s0, s1, s2] = c.shear_stiffness;
+    // n = S sigma, sigma = Q t / l_hat - (0, 0, 1): S / l_hat folded.
+    let (n_scale0, n_scale1, n_scale2) = (k(s0 * inv_l_hat), k(s1 * inv_l_hat), k(s2 * inv_l_hat));
+    let (one, minus_s2) = (k(1.0), k(-s2));
     let (l_hat, inv_l_hat) = (k(l_hat), k(inv_l_hat));
-    let (one, s0, s1, s2) = (
-        k(1.0),
-        k(c.shear_stiffness[0]),
-        k(c.shear_stiffness[1]),
-        k(c.shear_stiffness[2]),
-    );
     let (j0, j1, j2) = (k(c.inertia[0]), k(c.inertia[1]), k(c.inertia[2]));
     let q = lanes9(&q, 0, chunks);
     let (px, py, pz) = (lanes(p.x, chunks), lanes(p.y, chunks), lanes(p.z, chunks));
@@ -137,12 +134,12 @@ pub fn element_loads(
     );
     for e in 0..chunks {
         let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = load9(&q, e);
-        let (ex, ey, ez) = (
+        let edge = [
             F4(px1[e]) - F4(px[e]),
             F4(py1[e]) - F4(py[e]),
             F4(pz1[e]) - F4(pz[e]),
-        );
-        let l = (ex * ex + ey * ey + ez * ez).sqrt();
+        ];
+        let l = dot(edge, edge).sqrt();
         // One division per element: 1 / e, l_hat / l and 1 / (l l_hat) all follow from 1 / l.
         let inv_l = one / l;
         let dil = l * inv_l_hat;
@@ -151,39 +148,35 @@ pub fn element_loads(
         dilatation[e] = dil.0;
         // The edge in the element frame, Q t.
         let (a0, a1, a2) = (
-            q0 * ex + q1 * ey + q2 * ez,
-            q3 * ex + q4 * ey + q5 * ez,
-            q6 * ex + q7 * ey + q8 * ez,
+            dot([q0, q1, q2], edge),
+            dot([q3, q4, q5], edge),
+            dot([q6, q7, q8], edge),
         );
-        // n = S sigma, sigma = Q t / l_hat - (0, 0, 1).
-        let (n0, n1, n2) = (
-            s0 * (a0 * inv_l_hat),
-            s1 * (a1 * inv_l_hat),
-            s2 * (a2 * inv_l_hat - one),
-        );
-        fx[e] = ((q0 * n0 + q3 * n1 + q6 * n2) * inv_dil).0;
-        fy[e] = ((q1 * n0 + q4 * n1 + q7 * n2) * inv_dil).0;
-        fz[e] = ((q2 * n0 + q5 * n1 + q8 * n2) * inv_dil).0;
+        let (n0, n1, n2) = (a0 * n_scale0, a1 * n_scale1, a2.mul_add(n_scale2, minus_s2));
+        let stress = [n0, n1, n2];
+        fx[e] = (dot([q0, q3, q6], stress) * inv_dil).0;
+        fy[e] = (dot([q1, q4, q7], stress) * inv_dil).0;
+        fz[e] = (dot([q2, q5, q8], stress) * inv_dil).0;
         // (Q t / l x n) l_hat
         let (u0, u1, u2) = (a0 * inv_dil, a1 * inv_dil, a2 * inv_dil);
-        let mut t0 = u1 * n2 - u2 * n1;
-        let mut t1 = u2 * n0 - u0 * n2;
-        let mut t2 = u0 * n1 - u1 * n0;
+        let t0 = u1.mul_add(n2, -(u2 * n1));
+        let t1 = u2.mul_add(n0, -(u0 * n2));
+        let t2 = u0.mul_add(n1, -(u1 * n0));
         // (J w / e) x w + (J w / e^2) de/dt, de/dt = t . (v_(e+1) - v_e) / (l l_hat).
         let (w0, w1, w2) = (F4(wx[e]), F4(wy[e]), F4(wz[e]));
         let (k0, k1, k2) = (j0 * w0 * inv_dil, j1 * w1 * inv_dil, j2 * w2 * inv_dil);
-        t0 = t0 + (k1 * w2 - k2 * w1);
-        t1 = t1 + (k2 * w0 - k0 * w2);
-        t2 = t2 + (k0 * w1 - k1 * w0);
-        let (dvx, dvy, dvz) = (
+        let t0 = (-k2).mul_add(w1, k1.mul_add(w2, t0));
+        let t1 = (-k0).mul_add(w2, k2.mul_add(w0, t1));
+        let t2 = (-k1).mul_add(w0, k0.mul_add(w1, t2));
+        let edge_rate = [
             F4(vx1[e]) - F4(vx[e]),
             F4(vy1[e]) - F4(vy[e]),
             F4(vz1[e]) - F4(vz[e]),
-        );
-        let rate = (ex * dvx + ey * dvy + ez * dvz) * (inv_l * inv_l_hat) * inv_dil;
-        tx[e] = (t0 + k0 * rate + F4(couple_d1[e])).0;
-        ty[e] = (t1 + k1 * rate + F4(couple_d2[e])).0;
-        tz[e] = (t2 + k2 * rate).0;
+        ];
+        let rate = dot(edge, edge_rate) * (inv_l * inv_l_hat) * inv_dil;
+        tx[e] = (k0.mul_add(rate, t0) + F4(couple_d1[e])).0;
+        ty[e] = (k1.mul_add(rate, t1) + F4(couple_d2[e])).0;
+        tz[e] = k2.mul_add(rate, t2).0;
     }
     for component in [f.x, f.y, f.z] {
         component[elements + 1..].fill(0.0);
@@ -356,9 +349,9 @@ pub fn kick_elements(
         let t0 = F4(tx[e]) + ((F4(dx1[e]) - F4(dx[e])) + (F4(ax1[e]) + F4(ax[e])));
         let t1 = F4(ty[e]) + ((F4(dy1[e]) - F4(dy[e])) + (F4(ay1[e]) + F4(ay[e])));
         let t2 = F4(tz[e]) + ((F4(dz1[e]) - F4(dz[e])) + (F4(az1[e]) + F4(az[e])));
-        let w0 = (F4(wx[e]) + i0 * dil * t0) * damping;
-        let w1 = (F4(wy[e]) + i1 * dil * t1) * damping;
-        let w2 = (F4(wz[e]) + i2 * dil * t2) * damping;
+        let w0 = (i0 * dil).mul_add(t0, F4(wx[e])) * damping;
+        let w1 = (i1 * dil).mul_add(t1, F4(wy[e])) * damping;
+        let w2 = (i2 * dil).mul_add(t2, F4(wz[e])) * damping;
         finite &= (w0 + w1 + w2).all_finite();
         (wx[e], wy[e], wz[e]) = (w0.0, w1.0, w2.0);
     }
@@ -411,14 +404,22 @@ pub fn kick_and_drift_nodes(
     let mut finite = true;
     for i in 0..chunks {
         let s = F4(step[i]);
-        let v0 = (F4(vx[i]) + s * (F4(fx1[i]) - F4(fx[i]))) * damping;
-        let v1 = (F4(vy[i]) + s * (F4(fy1[i]) - F4(fy[i]))) * damping;
-        let v2 = (F4(vz[i]) + s * (F4(fz1[i]) - F4(fz[i])) - F4(gravity_step[i])) * damping;
+        let v0 = s.mul_add(F4(fx1[i]) - F4(fx[i]), F4(vx[i])) * damping;
+        let v1 = s.mul_add(F4(fy1[i]) - F4(fy[i]), F4(vy[i])) * damping;
+        let v2 = (s.mul_add(F4(fz1[i]) - F4(fz[i]), F4(vz[i])) - F4(gravity_step[i])) * damping;
         finite &= (v0 + v1 + v2).all_finite();
-        let (x0, x1, x2) = (F4(xa[i]) + h * v0, F4(ya[i]) + h * v1, F4(za[i]) + h * v2);
+        let (x0, x1, x2) = (
+            h.mul_add(v0, F4(xa[i])),
+            h.mul_add(v1, F4(ya[i])),
+            h.mul_add(v2, F4(za[i])),
+        );
         (vx[i], vy[i], vz[i]) = (v0.0, v1.0, v2.0);
         (x[i], y[i], z[i]) = (x0.0, x1.0, x2.0);
-        (xa[i], ya[i], za[i]) = ((x0 + h * v0).0, (x1 + h * v1).0, (x2 + h * v2).0);
+        (xa[i], ya[i], za[i]) = (
+            h.mul_add(v0, x0).0,
+            h.mul_add(v1, x1).0,
+            h.mul_add(v2, x2).0,
+        );
     }
     finite
 }
@@ -452,10 +453,10 @@ pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
     let mut any_large = false;
     for e in 0..chunks {
         let phi = [step * F4(wx[e]), step * F4(wy[e]), step * F4(wz[e])];
-        let theta2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2];
+        let theta2 = dot(phi, phi);
         any_large |= theta2.any_not_below(EXP_SERIES_LIMIT);
         let (a, b) = exp_coefficients_series(theta2);
-        let r = rotation_from_coefficients(phi, a, b);
+        let increment = rotation_increment(phi, theta2, a, b);
         let old = [
             F4(q0[e]),
             F4(q1[e]),
@@ -468,7 +469,7 @@ pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
             F4(q8[e]),
         ];
         // A large turn keeps the old frame here and is redone below.
-        let new = mat_mul(&r, &old);
+        let new = turned(&increment, &old);
         let pick = |k: usize| theta2.select_below(EXP_SERIES_LIMIT, new[k], old[k]).0;
         (q0[e], q1[e], q2[e]) = (pick(0), pick(1), pick(2));
         (q3[e], q4[e], q5[e]) = (pick(3), pick(4), pick(5));
@@ -479,9 +480,9 @@ pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
         for e in 0..chunks * LANES {
             let (c, lane) = (e / LANES, e % LANES);
             let phi = [h * wx[c][lane], h * wy[c][lane], h * wz[c][lane]];
-            if !(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2] < EXP_SERIES_LIMIT) {
+            if !(dot(phi, phi) < EXP_SERIES_LIMIT) {
                 let old: [f64; 9] = std::array::from_fn(|k| columns[k][c][lane]);
-                let new = mat_mul(&exp_rotation(phi), &old);
+                let new = turn(phi, &old);
                 for (column, value) in columns.iter_mut().zip(new) {
                     column[c][lane] = value;
                 }

@@ -4,6 +4,8 @@
 //!
 //! Every operation is lane by lane and IEEE-exact per lane, so a lane computes bit for bit what
 //! the same formula computes on a plain f64; [`Real`] lets the rotation formulas serve both.
+//! Multiply-adds are fused ([`Real::mul_add`]): one instruction with FMA hardware (which the
+//! rod's vector path requires), a correctly rounded library call elsewhere, the same result.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -21,12 +23,20 @@ pub trait Real:
 {
     /// The value in every lane.
     fn splat(value: f64) -> Self;
+
+    /// self * a + b with one rounding (IEEE fused multiply-add).
+    fn mul_add(self, a: Self, b: Self) -> Self;
 }
 
 impl Real for f64 {
     #[inline(always)]
     fn splat(value: f64) -> f64 {
         value
+    }
+
+    #[inline(always)]
+    fn mul_add(self, a: f64, b: f64) -> f64 {
+        f64::mul_add(self, a, b)
     }
 }
 
@@ -85,6 +95,17 @@ impl Real for F4 {
     #[inline(always)]
     fn splat(value: f64) -> F4 {
         F4([value; LANES])
+    }
+
+    #[inline(always)]
+    fn mul_add(self, a: F4, b: F4) -> F4 {
+        let ([x0, x1, x2, x3], [a0, a1, a2, a3], [b0, b1, b2, b3]) = (self.0, a.0, b.0);
+        F4([
+            x0.mul_add(a0, b0),
+            x1.mul_add(a1, b1),
+            x2.mul_add(a2, b2),
+            x3.mul_add(a3, b3),
+        ])
     }
 }
 

@@ -24,7 +24,7 @@ pub mod rotation;
 
 use crate::scenario::Scenario;
 use crate::{Error, Result};
-use rotation::{exp_rotation, mat_mul, relative_rotation_vector};
+use rotation::{relative_rotation_vector, turn};
 
 /// Shear correction for a circular section at Poisson ratio 0.5 (Kaneko 1975).
 pub const SHEAR_CORRECTION: f64 = 27.0 / 28.0;
@@ -275,10 +275,7 @@ impl Rod {
     pub fn directors(&self, e: usize) -> [f64; 9] {
         let w = self.angular_velocity(e);
         let h = -0.5 * self.model.time_step_s;
-        mat_mul(
-            &exp_rotation([h * w[0], h * w[1], h * w[2]]),
-            &self.leading_directors(e),
-        )
+        turn([h * w[0], h * w[1], h * w[2]], &self.leading_directors(e))
     }
 
     /// Sets the velocity of node `i` (for initial conditions; node 0 stays clamped).
@@ -300,7 +297,7 @@ impl Rod {
         }
         let current = self.directors(e);
         let h = 0.5 * self.model.time_step_s;
-        let lead = mat_mul(&exp_rotation([h * w[0], h * w[1], h * w[2]]), &current);
+        let lead = turn([h * w[0], h * w[1], h * w[2]], &current);
         for (component, value) in self.omega.iter_mut().zip(w) {
             component[e] = value;
         }
@@ -366,9 +363,11 @@ impl Rod {
             "one couple per element"
         );
         #[cfg(target_arch = "x86_64")]
-        let finite = if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { self.step_avx2(couple_d1, couple_d2) }
+        let finite = if std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+            unsafe { self.step_avx2_fma(couple_d1, couple_d2) }
         } else {
             self.step_kernel(couple_d1, couple_d2)
         };
@@ -386,10 +385,12 @@ impl Rod {
         }
     }
 
-    /// The kernel compiled for AVX2, so its loops run four elements at a time.
+    /// The kernel compiled for AVX2 and FMA, so its loops run four elements at a time and
+    /// each multiply-add is one instruction. (Without FMA hardware the kernel's fused
+    /// multiply-adds are library calls: same results, slower.)
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn step_avx2(&mut self, couple_d1: &[f64], couple_d2: &[f64]) -> bool {
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn step_avx2_fma(&mut self, couple_d1: &[f64], couple_d2: &[f64]) -> bool {
         self.step_kernel(couple_d1, couple_d2)
     }
 
