@@ -343,7 +343,9 @@ pub fn kick_elements(
         F4::splat(step_over_inertia[2]),
     );
     let damping = F4::splat(damping);
-    let mut finite = true;
+    // Stays zero while everything is finite (an inf or NaN times zero is NaN): a vector sum
+    // instead of a per-lane test in the loop.
+    let (zero, mut poison) = (F4::splat(0.0), F4::splat(0.0));
     for e in 0..chunks {
         let dil = F4(dilatation[e]);
         let t0 = F4(tx[e]) + ((F4(dx1[e]) - F4(dx[e])) + (F4(ax1[e]) + F4(ax[e])));
@@ -352,13 +354,13 @@ pub fn kick_elements(
         let w0 = (i0 * dil).mul_add(t0, F4(wx[e])) * damping;
         let w1 = (i1 * dil).mul_add(t1, F4(wy[e])) * damping;
         let w2 = (i2 * dil).mul_add(t2, F4(wz[e])) * damping;
-        finite &= (w0 + w1 + w2).all_finite();
+        poison = (w0 + w1 + w2).mul_add(zero, poison);
         (wx[e], wy[e], wz[e]) = (w0.0, w1.0, w2.0);
     }
     w.x[0] = 0.0;
     w.y[0] = 0.0;
     w.z[0] = 0.0;
-    finite
+    poison.all_finite()
 }
 
 /// Per node in `chunks` chunks: v += dt (F + gravity) / m with F_i = f_i - f_(i-1) (f stored
@@ -401,13 +403,14 @@ pub fn kick_and_drift_nodes(
         lanes_mut(position_ahead.z, chunks),
     );
     let (damping, h) = (F4::splat(damping), F4::splat(half_dt));
-    let mut finite = true;
+    // As in kick_elements: zero while all is finite.
+    let (zero, mut poison) = (F4::splat(0.0), F4::splat(0.0));
     for i in 0..chunks {
         let s = F4(step[i]);
         let v0 = s.mul_add(F4(fx1[i]) - F4(fx[i]), F4(vx[i])) * damping;
         let v1 = s.mul_add(F4(fy1[i]) - F4(fy[i]), F4(vy[i])) * damping;
         let v2 = (s.mul_add(F4(fz1[i]) - F4(fz[i]), F4(vz[i])) - F4(gravity_step[i])) * damping;
-        finite &= (v0 + v1 + v2).all_finite();
+        poison = (v0 + v1 + v2).mul_add(zero, poison);
         let (x0, x1, x2) = (
             h.mul_add(v0, F4(xa[i])),
             h.mul_add(v1, F4(ya[i])),
@@ -421,7 +424,7 @@ pub fn kick_and_drift_nodes(
             h.mul_add(v2, x2).0,
         );
     }
-    finite
+    poison.all_finite()
 }
 
 /// Q_e = exp(-[w_e h]x) Q_e for the elements in `chunks` chunks (a zero w, as for the
