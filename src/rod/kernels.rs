@@ -268,7 +268,9 @@ pub fn bending_terms(
     );
     let one = F4::splat(1.0);
     let half_over_l_hat_lanes = F4::splat(half_over_l_hat);
-    let mut any_large = false;
+    let zero = F4::splat(0.0);
+    // Over the real regions: the largest u and the smallest 1 + cos, tested after the loop.
+    let (mut largest_u, mut smallest_one_plus_cos) = (zero, one);
     for j in 0..chunks {
         let prev = load9(&prev_frames, j);
         let next = load9(&next_frames, j);
@@ -278,17 +280,17 @@ pub fn bending_terms(
         let eps3 = eps * eps * eps;
         let inv_both = one / (one_plus_cos * eps3);
         let (phi, u) = relative_rotation_series(s, inv_both * eps3);
-        for lane in 0..LANES {
-            let series_exact = (u.0[lane] < LOG_SERIES_LIMIT) & (0.5 < one_plus_cos.0[lane]);
-            any_large |= (real_region[j][lane] != 0.0) & !series_exact;
-        }
+        let real = F4(real_region[j]);
+        largest_u = largest_u.max(real.select_below(0.5, zero, u));
+        smallest_one_plus_cos =
+            smallest_one_plus_cos.min(real.select_below(0.5, one, one_plus_cos));
         let (dj, aj) = bending_at(&constants, phi, inv_both * one_plus_cos);
         (dx[j], dy[j], dz[j]) = (dj[0].0, dj[1].0, dj[2].0);
         (ax[j], ay[j], az[j]) = (aj[0].0, aj[1].0, aj[2].0);
     }
     let (dx, dy, dz) = (&mut d.x[1..], &mut d.y[1..], &mut d.z[1..]);
     let (ax, ay, az) = (&mut a.x[1..], &mut a.y[1..], &mut a.z[1..]);
-    if any_large {
+    if largest_u.any_not_below(LOG_SERIES_LIMIT) || smallest_one_plus_cos.any_not_above(0.5) {
         for j in 0..regions {
             let prev: [f64; 9] = std::array::from_fn(|k| q[k][j]);
             let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
@@ -453,11 +455,13 @@ pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
         lanes_mut(q8, chunks),
     );
     let step = F4::splat(h);
-    let mut any_large = false;
+    // The largest turn, tested after the loop. (A NaN w has already failed the kick's
+    // finiteness check, so the step fails whatever its frames become.)
+    let mut largest = F4::splat(0.0);
     for e in 0..chunks {
         let phi = [step * F4(wx[e]), step * F4(wy[e]), step * F4(wz[e])];
         let theta2 = dot(phi, phi);
-        any_large |= theta2.any_not_below(EXP_SERIES_LIMIT);
+        largest = largest.max(theta2);
         let (a, b) = exp_coefficients_series(theta2);
         let increment = rotation_increment(phi, theta2, a, b);
         let old = [
@@ -478,7 +482,7 @@ pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
         (q3[e], q4[e], q5[e]) = (pick(3), pick(4), pick(5));
         (q6[e], q7[e], q8[e]) = (pick(6), pick(7), pick(8));
     }
-    if any_large {
+    if largest.any_not_below(EXP_SERIES_LIMIT) {
         let mut columns = [q0, q1, q2, q3, q4, q5, q6, q7, q8];
         for e in 0..chunks * LANES {
             let (c, lane) = (e / LANES, e % LANES);

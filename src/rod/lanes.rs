@@ -78,6 +78,24 @@ impl F4 {
         F4([pick(0), pick(1), pick(2), pick(3)])
     }
 
+    /// Per lane the larger of the two (the first where they compare false, as with NaN).
+    #[inline(always)]
+    pub fn max(self, other: F4) -> F4 {
+        self.zip(other, |a, b| if b > a { b } else { a })
+    }
+
+    /// Per lane the smaller of the two (the first where they compare false, as with NaN).
+    #[inline(always)]
+    pub fn min(self, other: F4) -> F4 {
+        self.zip(other, |a, b| if b < a { b } else { a })
+    }
+
+    /// Whether any lane is not above `limit` (NaN included).
+    #[inline(always)]
+    pub fn any_not_above(self, limit: f64) -> bool {
+        self.0.iter().fold(false, |any, &x| any | !(limit < x))
+    }
+
     /// Whether any lane is not below `limit` (NaN included).
     #[inline(always)]
     pub fn any_not_below(self, limit: f64) -> bool {
