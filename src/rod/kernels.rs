@@ -8,7 +8,7 @@
 
 #![allow(clippy::too_many_arguments)]
 
-use super::lanes::{chunks as lanes, chunks_mut as lanes_mut, Real, F4, LANES};
+use super::lanes::{below, chunks as lanes, chunks_mut as lanes_mut, Real, F4, LANES};
 use super::rotation::{
     dot, exp_coefficients_series, relative_rotation_parts, relative_rotation_series,
     relative_rotation_vector, rotation_increment, turn, turned, EXP_SERIES_LIMIT, LOG_SERIES_LIMIT,
@@ -33,7 +33,7 @@ pub type Frames<'a> = [&'a [f64]; 9];
 
 /// x + h v, entry by entry.
 pub fn drifted(x: &[f64], v: &[f64], h: f64) -> Vec<f64> {
-    x.iter().zip(v).map(|(x, v)| x + h * v).collect()
+    x.iter().zip(v).map(|(x, v)| h.mul_add(*v, *x)).collect()
 }
 
 /// The nine director columns from entry `offset` on, as `chunks` chunks. Written out (not
@@ -487,7 +487,7 @@ pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
         for e in 0..chunks * LANES {
             let (c, lane) = (e / LANES, e % LANES);
             let phi = [h * wx[c][lane], h * wy[c][lane], h * wz[c][lane]];
-            if !(dot(phi, phi) < EXP_SERIES_LIMIT) {
+            if !below(dot(phi, phi), EXP_SERIES_LIMIT) {
                 let old: [f64; 9] = std::array::from_fn(|k| columns[k][c][lane]);
                 let new = turn(phi, &old);
                 for (column, value) in columns.iter_mut().zip(new) {

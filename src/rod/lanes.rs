@@ -40,6 +40,12 @@ impl Real for f64 {
     }
 }
 
+/// x < limit: false for NaN, so that a NaN counts as out of a series' range.
+#[inline(always)]
+pub fn below(x: f64, limit: f64) -> bool {
+    x < limit
+}
+
 /// Four f64 lanes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct F4(pub [f64; LANES]);
@@ -93,13 +99,13 @@ impl F4 {
     /// Whether any lane is not above `limit` (NaN included).
     #[inline(always)]
     pub fn any_not_above(self, limit: f64) -> bool {
-        self.0.iter().fold(false, |any, &x| any | !(limit < x))
+        self.0.iter().fold(false, |any, &x| any | !below(limit, x))
     }
 
     /// Whether any lane is not below `limit` (NaN included).
     #[inline(always)]
     pub fn any_not_below(self, limit: f64) -> bool {
-        self.0.iter().fold(false, |any, &x| any | !(x < limit))
+        self.0.iter().fold(false, |any, &x| any | !below(x, limit))
     }
 
     /// Whether every lane is finite.

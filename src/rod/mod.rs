@@ -284,9 +284,11 @@ impl Rod {
             return;
         }
         let h = 0.5 * self.model.time_step_s;
-        for k in 0..3 {
-            self.velocity[k][i] = v[k];
-            self.position_ahead[k][i] = self.position[k][i] + h * v[k];
+        let components = self.velocity.iter_mut().zip(&mut self.position_ahead);
+        for (((velocity, ahead), position), value) in components.zip(&self.position).zip(v) {
+            velocity[i] = value;
+            // As the step's drift computes it.
+            ahead[i] = h.mul_add(value, position[i]);
         }
     }
 
