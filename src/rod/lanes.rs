@@ -176,11 +176,11 @@ impl Neg for F4 {
 /// The first `chunks` groups of [`LANES`] entries of `x`.
 #[inline(always)]
 pub fn chunks(x: &[f64], chunks: usize) -> &[[f64; LANES]] {
-    &x.as_chunks::<LANES>().0[..chunks]
+    x[..chunks * LANES].as_chunks::<LANES>().0
 }
 
 /// The first `chunks` groups of [`LANES`] entries of `x`, to write.
 #[inline(always)]
 pub fn chunks_mut(x: &mut [f64], chunks: usize) -> &mut [[f64; LANES]] {
-    &mut x.as_chunks_mut::<LANES>().0[..chunks]
+    x[..chunks * LANES].as_chunks_mut::<LANES>().0
 }

@@ -401,8 +401,11 @@ impl Rod {
     fn step_kernel(&mut self, couple_d1: &[f64], couple_d2: &[f64]) -> bool {
         let model = &self.model;
         let n = model.elements;
-        let width = self.width;
-        let chunks = width / lanes::LANES;
+        // Every array cut to exactly `len` entries once here, so that the kernels' own
+        // slicing is checked against the same known length and folds away.
+        let chunks = self.width / lanes::LANES;
+        let width = chunks * lanes::LANES;
+        let len = width + 1;
         let dt = model.time_step_s;
         let damping = self.damping_factor;
         self.couple_d1[..n].copy_from_slice(couple_d1);
@@ -415,32 +418,32 @@ impl Rod {
             shear_stiffness: model.shear_stiffness,
             inertia: model.inertia,
         };
-        let frames = frames(&self.directors, width + 1);
+        let frames = frames(&self.directors, len);
         kernels::element_loads(
             &constants,
             chunks,
             n,
             frames,
-            soa3(&self.position_ahead),
-            soa3(&self.velocity),
-            soa3(&self.omega),
-            &self.couple_d1,
-            &self.couple_d2,
-            &mut self.length,
-            &mut self.dilatation,
-            soa3_mut(&mut self.force),
-            soa3_mut(&mut self.torque),
+            soa3(&self.position_ahead, len),
+            soa3(&self.velocity, len),
+            soa3(&self.omega, len),
+            &self.couple_d1[..len],
+            &self.couple_d2[..len],
+            &mut self.length[..len],
+            &mut self.dilatation[..len],
+            soa3_mut(&mut self.force, len),
+            soa3_mut(&mut self.torque, len),
         );
         kernels::bending_terms(
             model.element_length_m,
             model.bend_stiffness,
             chunks,
             n - 1,
-            &self.real_region,
+            &self.real_region[..len],
             frames,
-            &self.length,
-            soa3_mut(&mut self.bend_difference),
-            soa3_mut(&mut self.bend_average),
+            &self.length[..len],
+            soa3_mut(&mut self.bend_difference, len),
+            soa3_mut(&mut self.bend_average, len),
         );
 
         // 2. Kick, clamp and damp; the nodes drift to the full step and half a step on.
@@ -448,43 +451,47 @@ impl Rod {
             self.step_over_inertia,
             damping,
             chunks,
-            &self.dilatation,
-            soa3(&self.torque),
-            soa3(&self.bend_difference),
-            soa3(&self.bend_average),
-            soa3_mut(&mut self.omega),
+            &self.dilatation[..len],
+            soa3(&self.torque, len),
+            soa3(&self.bend_difference, len),
+            soa3(&self.bend_average, len),
+            soa3_mut(&mut self.omega, len),
         );
         let finite_v = kernels::kick_and_drift_nodes(
-            &self.step_over_mass,
-            &self.gravity_step,
+            &self.step_over_mass[..len],
+            &self.gravity_step[..len],
             damping,
             0.5 * dt,
             chunks,
-            soa3(&self.force),
-            soa3_mut(&mut self.velocity),
-            soa3_mut(&mut self.position),
-            soa3_mut(&mut self.position_ahead),
+            soa3(&self.force, len),
+            soa3_mut(&mut self.velocity, len),
+            soa3_mut(&mut self.position, len),
+            soa3_mut(&mut self.position_ahead, len),
         );
 
         // 3. The directors turn a full step: this step's second half and the next step's first.
-        let mut columns = self.directors.chunks_exact_mut(width + 1);
+        let mut columns = self.directors.chunks_exact_mut(len);
         let columns = std::array::from_fn(|_| columns.next().expect("nine director columns"));
-        kernels::turn_directors(dt, chunks, soa3(&self.omega), columns);
+        kernels::turn_directors(dt, chunks, soa3(&self.omega, len), columns);
         finite_w && finite_v
     }
 }
 
-fn soa3(v: &Soa3) -> kernels::Vec3s<'_> {
+fn soa3(v: &Soa3, len: usize) -> kernels::Vec3s<'_> {
     kernels::Vec3s {
-        x: &v[0],
-        y: &v[1],
-        z: &v[2],
+        x: &v[0][..len],
+        y: &v[1][..len],
+        z: &v[2][..len],
     }
 }
 
-fn soa3_mut(v: &mut Soa3) -> kernels::Vec3sMut<'_> {
+fn soa3_mut(v: &mut Soa3, len: usize) -> kernels::Vec3sMut<'_> {
     let [x, y, z] = v;
-    kernels::Vec3sMut { x, y, z }
+    kernels::Vec3sMut {
+        x: &mut x[..len],
+        y: &mut y[..len],
+        z: &mut z[..len],
+    }
 }
 
 fn frames(directors: &[f64], stride: usize) -> kernels::Frames<'_> {
