@@ -497,3 +497,168 @@ pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rod::rotation::exp_rotation;
+
+    const L_HAT: f64 = 0.02;
+    const B: [f64; 3] = [0.3, 0.3, 0.2];
+
+    /// Nine columns (width + 1 entries each) from frames given per element.
+    fn columns(frames: &[[f64; 9]]) -> Vec<Vec<f64>> {
+        (0..9)
+            .map(|k| frames.iter().map(|f| f[k]).collect())
+            .collect()
+    }
+
+    /// The bending terms of `regions` real regions between `frames` by the kernel, and by the
+    /// scalar exact inverse, region by region.
+    fn kernel_and_scalar(frames: &[[f64; 9]], regions: usize) -> [(Vec<f64>, Vec<f64>); 6] {
+        let len = frames.len();
+        let chunks = (len - 1) / LANES;
+        let q = columns(frames);
+        let q: Frames<'_> = std::array::from_fn(|k| q[k].as_slice());
+        let length: Vec<f64> = (0..len).map(|e| L_HAT * (1.0 + 0.01 * e as f64)).collect();
+        let real: Vec<f64> = (0..len).map(|j| f64::from(j < regions)).collect();
+        let mut out: [Vec<f64>; 6] = std::array::from_fn(|_| vec![f64::NAN; len]);
+        let [dx, dy, dz, ax, ay, az] = &mut out;
+        let (d, a) = (
+            Vec3sMut {
+                x: dx,
+                y: dy,
+                z: dz,
+            },
+            Vec3sMut {
+                x: ax,
+                y: ay,
+                z: az,
+            },
+        );
+        bending_terms(L_HAT, B, chunks, regions, &real, q, &length, d, a);
+        for (c, component) in out.iter().enumerate() {
+            assert!(
+                component[regions + 1..].iter().all(|&x| x == 0.0),
+                "component {c}: the padding regions are zeroed"
+            );
+        }
+        let constants = BendConstants::new(L_HAT, B);
+        std::array::from_fn(|c| {
+            let expected = (0..regions)
+                .map(|j| {
+                    let phi = relative_rotation_vector(&frames[j], &frames[j + 1]);
+                    let eps = (length[j] + length[j + 1]) * (0.5 / L_HAT);
+                    let (d, a) = bending_at(&constants, phi, 1.0 / (eps * eps * eps));
+                    if c < 3 {
+                        d[c]
+                    } else {
+                        a[c - 3]
+                    }
+                })
+                .collect();
+            (out[c][1..=regions].to_vec(), expected)
+        })
+    }
+
+    /// Frames turning by `turn(j)` from element j to j + 1.
+    fn frames(len: usize, turn: impl Fn(usize) -> [f64; 3]) -> Vec<[f64; 9]> {
+        let mut frame = exp_rotation([0.3, -0.2, 0.9]);
+        (0..len)
+            .map(|j| {
+                let this = frame;
+                frame = super::turn(turn(j), &frame);
+                this
+            })
+            .collect()
+    }
+
+    #[test]
+    fn bending_series_matches_the_exact_inverse_at_small_angles() {
+        // 9 elements (two chunks of regions), 7 real regions at up to 0.1 rad. The series is
+        // exact to f64; the two paths differ by the rounding of a few operations (1e-14).
+        let frames = frames(9, |j| [0.01 * j as f64, -0.004 * j as f64, 0.002]);
+        for (component, (ours, exact)) in kernel_and_scalar(&frames, 7).iter().enumerate() {
+            for (j, (x, y)) in ours.iter().zip(exact).enumerate() {
+                let scale = exact.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert!(
+                    (x - y).abs() <= 1e-14 * scale,
+                    "component {component}, region {j}: {x} vs {y}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_large_real_angle_redoes_the_bending_exactly() {
+        // Region 2 turns by 0.8 rad (u = tan^2(0.4) = 0.18, beyond the series).
+        let frames = frames(9, |j| {
+            if j == 2 {
+                [0.0, 0.8, 0.0]
+            } else {
+                [0.01, 0.0, 0.0]
+            }
+        });
+        for (component, (ours, exact)) in kernel_and_scalar(&frames, 5).iter().enumerate() {
+            assert_eq!(ours, exact, "component {component}");
+        }
+    }
+
+    #[test]
+    fn a_large_angle_in_the_padding_leaves_the_real_regions_alone() {
+        // Regions from 3 on are padding; the one from element 3 to 4 is a half turn.
+        let frames = frames(9, |j| {
+            if j == 3 {
+                [0.0, 3.0, 0.0]
+            } else {
+                [0.01, 0.0, 0.0]
+            }
+        });
+        let result = kernel_and_scalar(&frames, 3);
+        for (component, (ours, exact)) in result.iter().enumerate() {
+            for (x, y) in ours.iter().zip(exact) {
+                assert!(
+                    (x - y).abs() <= 1e-14 * y.abs().max(1e-300),
+                    "component {component}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_large_turn_is_redone_exactly_and_small_ones_match_the_scalar_turn() {
+        let h = 1e-3;
+        let old: Vec<[f64; 9]> = (0..5)
+            .map(|e| exp_rotation([0.1 * e as f64, 0.2, -0.3]))
+            .collect();
+        // Lane 2 turns by |w| h = 0.5 rad, far beyond the series.
+        let w: [[f64; 3]; 4] = [
+            [0.0; 3],
+            [3.0, -1.0, 2.0],
+            [300.0, 400.0, 0.0],
+            [-5.0, 0.5, 1.0],
+        ];
+        let (wx, wy, wz): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+            w.iter().map(|w| w[0]).collect(),
+            w.iter().map(|w| w[1]).collect(),
+            w.iter().map(|w| w[2]).collect(),
+        );
+        let mut q = columns(&old);
+        let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = &mut q[..] else {
+            unreachable!("nine columns")
+        };
+        let w = Vec3s {
+            x: &wx,
+            y: &wy,
+            z: &wz,
+        };
+        turn_directors(h, 1, w, [q0, q1, q2, q3, q4, q5, q6, q7, q8]);
+        for e in 0..4 {
+            let phi = [h * wx[e], h * wy[e], h * wz[e]];
+            let expected = super::turn(phi, &old[e]);
+            let ours: [f64; 9] = std::array::from_fn(|k| q[k][e]);
+            assert_eq!(ours, expected, "element {e}");
+        }
+        assert_eq!(q[0][4], old[4][0], "the spare entry is not touched");
+    }
+}
