@@ -16,10 +16,24 @@ because the Rust model has none; pass --alpha 1e-4 for scikit-learn's default.
 
 usage: compare_sklearn.py DATA.csv (--split SPLIT.json | --seed S) [--units 64]
        [--activation relu|tanh|logistic] [--max-epochs 2500] [--patience 100] [--alpha 0]
+       compare_sklearn.py DATA.csv --elastoss BIN --seeds 1,2,3 [same options]
+
+The second form is the whole comparison in one run: for each seed, `BIN train` (which writes
+the split of that seed with --split-out), then scikit-learn on the same split; it prints one
+JSON line per run and a summary line with the means and the per-epoch speed ratio. BLAS is
+held to one thread (as elastoss trains on one), which also makes scikit-learn's result
+reproducible: its result for a seed changes with the BLAS thread count.
 """
+import os
+
+# Before numpy loads BLAS: one thread, see the docstring.
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
 import argparse
 import json
+import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -72,9 +86,56 @@ def main():
     ap.add_argument("--max-epochs", type=int, default=2500)
     ap.add_argument("--patience", type=int, default=100)
     ap.add_argument("--alpha", type=float, default=0.0)
+    ap.add_argument("--elastoss", help="the elastoss binary: run both trainers per seed")
+    ap.add_argument("--seeds", default="1", help="comma-separated seeds for --elastoss")
     args = ap.parse_args()
+    if args.elastoss:
+        compare(args)
+    else:
+        print(json.dumps(fit_sklearn(args)))
 
+
+def compare(args):
+    """Both trainers on the split of each seed, one after the other, then the means."""
     x, y = load(args.data)
+    runs = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in [int(s) for s in args.seeds.split(",")]:
+            split_path = os.path.join(tmp, f"split{seed}.json")
+            cmd = [args.elastoss, "train", "--data", args.data, "--out",
+                   os.path.join(tmp, f"model{seed}.json"), "--seed", str(seed),
+                   "--units", str(args.units), "--activation",
+                   {"logistic": "sigmoid"}.get(args.activation, args.activation),
+                   "--max-epochs", str(args.max_epochs), "--patience", str(args.patience),
+                   "--split-out", split_path, "--json"]
+            ours = json.loads(subprocess.run(cmd, check=True, capture_output=True,
+                                             text=True).stdout)
+            ours = {"tool": "elastoss", "seed": seed, **ours}
+            print(json.dumps(ours), flush=True)
+            args.split, args.seed = split_path, seed
+            theirs = fit_sklearn(args, (x, y))
+            theirs.pop("validation_loss")
+            theirs["seed"] = seed
+            print(json.dumps(theirs), flush=True)
+            runs.append((ours, theirs))
+    mean = lambda k, i: sum(r[i][k] for r in runs) / len(runs)
+    print(json.dumps({
+        "summary": True,
+        "seeds": [r[0]["seed"] for r in runs],
+        "elastoss_test_mean_mm": mean("test_mean_mm", 0),
+        "sklearn_test_mean_mm": mean("test_mean_mm", 1),
+        "elastoss_test_max_mm": mean("test_max_mm", 0),
+        "sklearn_test_max_mm": mean("test_max_mm", 1),
+        "elastoss_epochs": mean("epochs", 0),
+        "sklearn_epochs": mean("epochs", 1),
+        "elastoss_seconds_per_epoch": mean("seconds_per_epoch", 0),
+        "sklearn_seconds_per_epoch": mean("seconds_per_epoch", 1),
+        "speed_ratio_per_epoch": mean("seconds_per_epoch", 1) / mean("seconds_per_epoch", 0),
+    }))
+
+
+def fit_sklearn(args, data=None):
+    x, y = data if data is not None else load(args.data)
     train, test = split(len(x), args)
 
     x_mean, x_std = x[train].mean(0), x[train].std(0)
@@ -111,21 +172,22 @@ def main():
     pred[:, fit_cols] = net.predict(xs[test]).reshape(len(test), -1)
     pred = pred * y_std + y_mean
     err_mm = np.linalg.norm(pred - y[test], axis=1) * 1000.0
-    print(
-        json.dumps(
-            {
-                "tool": "sklearn",
-                "sklearn_version": __import__("sklearn").__version__,
-                "train_rows": int(len(train)),
-                "test_rows": int(len(test)),
-                "epochs": int(net.n_iter_),
-                "seconds": seconds,
-                "seconds_per_epoch": seconds / net.n_iter_,
-                "test_mean_mm": float(err_mm.mean()),
-                "test_max_mm": float(err_mm.max()),
-            }
-        )
-    )
+    return {
+        "tool": "sklearn",
+        "sklearn_version": __import__("sklearn").__version__,
+        "train_rows": int(len(train)),
+        "test_rows": int(len(test)),
+        "epochs": int(net.n_iter_),
+        "seconds": seconds,
+        "seconds_per_epoch": seconds / net.n_iter_,
+        "test_mean_mm": float(err_mm.mean()),
+        "test_max_mm": float(err_mm.max()),
+        "best_epoch": int(np.argmax(net.validation_scores_)) + 1,
+        # 1 - R^2 on the z-scored validation outputs: their MSE up to the ratio of the
+        # validation rows' variance to the training rows' (about 1), comparable to the
+        # validation loss elastoss reports.
+        "validation_loss": [1.0 - s for s in net.validation_scores_],
+    }
 
 
 if __name__ == "__main__":

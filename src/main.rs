@@ -18,6 +18,7 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   merge      --out D.csv SHARD.csv...                                 join shards
   train      --data D.csv --out M.json [--units 64] [--activation relu|tanh|sigmoid]
              [--normalization zscore|rescaling] [--seed S] [--max-epochs N] [--patience N] [--sweep]
+             [--weight-average-decay 0.999]
              [--split-out SPLIT.json]
   solve      --model M.json --scenario F --target x,y [--refine] [--data D.csv] [--throw-nearest]
   evaluate   --model M.json --scenario F [--data D.csv] --goals 1502 --seed S [--refine] [--report DIR]
@@ -239,6 +240,7 @@ fn train_command(args: &[String]) -> Result<()> {
             "--seed",
             "--max-epochs",
             "--patience",
+            "--weight-average-decay",
             "--split-out",
         ],
         &["--sweep", "--json"],
@@ -263,6 +265,8 @@ fn train_command(args: &[String]) -> Result<()> {
         seed: flags.number("--seed", defaults.seed)?,
         max_epochs: flags.number("--max-epochs", defaults.max_epochs)?,
         patience: flags.number("--patience", defaults.patience)?,
+        weight_average_decay: flags
+            .number("--weight-average-decay", defaults.weight_average_decay)?,
         ..defaults
     };
     if let Some(path) = flags.path("--split-out") {

@@ -211,6 +211,7 @@ struct TrainingOut<'a> {
     max_epochs: usize,
     patience: usize,
     validation_fraction: f64,
+    weight_average_decay: f64,
     train_rows: usize,
     validation_rows: usize,
     epochs: usize,
@@ -233,6 +234,7 @@ impl<'a> TrainingOut<'a> {
             max_epochs: c.max_epochs,
             patience: c.patience,
             validation_fraction: c.validation_fraction,
+            weight_average_decay: c.weight_average_decay,
             train_rows: t.train_rows,
             validation_rows: t.validation_rows,
             epochs: t.epochs,
@@ -453,6 +455,11 @@ fn read_training(o: &Obj) -> Result<TrainingInfo> {
             max_epochs: o.usize("max_epochs")?,
             patience: o.usize("patience")?,
             validation_fraction: o.f64("validation_fraction")?,
+            // Files from before weight averaging trained on the raw weights.
+            weight_average_decay: match o.map.get("weight_average_decay") {
+                None => 0.0,
+                Some(_) => o.f64("weight_average_decay")?,
+            },
         },
         train_rows: o.usize("train_rows")?,
         validation_rows: o.usize("validation_rows")?,

@@ -1,41 +1,43 @@
 //! The training arithmetic: loss and gradient of a mini-batch, in the kernel's float type.
 //!
-//! Parameters live in one flat vector, laid out so that every inner loop runs over the hidden
-//! units, contiguous in memory, and vectorises: `[w1t (INPUTS x H, input-major), b1 (H),
-//! w2 (OUTPUTS x H, output-major), b2 (OUTPUTS)]`. The batch is walked row by row, so the only
+//! One implementation for every network size (the direct model 12 -> H -> 3, the inverse
+//! 2 -> H -> 6). Parameters live in one flat vector, laid out so that every inner loop runs
+//! over the hidden units, contiguous in memory, and vectorises: `[w1t (I x H, input-major),
+//! b1 (H), w2 (O x H, output-major), b2 (O)]`. The batch is walked row by row, so the only
 //! per-row state is one hidden-layer vector. Sums are taken in a fixed order, so a run is
 //! reproducible bit for bit.
 
 use super::activation::Activation;
-use super::{INPUTS, OUTPUTS};
 
 /// The float type of the training arithmetic. f32 doubles the SIMD width of f64 and is far
 /// more precise than the gradient noise of a 64-row batch; the optimiser's state and the
 /// master weights stay f64 (see `adam.rs`).
 pub(super) type F = f32;
 
-/// Where each block of the flat parameter vector starts.
+/// The network's sizes, and where each block of the flat parameter vector starts.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Layout {
+    pub inputs: usize,
     pub units: usize,
+    pub outputs: usize,
 }
 
 impl Layout {
     pub fn len(self) -> usize {
-        INPUTS * self.units + self.units + OUTPUTS * self.units + OUTPUTS
+        (self.inputs + 1 + self.outputs) * self.units + self.outputs
     }
     fn split(self, p: &[F]) -> (&[F], &[F], &[F], &[F]) {
         let h = self.units;
-        let (w1t, rest) = p.split_at(INPUTS * h);
+        let (w1t, rest) = p.split_at(self.inputs * h);
         let (b1, rest) = rest.split_at(h);
-        let (w2, b2) = rest.split_at(OUTPUTS * h);
+        let (w2, b2) = rest.split_at(self.outputs * h);
         (w1t, b1, w2, b2)
     }
     fn split_mut(self, p: &mut [F]) -> (&mut [F], &mut [F], &mut [F], &mut [F]) {
         let h = self.units;
-        let (w1t, rest) = p.split_at_mut(INPUTS * h);
+        let (w1t, rest) = p.split_at_mut(self.inputs * h);
         let (b1, rest) = rest.split_at_mut(h);
-        let (w2, b2) = rest.split_at_mut(OUTPUTS * h);
+        let (w2, b2) = rest.split_at_mut(self.outputs * h);
         (w1t, b1, w2, b2)
     }
     /// Index of hidden weight (unit h, input i) in the flat vector.
@@ -44,42 +46,47 @@ impl Layout {
     }
     /// Index of hidden bias h.
     pub fn b1(self, h: usize) -> usize {
-        INPUTS * self.units + h
+        self.inputs * self.units + h
     }
     /// Index of output weight (output o, unit h).
     pub fn w2(self, o: usize, h: usize) -> usize {
-        (INPUTS + 1 + o) * self.units + h
+        (self.inputs + 1 + o) * self.units + h
     }
     /// Index of output bias o.
     pub fn b2(self, o: usize) -> usize {
-        (INPUTS + 1 + OUTPUTS) * self.units + o
+        (self.inputs + 1 + self.outputs) * self.units + o
     }
 }
 
-/// Training data in the kernel's type, normalised, row-major.
+/// Training data in the kernel's type, normalised, row-major (`inputs` then `outputs` numbers
+/// per row).
 pub(super) struct Data {
+    pub inputs: usize,
+    pub outputs: usize,
     pub x: Vec<F>,
     pub y: Vec<F>,
 }
 
 impl Data {
     fn x(&self, r: usize) -> &[F] {
-        &self.x[r * INPUTS..(r + 1) * INPUTS]
+        &self.x[r * self.inputs..(r + 1) * self.inputs]
     }
     fn y(&self, r: usize) -> &[F] {
-        &self.y[r * OUTPUTS..(r + 1) * OUTPUTS]
+        &self.y[r * self.outputs..(r + 1) * self.outputs]
     }
 }
 
-/// Scratch space for one row's hidden layer.
+/// Scratch space for one row: its hidden layer and its output errors.
 pub(super) struct Scratch {
     a: Vec<F>,
+    d: Vec<F>,
 }
 
 impl Scratch {
     pub fn new(layout: Layout) -> Scratch {
         Scratch {
             a: vec![0.0; layout.units],
+            d: vec![0.0; layout.outputs],
         }
     }
 }
@@ -168,15 +175,15 @@ fn batch_gradient_any(
     grad.fill(0.0);
     let (gw1t, gb1, gw2, gb2) = layout.split_mut(grad);
     let h = layout.units;
-    let d_scale = 2.0 / (rows.len() * OUTPUTS) as F;
+    let d_scale = 2.0 / (rows.len() * layout.outputs) as F;
     let mut sse = 0.0f64;
     let a = &mut scratch.a[..];
+    let d = &mut scratch.d[..];
     for &r in rows {
         let x = data.x(r);
         let y = data.y(r);
         hidden_forward(activation, w1t, b1, x, a, h);
-        let mut d = [0.0 as F; OUTPUTS];
-        for o in 0..OUTPUTS {
+        for o in 0..layout.outputs {
             let e = b2[o] + dot(a, &w2[o * h..(o + 1) * h]) - y[o];
             sse += (e as f64) * (e as f64);
             d[o] = e * d_scale;
@@ -184,10 +191,10 @@ fn batch_gradient_any(
         }
         let full = h - h % BLOCK;
         for c in (0..full).step_by(BLOCK) {
-            backward_block::<BLOCK>(activation, w2, x, a, &d, c, h, gw1t, gb1, gw2);
+            backward_block::<BLOCK>(activation, w2, x, a, d, c, h, gw1t, gb1, gw2);
         }
         for c in full..h {
-            backward_block::<1>(activation, w2, x, a, &d, c, h, gw1t, gb1, gw2);
+            backward_block::<1>(activation, w2, x, a, d, c, h, gw1t, gb1, gw2);
         }
     }
     sse
@@ -209,7 +216,7 @@ fn sum_squared_error_any(
     for &r in rows {
         hidden_forward(activation, w1t, b1, data.x(r), a, h);
         let y = data.y(r);
-        for o in 0..OUTPUTS {
+        for o in 0..layout.outputs {
             let e = (b2[o] + dot(a, &w2[o * h..(o + 1) * h]) - y[o]) as f64;
             sse += e * e;
         }
@@ -241,7 +248,7 @@ fn forward_block<const W: usize>(
     h: usize,
 ) {
     let mut z: [F; W] = b1[c..c + W].try_into().unwrap();
-    for (i, &xi) in x.iter().enumerate().take(INPUTS) {
+    for (i, &xi) in x.iter().enumerate() {
         let w = &w1t[i * h + c..i * h + c + W];
         for k in 0..W {
             z[k] += xi * w[k];
@@ -261,7 +268,7 @@ fn backward_block<const W: usize>(
     w2: &[F],
     x: &[F],
     a: &[F],
-    d: &[F; OUTPUTS],
+    d: &[F],
     c: usize,
     h: usize,
     gw1t: &mut [F],
@@ -270,12 +277,12 @@ fn backward_block<const W: usize>(
 ) {
     let a: [F; W] = a[c..c + W].try_into().unwrap();
     let mut dz = [0.0 as F; W];
-    for o in 0..OUTPUTS {
+    for (o, &d_o) in d.iter().enumerate() {
         let w = &w2[o * h + c..o * h + c + W];
         let g = &mut gw2[o * h + c..o * h + c + W];
         for k in 0..W {
-            dz[k] += d[o] * w[k];
-            g[k] += d[o] * a[k];
+            dz[k] += d_o * w[k];
+            g[k] += d_o * a[k];
         }
     }
     for k in 0..W {
@@ -285,7 +292,7 @@ fn backward_block<const W: usize>(
     for k in 0..W {
         gb[k] += dz[k];
     }
-    for (i, &xi) in x.iter().enumerate().take(INPUTS) {
+    for (i, &xi) in x.iter().enumerate() {
         let g = &mut gw1t[i * h + c..i * h + c + W];
         for k in 0..W {
             g[k] += xi * dz[k];
@@ -351,6 +358,7 @@ fn dot(x: &[F], y: &[F]) -> F {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::{INPUTS, OUTPUTS};
     use rand::rngs::StdRng;
     use rand::{Rng, SeedableRng};
 
@@ -358,10 +366,16 @@ mod tests {
     /// parameter, with a unit count that exercises both the 16-unit blocks and the remainder.
     #[test]
     fn batch_gradient_matches_finite_differences() {
-        let layout = Layout { units: 19 };
+        let layout = Layout {
+            inputs: INPUTS,
+            units: 19,
+            outputs: OUTPUTS,
+        };
         let mut rng = StdRng::seed_from_u64(1);
         let rows = 10;
         let data = Data {
+            inputs: INPUTS,
+            outputs: OUTPUTS,
             x: (0..rows * INPUTS)
                 .map(|_| rng.random_range(-1.0..1.0))
                 .collect(),
@@ -409,10 +423,16 @@ mod tests {
     /// without AVX2 both calls take the baseline path and the test is trivially true).
     #[test]
     fn simd_builds_agree_bit_for_bit() {
-        let layout = Layout { units: 64 + 5 };
+        let layout = Layout {
+            inputs: INPUTS,
+            units: 64 + 5,
+            outputs: OUTPUTS,
+        };
         let mut rng = StdRng::seed_from_u64(2);
         let rows = 70;
         let data = Data {
+            inputs: INPUTS,
+            outputs: OUTPUTS,
             x: (0..rows * INPUTS)
                 .map(|_| rng.random_range(-2.0..2.0))
                 .collect(),

@@ -37,6 +37,14 @@ pub struct TrainConfig {
     pub patience: usize,
     /// Share of the given rows held out for early stopping, in (0, 1).
     pub validation_fraction: f64,
+    /// Decay per gradient step of the exponential moving average of the weights (Polyak
+    /// averaging) that is validated, kept as the best and returned; 0 uses the raw weights.
+    /// Adam with a constant step leaves the raw weights jittering around the minimum, which
+    /// makes the validation loss wander by about 8 % from epoch to epoch (scikit-learn's too),
+    /// so patience stopped on noise, early and at a random epoch; the average (0.999: a memory
+    /// of about 1000 steps, 1.5 epochs of the paper grid) moves by about 0.1 % per epoch and
+    /// stops on the real plateau.
+    pub weight_average_decay: f64,
 }
 
 impl Default for TrainConfig {
@@ -51,6 +59,7 @@ impl Default for TrainConfig {
             max_epochs: 2500,
             patience: 100,
             validation_fraction: 0.1,
+            weight_average_decay: 0.999,
         }
     }
 }
@@ -75,6 +84,12 @@ impl TrainConfig {
         }
         if self.patience == 0 {
             return Err(Error::new("patience: must be at least 1"));
+        }
+        if !(self.weight_average_decay >= 0.0 && self.weight_average_decay < 1.0) {
+            return Err(Error::new(format!(
+                "weight_average_decay: must be in [0, 1), got {}",
+                self.weight_average_decay
+            )));
         }
         if !(self.validation_fraction > 0.0 && self.validation_fraction < 1.0) {
             return Err(Error::new(format!(
@@ -111,10 +126,14 @@ pub struct EpochProgress {
 ///   never trained on; the rest are shuffled every epoch and walked in batches of `batch_size`.
 /// - Weights start Glorot/Xavier uniform (limit sqrt(6 / (fan_in + fan_out))), biases at 0.
 ///   An output that is the same on every row (landing_z) is not trained: it is predicted exactly.
-/// - Early stopping: after every epoch the validation MSE is computed; a strictly lower value
-///   becomes the best and its weights are kept. Training stops when `patience` epochs in a row
-///   bring no new best, after `max_epochs`, or when `stop` is found raised between epochs.
-///   The returned model always has the best weights seen (restore-best), never the last ones.
+/// - Adam updates the weights after every batch; an exponential moving average of them (decay
+///   `weight_average_decay` per step, starting from the initial weights) is what is validated
+///   and returned (0: the raw weights themselves).
+/// - Early stopping: after every epoch the validation MSE of the averaged weights is computed; a
+///   strictly lower value becomes the best and those weights are kept. Training stops when
+///   `patience` epochs in a row bring no new best, after `max_epochs`, or when `stop` is found
+///   raised between epochs. The returned model always has the best (averaged) weights seen
+///   (restore-best), never the last ones.
 /// - `progress` is called after every epoch.
 ///
 /// Deterministic: the same rows, configuration and seed give the same weights, bit for bit
@@ -128,6 +147,40 @@ pub fn train(
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
 ) -> Result<Model> {
+    let net = train_network(inputs, targets, config, progress, stop)?;
+    Ok(Model {
+        activation: config.activation,
+        input_normalization: net.input_normalization,
+        output_normalization: net.output_normalization,
+        hidden: net.hidden,
+        output: net.output,
+        trained_on: None,
+        metrics: None,
+        workspace: None,
+        training: Some(net.training),
+    })
+}
+
+/// A trained one-hidden-layer network of any size, in the file's layout: what [`train`] (the
+/// direct model) and [`super::train_inverse`] (the inverse model) are made of.
+#[derive(Debug, Clone)]
+pub(super) struct TrainedNetwork {
+    pub input_normalization: Normalization,
+    pub output_normalization: Normalization,
+    pub hidden: Dense,
+    pub output: Dense,
+    pub training: TrainingInfo,
+}
+
+/// The training algorithm of [`train`] for a network from `I` inputs to `O` outputs (the rules
+/// are documented there).
+pub(super) fn train_network<const I: usize, const O: usize>(
+    inputs: &[[f64; I]],
+    targets: &[[f64; O]],
+    config: &TrainConfig,
+    progress: &mut dyn FnMut(&EpochProgress),
+    stop: &AtomicBool,
+) -> Result<TrainedNetwork> {
     config.validate()?;
     check_rows(inputs, targets)?;
     let start = Instant::now();
@@ -135,6 +188,8 @@ pub fn train(
     let input_norm = Normalization::fit(config.normalization, inputs);
     let output_norm = Normalization::fit(NormalizationKind::Zscore, targets);
     let data = Data {
+        inputs: I,
+        outputs: O,
         x: inputs
             .iter()
             .flat_map(|r| input_norm.normalize_row(r))
@@ -149,12 +204,14 @@ pub fn train(
 
     let mut rng = StdRng::seed_from_u64(config.seed);
     let layout = Layout {
+        inputs: I,
         units: config.units,
+        outputs: O,
     };
     let mut params = glorot_init(layout, &mut rng);
     // An output that never varies (landing_z, the ground height) is not trained: its weights
     // stay 0, so it is predicted exactly and Adam's per-weight steps add no noise to it.
-    let frozen: Vec<usize> = (0..OUTPUTS)
+    let frozen: Vec<usize> = (0..O)
         .filter(|&o| targets.iter().all(|t| t[o] == targets[0][o]))
         .flat_map(|o| {
             (0..layout.units)
@@ -178,11 +235,14 @@ pub fn train(
     let mut grad = vec![0.0 as F; layout.len()];
     let val_loss = |p: &[F], s: &mut Scratch| {
         kernel::sum_squared_error(layout, config.activation, p, &data, &val_rows, s)
-            / (val_rows.len() * OUTPUTS) as f64
+            / (val_rows.len() * O) as f64
     };
 
     let mut best_params = params.clone();
     let mut best_loss = val_loss(&kernel_params, &mut scratch);
+    let decay = config.weight_average_decay;
+    let mut averaged = params.clone();
+    let mut averaged_kernel = kernel_params.clone();
     let mut best_epoch = 0;
     let mut epochs = 0;
     let stop_reason = loop {
@@ -212,9 +272,22 @@ pub fn train(
             for (k, p) in kernel_params.iter_mut().zip(&params) {
                 *k = *p as F;
             }
+            if decay > 0.0 {
+                for (a, p) in averaged.iter_mut().zip(&params) {
+                    *a = decay * *a + (1.0 - decay) * *p;
+                }
+            }
         }
-        let train_loss = sse / (train_rows.len() * OUTPUTS) as f64;
-        let validation_loss = val_loss(&kernel_params, &mut scratch);
+        let train_loss = sse / (train_rows.len() * O) as f64;
+        let validated = if decay > 0.0 {
+            for (k, a) in averaged_kernel.iter_mut().zip(&averaged) {
+                *k = *a as F;
+            }
+            &averaged_kernel
+        } else {
+            &kernel_params
+        };
+        let validation_loss = val_loss(validated, &mut scratch);
         if !(train_loss.is_finite() && validation_loss.is_finite()) {
             return Err(Error::new(format!(
                 "training diverged at epoch {epochs} (loss not finite); try a smaller learning_rate"
@@ -223,7 +296,7 @@ pub fn train(
         if validation_loss < best_loss {
             best_loss = validation_loss;
             best_epoch = epochs;
-            best_params.copy_from_slice(&params);
+            best_params.copy_from_slice(if decay > 0.0 { &averaged } else { &params });
         }
         progress(&EpochProgress {
             epoch: epochs,
@@ -239,16 +312,12 @@ pub fn train(
     };
 
     let (hidden, output) = to_layers(layout, &best_params);
-    Ok(Model {
-        activation: config.activation,
+    Ok(TrainedNetwork {
         input_normalization: input_norm,
         output_normalization: output_norm,
         hidden,
         output,
-        trained_on: None,
-        metrics: None,
-        workspace: None,
-        training: Some(TrainingInfo {
+        training: TrainingInfo {
             config: config.clone(),
             train_rows: train_rows.len(),
             validation_rows: val_rows.len(),
@@ -257,11 +326,14 @@ pub fn train(
             best_validation_loss: best_loss,
             stop_reason,
             seconds: start.elapsed().as_secs_f64(),
-        }),
+        },
     })
 }
 
-fn check_rows(inputs: &[[f64; INPUTS]], targets: &[[f64; OUTPUTS]]) -> Result<()> {
+fn check_rows<const I: usize, const O: usize>(
+    inputs: &[[f64; I]],
+    targets: &[[f64; O]],
+) -> Result<()> {
     if inputs.len() != targets.len() {
         return Err(Error::new(format!(
             "training data: {} input rows but {} target rows",
@@ -293,14 +365,14 @@ fn check_rows(inputs: &[[f64; INPUTS]], targets: &[[f64; OUTPUTS]]) -> Result<()
 fn glorot_init(layout: Layout, rng: &mut StdRng) -> Vec<f64> {
     let h = layout.units;
     let mut p = vec![0.0; layout.len()];
-    let limit1 = (6.0 / (INPUTS + h) as f64).sqrt();
+    let limit1 = (6.0 / (layout.inputs + h) as f64).sqrt();
     for u in 0..h {
-        for i in 0..INPUTS {
+        for i in 0..layout.inputs {
             p[layout.w1(u, i)] = rng.random_range(-limit1..limit1);
         }
     }
-    let limit2 = (6.0 / (h + OUTPUTS) as f64).sqrt();
-    for o in 0..OUTPUTS {
+    let limit2 = (6.0 / (h + layout.outputs) as f64).sqrt();
+    for o in 0..layout.outputs {
         for u in 0..h {
             p[layout.w2(o, u)] = rng.random_range(-limit2..limit2);
         }
@@ -310,16 +382,16 @@ fn glorot_init(layout: Layout, rng: &mut StdRng) -> Vec<f64> {
 
 /// The flat parameters as the file's layers.
 fn to_layers(layout: Layout, p: &[f64]) -> (Dense, Dense) {
-    let h = layout.units;
-    let mut hidden = Dense::zeros(INPUTS, h);
-    let mut output = Dense::zeros(h, OUTPUTS);
+    let (h, inputs) = (layout.units, layout.inputs);
+    let mut hidden = Dense::zeros(inputs, h);
+    let mut output = Dense::zeros(h, layout.outputs);
     for u in 0..h {
-        for i in 0..INPUTS {
-            hidden.weights[u * INPUTS + i] = p[layout.w1(u, i)];
+        for i in 0..inputs {
+            hidden.weights[u * inputs + i] = p[layout.w1(u, i)];
         }
         hidden.bias[u] = p[layout.b1(u)];
     }
-    for o in 0..OUTPUTS {
+    for o in 0..layout.outputs {
         for u in 0..h {
             output.weights[o * h + u] = p[layout.w2(o, u)];
         }
