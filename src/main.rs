@@ -19,9 +19,13 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   train      --data D.csv --out M.json [--units 64] [--activation relu|tanh|sigmoid]
              [--normalization zscore|rescaling] [--seed S] [--max-epochs N] [--patience N] [--sweep]
              [--weight-average-decay 0.999]
+  train      --inverse --data D.csv --out INV.json [--model M.json] [--rows canonical|all] [--cell-m 0.02]
+             [same network flags]                                     the goal -> tau network
              [--split-out SPLIT.json]
   solve      --model M.json --scenario F --target x,y [--refine] [--data D.csv] [--throw-nearest]
+             [--inverse PATH|shipped]
   evaluate   --model M.json --scenario F [--data D.csv] --goals 1502 --seed S [--refine] [--report DIR]
+             [--inverse PATH|shipped]
   workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
   record     --scenario F --tau a1,...,b3 [--tau-ru ...] [--target x,y] --out R.rrd [--rate HZ]
              [--open-at start|landing] [--connect [ADDR]] [--spawn]  one throw as a Rerun recording
@@ -242,8 +246,12 @@ fn train_command(args: &[String]) -> Result<()> {
             "--patience",
             "--weight-average-decay",
             "--split-out",
+            "--model",
+            "--scenario",
+            "--rows",
+            "--cell-m",
         ],
-        &["--sweep", "--json"],
+        &["--sweep", "--json", "--inverse"],
     )?;
     let data = Dataset::load(flags.required("--data")?.as_ref())?;
     let out = std::path::PathBuf::from(flags.required("--out")?);
@@ -272,6 +280,9 @@ fn train_command(args: &[String]) -> Result<()> {
     if let Some(path) = flags.path("--split-out") {
         // The train/test rows `fit` uses, for comparing other trainers on the same split.
         model::Split::new(data.rows.len(), model::TEST_FRACTION, base.seed)?.save(&path)?;
+    }
+    if flags.switch("--inverse") {
+        return train_inverse_command(&flags, &data, &out, &base);
     }
     let configs = if flags.switch("--sweep") {
         model::sweep_configurations(&base)
@@ -359,6 +370,92 @@ fn train_command(args: &[String]) -> Result<()> {
         println!("model written to {}", out.display());
     }
     Ok(())
+}
+
+/// `train --inverse`: the goal -> tau network on the same data and split.
+fn train_inverse_command(
+    flags: &Flags,
+    data: &Dataset,
+    out: &std::path::Path,
+    config: &elastoss::model::TrainConfig,
+) -> Result<()> {
+    use elastoss::model::{self, InverseRows};
+    if flags.switch("--sweep") {
+        return Err(Error::new("--sweep: not available with --inverse"));
+    }
+    let scenario = load_scenario(flags)?;
+    let direct = load_model(flags, &scenario, Some(data))?;
+    let rows = match flags.value("--rows").unwrap_or("canonical") {
+        "all" => InverseRows::All,
+        "canonical" => match InverseRows::DEFAULT {
+            InverseRows::Canonical { cell_m } => InverseRows::Canonical {
+                cell_m: positive_number(flags, "--cell-m", cell_m)?,
+            },
+            InverseRows::All => InverseRows::All,
+        },
+        other => {
+            return Err(Error::new(format!(
+                "--rows: unknown \"{other}\" (expected all or canonical)"
+            )))
+        }
+    };
+    elastoss::interrupt::install_ctrl_c_handler();
+    let stop = elastoss::interrupt::stop_flag();
+    let mut bar = elastoss::progress::Progress::new(
+        &format!("train inverse {}", model::label(config)),
+        "epochs",
+        config.max_epochs as u64,
+        0,
+    );
+    let inverse = model::fit_inverse(
+        data,
+        &direct,
+        scenario.actuation.tau_bound,
+        rows,
+        config,
+        &mut |p| {
+            bar.note = format!("val {:.3e} best@{}", p.validation_loss, p.best_epoch);
+            bar.update(p.epoch as u64);
+        },
+        stop,
+    )?;
+    let info = inverse.training.clone().expect("training info");
+    bar.finish(info.epochs as u64);
+    inverse.save(out)?;
+    let metrics = inverse.metrics.expect("test metrics");
+    if flags.switch("--json") {
+        print_json(&serde_json::json!({
+            "configuration": model::label(config),
+            "direction": "inverse",
+            "rows": info.train_rows + info.validation_rows,
+            "test_mean_mm": metrics.test_mean_mm,
+            "test_max_mm": metrics.test_max_mm,
+            "epochs": info.epochs,
+            "best_epoch": info.best_epoch,
+            "seconds": info.seconds,
+        }));
+    } else {
+        println!(
+            "inverse {} on {} rows: test miss through the direct model mean {:.3} mm, max {:.3} mm, {} epochs in {:.1} s",
+            model::label(config),
+            info.train_rows + info.validation_rows,
+            metrics.test_mean_mm,
+            metrics.test_max_mm,
+            info.epochs,
+            info.seconds
+        );
+        println!("inverse model written to {}", out.display());
+    }
+    Ok(())
+}
+
+/// A flag's value as a finite number > 0.
+fn positive_number(flags: &Flags, flag: &str, default: f64) -> Result<f64> {
+    let v: f64 = flags.number(flag, default)?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(Error::new(format!("{flag}: must be a number > 0, got {v}")));
+    }
+    Ok(v)
 }
 
 /// The model, with a warning when it was trained on other data than `data`.
@@ -454,6 +551,7 @@ fn solve_command(args: &[String]) -> Result<()> {
             "--data",
             "--iterations",
             "--seed",
+            "--inverse",
         ],
         &["--refine", "--throw-nearest", "--json"],
     )?;
@@ -467,11 +565,31 @@ fn solve_command(args: &[String]) -> Result<()> {
     let region = reachable_region(data.as_ref(), &model)?;
     let goal = reachable_goal(&region, target, flags.switch("--throw-nearest"))?;
     let predictor = elastoss::model::Predictor::new(&model);
+    let inverse = load_inverse(&flags)?;
     let mut solver = GoalSolver::new(
         &predictor,
         scenario.actuation.tau_bound,
         &solve_options(&flags)?,
     )?;
+    if let Some(inverse) = &inverse {
+        solver = solver.with_inverse(inverse);
+    }
+    // The inverse's answer alone, thrown as it is.
+    let inverse_alone = match &inverse {
+        None => None,
+        Some(inverse) => {
+            let started = std::time::Instant::now();
+            let tau = elastoss::solve::goal::warm_start_from_inverse(inverse, goal);
+            let inverse_ms = started.elapsed().as_secs_f64() * 1e3;
+            let outcome = throw(&scenario, &Actuation::mirrored(tau), Extent::ToRelease)?;
+            Some((
+                tau,
+                inverse_ms,
+                outcome.landing_point_m,
+                1e3 * miss_m(&outcome, goal),
+            ))
+        }
+    };
     let solution = solver.solve(goal, &[])?;
     let outcome = throw(
         &scenario,
@@ -515,6 +633,15 @@ fn solve_command(args: &[String]) -> Result<()> {
             });
             json["refine_throws"] = serde_json::json!(r.throws);
         }
+        if let Some((tau, inverse_ms, landing, error_mm)) = &inverse_alone {
+            json["inverse"] = serde_json::json!({
+                "tau": tau,
+                "inverse_ms": inverse_ms,
+                "landing": landing,
+                "error_mm": error_mm,
+            });
+            json["evaluations"] = serde_json::json!(solution.evaluations);
+        }
         print_json(&json);
     } else {
         let fmt = |t: &[f64; 6]| {
@@ -529,6 +656,13 @@ fn solve_command(args: &[String]) -> Result<()> {
             goal[1],
             workspace::category(goal, region.d_m)
         );
+        if let Some((tau, inverse_ms, landing, error_mm)) = &inverse_alone {
+            println!("inverse tau       ({})  in {:.4} ms", fmt(tau), inverse_ms);
+            println!(
+                "inverse landing   ({:.4}, {:.4}) m, error {error_mm:.3} mm (the inverse alone; the search starts there)",
+                landing[0], landing[1]
+            );
+        }
         println!(
             "tau               ({})  found in {:.2} ms",
             fmt(&solution.tau),
@@ -562,7 +696,9 @@ fn solve_command(args: &[String]) -> Result<()> {
 }
 
 fn evaluate_command(args: &[String]) -> Result<()> {
-    use elastoss::solve::evaluate::{evaluate, table_2, write_figures, EvaluateOptions};
+    use elastoss::solve::evaluate::{
+        evaluate_with_inverse, table_2, write_figures, EvaluateOptions,
+    };
     let flags = Flags::parse(
         "evaluate",
         args,
@@ -575,6 +711,7 @@ fn evaluate_command(args: &[String]) -> Result<()> {
             "--threads",
             "--iterations",
             "--report",
+            "--inverse",
         ],
         &["--refine", "--json"],
     )?;
@@ -595,10 +732,12 @@ fn evaluate_command(args: &[String]) -> Result<()> {
     };
     elastoss::interrupt::install_ctrl_c_handler();
     let predictor = elastoss::model::Predictor::new(&model);
-    let evaluation = evaluate(
+    let inverse = load_inverse(&flags)?;
+    let evaluation = evaluate_with_inverse(
         &scenario,
         &predictor,
         &region,
+        inverse.as_ref(),
         &options,
         elastoss::interrupt::stop_flag(),
     )?;
@@ -619,6 +758,9 @@ fn evaluate_command(args: &[String]) -> Result<()> {
             json["open_loop_categories"] = json["categories"].clone();
             json["categories"] = serde_json::to_value(refined).expect("stats serialise");
         }
+        if let Some(inverse) = &evaluation.inverse {
+            json["inverse"] = serde_json::to_value(inverse).expect("stats serialise");
+        }
         print_json(&json);
     } else {
         println!(
@@ -632,8 +774,43 @@ fn evaluate_command(args: &[String]) -> Result<()> {
         if let Some(refined) = &evaluation.refined_categories {
             print!("{}", table_2("refined on the simulator", refined));
         }
+        if let Some(inverse) = &evaluation.inverse {
+            print!(
+                "{}",
+                table_2(
+                    &format!(
+                        "inverse model alone (median {:.4} ms per goal)",
+                        inverse.inverse_ms_median
+                    ),
+                    &inverse.categories
+                )
+            );
+            print!(
+                "{}",
+                table_2(
+                    &format!(
+                        "Basin-Hopping warm-started by the inverse (median solve {:.3} ms, max {:.2} ms; median evaluations {} warm vs {} cold)",
+                        inverse.warm_solve_ms_median,
+                        inverse.warm_solve_ms_max,
+                        inverse.warm_evaluations_median,
+                        inverse.cold_evaluations_median
+                    ),
+                    &inverse.warm_categories
+                )
+            );
+        }
     }
     Ok(())
+}
+
+/// `--inverse PATH|shipped`: the inverse model, when asked for.
+fn load_inverse(flags: &Flags) -> Result<Option<elastoss::model::InverseModel>> {
+    use elastoss::model::InverseModel;
+    match flags.value("--inverse") {
+        None => Ok(None),
+        Some("shipped") => Ok(Some(InverseModel::shipped())),
+        Some(path) => InverseModel::load(path.as_ref()).map(Some),
+    }
 }
 
 fn record_command(args: &[String]) -> Result<()> {

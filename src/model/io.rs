@@ -34,36 +34,23 @@ impl Model {
     /// The model file's text (one line of JSON and a newline).
     pub fn to_json(&self) -> Result<String> {
         self.validate()?;
-        let trained_on = self.trained_on.as_ref().ok_or_else(|| {
-            Error::new("trained_on: not set (say which data the model was trained on)")
-        })?;
-        let metrics = self
-            .metrics
-            .as_ref()
-            .ok_or_else(|| Error::new("metrics: not set (evaluate the model on its test rows)"))?;
-        let file = FileOut {
-            format: MODEL_FORMAT,
-            inputs: INPUTS,
-            outputs: OUTPUTS,
-            activation: self.activation.name(),
-            input_normalization: NormOut::new(&self.input_normalization),
-            output_normalization: NormOut::new(&self.output_normalization),
-            layers: vec![LayerOut::new(&self.hidden), LayerOut::new(&self.output)],
-            trained_on: TrainedOnOut {
-                data: &trained_on.data,
-                checksum: &trained_on.checksum,
+        network_json(
+            &NetworkRef {
+                direction: Direction::Direct,
+                activation: self.activation,
+                input_normalization: &self.input_normalization,
+                output_normalization: &self.output_normalization,
+                hidden: &self.hidden,
+                output: &self.output,
+                trained_on: self.trained_on.as_ref(),
+                metrics: self.metrics.as_ref(),
+                training: self.training.as_ref(),
             },
-            metrics: MetricsOut {
-                test_mean_mm: metrics.test_mean_mm,
-                test_max_mm: metrics.test_max_mm,
+            Extras {
+                workspace: self.workspace.as_ref(),
+                ..Extras::default()
             },
-            training: self.training.as_ref().map(TrainingOut::new),
-            workspace: self.workspace.as_ref(),
-        };
-        let mut text = serde_json::to_string(&file)
-            .map_err(|e| Error::new(format!("cannot encode model: {e}")))?;
-        text.push('\n');
-        Ok(text)
+        )
     }
 
     /// Parses and checks the model file's text.
@@ -71,49 +58,7 @@ impl Model {
         let value: Value =
             serde_json::from_str(text).map_err(|e| Error::new(format!("not JSON: {e}")))?;
         let top = Obj::new(&value, "model")?;
-        let format = top.str("format")?;
-        if format != MODEL_FORMAT {
-            return Err(Error::new(format!(
-                "format: expected \"{MODEL_FORMAT}\", got \"{format}\""
-            )));
-        }
-        for (field, want) in [("inputs", INPUTS), ("outputs", OUTPUTS)] {
-            let got = top.usize(field)?;
-            if got != want {
-                return Err(Error::new(format!("{field}: expected {want}, got {got}")));
-            }
-        }
-        let activation: Activation = top
-            .str("activation")?
-            .parse()
-            .map_err(|e: Error| Error::new(format!("activation: {e}")))?;
-        let input_normalization = read_norm(&top, "input_normalization", INPUTS)?;
-        let output_normalization = read_norm(&top, "output_normalization", OUTPUTS)?;
-
-        let layers = top.array("layers")?;
-        if layers.len() != 2 {
-            return Err(Error::new(format!(
-                "layers: expected 2 (one hidden, one output), got {}",
-                layers.len()
-            )));
-        }
-        let hidden = read_dense(&layers[0], "layers[0]", INPUTS, None)?;
-        let output = read_dense(&layers[1], "layers[1]", hidden.outputs, Some(OUTPUTS))?;
-
-        let t = top.obj("trained_on")?;
-        let trained_on = TrainedOn {
-            data: t.str("data")?.to_string(),
-            checksum: t.str("checksum")?.to_string(),
-        };
-        let m = top.obj("metrics")?;
-        let metrics = Metrics {
-            test_mean_mm: m.f64("test_mean_mm")?,
-            test_max_mm: m.f64("test_max_mm")?,
-        };
-        let training = match top.map.get("training") {
-            None => None,
-            Some(v) => Some(read_training(&Obj::new(v, "training")?)?),
-        };
+        let net = read_network(&top, Direction::Direct)?;
         let workspace = match top.map.get("workspace") {
             None => None,
             Some(v) => Some(
@@ -123,18 +68,198 @@ impl Model {
         };
         let model = Model {
             workspace,
-            activation,
-            input_normalization,
-            output_normalization,
-            hidden,
-            output,
-            trained_on: Some(trained_on),
-            metrics: Some(metrics),
-            training,
+            activation: net.activation,
+            input_normalization: net.input_normalization,
+            output_normalization: net.output_normalization,
+            hidden: net.hidden,
+            output: net.output,
+            trained_on: Some(net.trained_on),
+            metrics: Some(net.metrics),
+            training: net.training,
         };
         model.validate()?;
         Ok(model)
     }
+}
+
+/// Which way a network file maps: its `direction` field. Files without one are direct models
+/// (the interfaces spec's `elastoss-mlp/1`), which is also how direct models are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// Actuation (tau_ru, tau) -> landing (x, y, z): 12 inputs, 3 outputs.
+    Direct,
+    /// Goal (landing x, y) -> forward actuation tau: 2 inputs, 6 outputs.
+    Inverse,
+}
+
+impl Direction {
+    /// The name in the file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Direction::Direct => "direct",
+            Direction::Inverse => "inverse",
+        }
+    }
+
+    /// (inputs, outputs) of the network.
+    pub fn sizes(self) -> (usize, usize) {
+        match self {
+            Direction::Direct => (INPUTS, OUTPUTS),
+            Direction::Inverse => (super::GOAL, super::TAU),
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Direction::Direct => "a direct model (actuation -> landing)",
+            Direction::Inverse => "an inverse model (goal -> tau)",
+        }
+    }
+}
+
+/// The parts every network file has, borrowed for writing.
+pub(super) struct NetworkRef<'a> {
+    pub direction: Direction,
+    pub activation: Activation,
+    pub input_normalization: &'a Normalization,
+    pub output_normalization: &'a Normalization,
+    pub hidden: &'a Dense,
+    pub output: &'a Dense,
+    pub trained_on: Option<&'a TrainedOn>,
+    pub metrics: Option<&'a Metrics>,
+    pub training: Option<&'a TrainingInfo>,
+}
+
+/// The fields only one direction has (written when set).
+#[derive(Default)]
+pub(super) struct Extras<'a> {
+    pub workspace: Option<&'a crate::dataset::workspace::ReachableRegion>,
+    pub output_bound: Option<f64>,
+    pub rows: Option<Value>,
+}
+
+/// The parts every network file has, read and checked for its direction's sizes.
+pub(super) struct NetworkParts {
+    pub activation: Activation,
+    pub input_normalization: Normalization,
+    pub output_normalization: Normalization,
+    pub hidden: Dense,
+    pub output: Dense,
+    pub trained_on: TrainedOn,
+    pub metrics: Metrics,
+    pub training: Option<TrainingInfo>,
+}
+
+pub(super) fn network_json(net: &NetworkRef, extras: Extras) -> Result<String> {
+    let trained_on = net.trained_on.ok_or_else(|| {
+        Error::new("trained_on: not set (say which data the model was trained on)")
+    })?;
+    let metrics = net
+        .metrics
+        .ok_or_else(|| Error::new("metrics: not set (evaluate the model on its test rows)"))?;
+    let (inputs, outputs) = net.direction.sizes();
+    let file = FileOut {
+        format: MODEL_FORMAT,
+        direction: (net.direction != Direction::Direct).then(|| net.direction.name()),
+        inputs,
+        outputs,
+        activation: net.activation.name(),
+        input_normalization: NormOut::new(net.input_normalization),
+        output_normalization: NormOut::new(net.output_normalization),
+        layers: vec![LayerOut::new(net.hidden), LayerOut::new(net.output)],
+        output_bound: extras.output_bound,
+        trained_on: TrainedOnOut {
+            data: &trained_on.data,
+            checksum: &trained_on.checksum,
+        },
+        metrics: MetricsOut {
+            test_mean_mm: metrics.test_mean_mm,
+            test_max_mm: metrics.test_max_mm,
+        },
+        training: net.training.map(TrainingOut::new),
+        rows: extras.rows,
+        workspace: extras.workspace,
+    };
+    let mut text = serde_json::to_string(&file)
+        .map_err(|e| Error::new(format!("cannot encode model: {e}")))?;
+    text.push('\n');
+    Ok(text)
+}
+
+pub(super) fn read_network(top: &Obj, want: Direction) -> Result<NetworkParts> {
+    let format = top.str("format")?;
+    if format != MODEL_FORMAT {
+        return Err(Error::new(format!(
+            "format: expected \"{MODEL_FORMAT}\", got \"{format}\""
+        )));
+    }
+    let direction = match top.map.get("direction") {
+        None => Direction::Direct,
+        Some(_) => match top.str("direction")? {
+            "direct" => Direction::Direct,
+            "inverse" => Direction::Inverse,
+            other => {
+                return Err(Error::new(format!(
+                    "direction: unknown \"{other}\" (expected direct or inverse)"
+                )))
+            }
+        },
+    };
+    if direction != want {
+        return Err(Error::new(format!(
+            "direction: this file is {}, expected {}",
+            direction.describe(),
+            want.describe()
+        )));
+    }
+    let (inputs, outputs) = want.sizes();
+    for (field, want) in [("inputs", inputs), ("outputs", outputs)] {
+        let got = top.usize(field)?;
+        if got != want {
+            return Err(Error::new(format!("{field}: expected {want}, got {got}")));
+        }
+    }
+    let activation: Activation = top
+        .str("activation")?
+        .parse()
+        .map_err(|e: Error| Error::new(format!("activation: {e}")))?;
+    let input_normalization = read_norm(top, "input_normalization", inputs)?;
+    let output_normalization = read_norm(top, "output_normalization", outputs)?;
+
+    let layers = top.array("layers")?;
+    if layers.len() != 2 {
+        return Err(Error::new(format!(
+            "layers: expected 2 (one hidden, one output), got {}",
+            layers.len()
+        )));
+    }
+    let hidden = read_dense(&layers[0], "layers[0]", inputs, None)?;
+    let output = read_dense(&layers[1], "layers[1]", hidden.outputs, Some(outputs))?;
+
+    let t = top.obj("trained_on")?;
+    let trained_on = TrainedOn {
+        data: t.str("data")?.to_string(),
+        checksum: t.str("checksum")?.to_string(),
+    };
+    let m = top.obj("metrics")?;
+    let metrics = Metrics {
+        test_mean_mm: m.f64("test_mean_mm")?,
+        test_max_mm: m.f64("test_max_mm")?,
+    };
+    let training = match top.map.get("training") {
+        None => None,
+        Some(v) => Some(read_training(&Obj::new(v, "training")?)?),
+    };
+    Ok(NetworkParts {
+        activation,
+        input_normalization,
+        output_normalization,
+        hidden,
+        output,
+        trained_on,
+        metrics,
+        training,
+    })
 }
 
 // ---- writing: borrowed mirrors of the file's objects, in the file's field order ----
@@ -142,16 +267,22 @@ impl Model {
 #[derive(Serialize)]
 struct FileOut<'a> {
     format: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    direction: Option<&'a str>,
     inputs: usize,
     outputs: usize,
     activation: &'a str,
     input_normalization: NormOut<'a>,
     output_normalization: NormOut<'a>,
     layers: Vec<LayerOut<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    output_bound: Option<f64>,
     trained_on: TrainedOnOut<'a>,
     metrics: MetricsOut,
     #[serde(skip_serializing_if = "Option::is_none")]
     training: Option<TrainingOut<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rows: Option<Value>,
     #[serde(skip_serializing_if = "Option::is_none")]
     workspace: Option<&'a crate::dataset::workspace::ReachableRegion>,
 }
@@ -248,13 +379,13 @@ impl<'a> TrainingOut<'a> {
 
 // ---- reading: a JSON object with its path, whose getters say what is wrong and where ----
 
-struct Obj<'a> {
-    map: &'a Map<String, Value>,
+pub(super) struct Obj<'a> {
+    pub(super) map: &'a Map<String, Value>,
     path: String,
 }
 
 impl<'a> Obj<'a> {
-    fn new(v: &'a Value, path: &str) -> Result<Obj<'a>> {
+    pub(super) fn new(v: &'a Value, path: &str) -> Result<Obj<'a>> {
         match v {
             Value::Object(map) => Ok(Obj {
                 map,
@@ -281,11 +412,11 @@ impl<'a> Obj<'a> {
             .ok_or_else(|| Error::new(format!("{}: missing", self.field(name))))
     }
 
-    fn obj(&self, name: &str) -> Result<Obj<'a>> {
+    pub(super) fn obj(&self, name: &str) -> Result<Obj<'a>> {
         Obj::new(self.get(name)?, &self.field(name))
     }
 
-    fn str(&self, name: &str) -> Result<&'a str> {
+    pub(super) fn str(&self, name: &str) -> Result<&'a str> {
         match self.get(name)? {
             Value::String(s) => Ok(s),
             other => Err(Error::new(format!(
@@ -296,7 +427,7 @@ impl<'a> Obj<'a> {
         }
     }
 
-    fn usize(&self, name: &str) -> Result<usize> {
+    pub(super) fn usize(&self, name: &str) -> Result<usize> {
         let v = self.get(name)?;
         v.as_u64()
             .and_then(|u| usize::try_from(u).ok())
@@ -320,7 +451,7 @@ impl<'a> Obj<'a> {
         })
     }
 
-    fn f64(&self, name: &str) -> Result<f64> {
+    pub(super) fn f64(&self, name: &str) -> Result<f64> {
         number(self.get(name)?, &self.field(name))
     }
 

@@ -366,20 +366,27 @@ mod tests {
     /// parameter, with a unit count that exercises both the 16-unit blocks and the remainder.
     #[test]
     fn batch_gradient_matches_finite_differences() {
+        // The direct model's shape and the inverse's (2 -> H -> 6).
+        for (inputs, outputs) in [(INPUTS, OUTPUTS), (2, 6)] {
+            gradient_check(inputs, outputs);
+        }
+    }
+
+    fn gradient_check(inputs: usize, outputs: usize) {
         let layout = Layout {
-            inputs: INPUTS,
+            inputs,
             units: 19,
-            outputs: OUTPUTS,
+            outputs,
         };
         let mut rng = StdRng::seed_from_u64(1);
         let rows = 10;
         let data = Data {
-            inputs: INPUTS,
-            outputs: OUTPUTS,
-            x: (0..rows * INPUTS)
+            inputs,
+            outputs,
+            x: (0..rows * inputs)
                 .map(|_| rng.random_range(-1.0..1.0))
                 .collect(),
-            y: (0..rows * OUTPUTS)
+            y: (0..rows * outputs)
                 .map(|_| rng.random_range(-1.0..1.0))
                 .collect(),
         };
@@ -401,9 +408,9 @@ mod tests {
                 &mut scratch,
             );
             let loss = |p: &[F], s: &mut Scratch| {
-                sum_squared_error(layout, activation, p, &data, &batch, s) / (rows * OUTPUTS) as f64
+                sum_squared_error(layout, activation, p, &data, &batch, s) / (rows * outputs) as f64
             };
-            assert!((sse / (rows * OUTPUTS) as f64 - loss(&params, &mut scratch)).abs() < 1e-5);
+            assert!((sse / (rows * outputs) as f64 - loss(&params, &mut scratch)).abs() < 1e-5);
             let h = 1e-2f32;
             let mut worst = 0.0f64;
             for k in 0..layout.len() {

@@ -131,20 +131,14 @@ impl Model {
     /// Allocation-free; [`super::Predictor`] gives bit-identical values (same summation order)
     /// plus the Jacobian.
     pub fn predict(&self, input: &[f64; INPUTS]) -> [f64; OUTPUTS] {
-        let x = self.input_normalization.normalize_row(input);
-        let mut out = [0.0; OUTPUTS];
-        out.copy_from_slice(&self.output.bias);
-        for h in 0..self.hidden.outputs {
-            let mut z = self.hidden.bias[h];
-            for (w, xi) in self.hidden.row(h).iter().zip(&x) {
-                z += w * xi;
-            }
-            let a = self.activation.apply(z);
-            for (o, out_o) in out.iter_mut().enumerate() {
-                *out_o += self.output.weights[o * self.output.inputs + h] * a;
-            }
-        }
-        self.output_normalization.denormalize_row(&out)
+        forward(
+            self.activation,
+            &self.input_normalization,
+            &self.output_normalization,
+            &self.hidden,
+            &self.output,
+            input,
+        )
     }
 
     /// Checks sizes, finiteness and non-zero scales; the message names the field and the reason.
@@ -173,7 +167,33 @@ impl Model {
     }
 }
 
-fn check_normalization(field: &str, n: &Normalization, len: usize) -> Result<()> {
+/// The network of any size in f64: normalise, hidden layer, linear output layer, de-normalise.
+/// Shared by the direct and the inverse model (the sizes must fit: see [`check_dense`]).
+pub(super) fn forward<const I: usize, const O: usize>(
+    activation: Activation,
+    input_normalization: &Normalization,
+    output_normalization: &Normalization,
+    hidden: &Dense,
+    output: &Dense,
+    input: &[f64; I],
+) -> [f64; O] {
+    let x = input_normalization.normalize_row(input);
+    let mut out = [0.0; O];
+    out.copy_from_slice(&output.bias);
+    for h in 0..hidden.outputs {
+        let mut z = hidden.bias[h];
+        for (w, xi) in hidden.row(h).iter().zip(&x) {
+            z += w * xi;
+        }
+        let a = activation.apply(z);
+        for (o, out_o) in out.iter_mut().enumerate() {
+            *out_o += output.weights[o * output.inputs + h] * a;
+        }
+    }
+    output_normalization.denormalize_row(&out)
+}
+
+pub(super) fn check_normalization(field: &str, n: &Normalization, len: usize) -> Result<()> {
     for (part, v) in [("shift", &n.shift), ("scale", &n.scale)] {
         if v.len() != len {
             return Err(Error::new(format!(
@@ -197,7 +217,7 @@ fn check_normalization(field: &str, n: &Normalization, len: usize) -> Result<()>
     Ok(())
 }
 
-fn check_dense(field: &str, d: &Dense, inputs: usize, outputs: usize) -> Result<()> {
+pub(super) fn check_dense(field: &str, d: &Dense, inputs: usize, outputs: usize) -> Result<()> {
     if d.inputs != inputs || d.outputs != outputs {
         return Err(Error::new(format!(
             "{field}: expected {outputs} rows of {inputs} weights, got {} rows of {}",

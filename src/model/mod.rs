@@ -6,11 +6,13 @@
 //! - [`landing_errors`] measures mean and max landing error in mm on given rows.
 //! - [`Model::save`] / [`Model::load`] read and write the `elastoss-mlp/1` JSON file.
 //! - [`Predictor`] evaluates the model and its 3x6 Jacobian with respect to tau for the solver.
+//! - [`InverseModel`]: the same network the other way, goal (x, y) -> tau ([`fit_inverse`]).
 
 mod activation;
 mod adam;
 mod fit;
 mod inference;
+mod inverse;
 mod io;
 mod kernel;
 mod metrics;
@@ -23,7 +25,10 @@ pub use activation::Activation;
 pub use adam::{BETA1, BETA2, EPSILON};
 pub use fit::{fit, label, sweep_configurations, SHIPPED_MODEL_JSON, TEST_FRACTION};
 pub use inference::Predictor;
-pub use io::MODEL_FORMAT;
+pub use inverse::{
+    fit_inverse, inverse_rows, train_inverse, InverseModel, InverseRows, SHIPPED_INVERSE_JSON,
+};
+pub use io::{Direction, MODEL_FORMAT};
 pub use metrics::{landing_errors, LandingErrors};
 pub use mlp::{Dense, Metrics, Model, StopReason, TrainedOn, TrainingInfo};
 pub use normalization::{Normalization, NormalizationKind};
@@ -36,3 +41,5 @@ pub const INPUTS: usize = 12;
 pub const OUTPUTS: usize = 3;
 /// The forward actuation values the solver varies (tau_ru = -tau).
 pub const TAU: usize = 6;
+/// A goal on the ground: landing x, y (the inverse model's inputs).
+pub const GOAL: usize = 2;

@@ -1,10 +1,10 @@
 //! The paper's Table 2: many goals drawn over the reachable workspace, each solved on the
 //! model, thrown in the simulator and measured; errors by category of distance.
 
-use super::goal::{miss_m, refine, GoalSolver, SolveOptions};
+use super::goal::{miss_m, refine, warm_start_from_inverse, GoalSolver, SolveOptions};
 use crate::actuation::Actuation;
 use crate::dataset::workspace::{category, ReachableRegion};
-use crate::model::Predictor;
+use crate::model::{InverseModel, Predictor};
 use crate::progress::Progress;
 use crate::scenario::Scenario;
 use crate::throw::{throw, Extent};
@@ -59,6 +59,43 @@ pub struct GoalResult {
     /// After refinement, when asked for.
     pub refined_error_mm: Option<f64>,
     pub refined_throws: Option<usize>,
+    /// Objective evaluations of the (cold-started) search.
+    pub evaluations: usize,
+    /// With an inverse model: its answer alone and as the search's warm start.
+    pub inverse: Option<InverseGoalResult>,
+}
+
+/// One goal with the inverse model.
+#[derive(Debug, Clone, Serialize)]
+pub struct InverseGoalResult {
+    /// The inverse's tau, thrown as it is.
+    pub tau: [f64; 6],
+    pub landing: [f64; 3],
+    pub error_mm: f64,
+    /// Time to evaluate the inverse.
+    pub inverse_ms: f64,
+    /// Basin-Hopping warm-started at the inverse's tau: its tau, thrown.
+    pub warm_tau: [f64; 6],
+    pub warm_landing: [f64; 3],
+    pub warm_error_mm: f64,
+    /// The warm-started search's time, the inverse's evaluation included.
+    pub warm_solve_ms: f64,
+    pub warm_evaluations: usize,
+}
+
+/// The inverse model's rows of Table 2.
+#[derive(Debug, Clone, Serialize)]
+pub struct InverseEvaluation {
+    /// The inverse alone (its tau thrown), by category.
+    pub categories: BTreeMap<String, CategoryStats>,
+    /// Basin-Hopping warm-started from it, by category.
+    pub warm_categories: BTreeMap<String, CategoryStats>,
+    pub inverse_ms_median: f64,
+    pub warm_solve_ms_median: f64,
+    pub warm_solve_ms_max: f64,
+    /// Median objective evaluations per goal, warm and cold.
+    pub warm_evaluations_median: f64,
+    pub cold_evaluations_median: f64,
 }
 
 /// Errors of one category, in mm and in percent of d.
@@ -81,6 +118,8 @@ pub struct Evaluation {
     pub refined_categories: Option<BTreeMap<String, CategoryStats>>,
     pub solve_ms_median: f64,
     pub solve_ms_max: f64,
+    /// With an inverse model (`--inverse`).
+    pub inverse: Option<InverseEvaluation>,
     pub goals: Vec<GoalResult>,
 }
 
@@ -134,6 +173,19 @@ pub fn evaluate(
     options: &EvaluateOptions,
     stop: &AtomicBool,
 ) -> Result<Evaluation> {
+    evaluate_with_inverse(scenario, predictor, region, None, options, stop)
+}
+
+/// [`evaluate`], and with an `inverse` model also, per goal, its tau thrown as it is and
+/// Basin-Hopping warm-started from it (same seed), thrown: the extra rows of Table 2.
+pub fn evaluate_with_inverse(
+    scenario: &Scenario,
+    predictor: &Predictor,
+    region: &ReachableRegion,
+    inverse: Option<&InverseModel>,
+    options: &EvaluateOptions,
+    stop: &AtomicBool,
+) -> Result<Evaluation> {
     if options.goals == 0 {
         return Err(Error::new("--goals: must be at least 1"));
     }
@@ -166,7 +218,8 @@ pub fn evaluate(
                     if index >= goals.len() {
                         return;
                     }
-                    let result = one_goal(scenario, &mut solver, goals[index], d_m, options);
+                    let result =
+                        one_goal(scenario, &mut solver, inverse, goals[index], d_m, options);
                     results.lock().unwrap()[index] = Some(result);
                     let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
                     progress.lock().unwrap().update(done as u64);
@@ -196,12 +249,37 @@ pub fn evaluate(
         category_stats(&refined, d_m)
     });
     let times: Vec<f64> = goals.iter().map(|g| g.solve_ms).collect();
+    let inverse = inverse.map(|_| {
+        let with: Vec<(char, &InverseGoalResult)> = goals
+            .iter()
+            .map(|g| (g.category, g.inverse.as_ref().expect("inverse result")))
+            .collect();
+        let stats = |f: fn(&InverseGoalResult) -> f64| {
+            let errors: Vec<(char, f64)> = with.iter().map(|&(c, r)| (c, f(r))).collect();
+            category_stats(&errors, d_m)
+        };
+        let values = |f: fn(&InverseGoalResult) -> f64| -> Vec<f64> {
+            with.iter().map(|&(_, r)| f(r)).collect()
+        };
+        let warm_times = values(|r| r.warm_solve_ms);
+        let cold_evaluations: Vec<f64> = goals.iter().map(|g| g.evaluations as f64).collect();
+        InverseEvaluation {
+            categories: stats(|r| r.error_mm),
+            warm_categories: stats(|r| r.warm_error_mm),
+            inverse_ms_median: median(&values(|r| r.inverse_ms)),
+            warm_solve_ms_median: median(&warm_times),
+            warm_solve_ms_max: warm_times.iter().fold(0.0f64, |m, &t| m.max(t)),
+            warm_evaluations_median: median(&values(|r| r.warm_evaluations as f64)),
+            cold_evaluations_median: median(&cold_evaluations),
+        }
+    });
     Ok(Evaluation {
         d_m,
         categories: category_stats(&open, d_m),
         refined_categories,
         solve_ms_median: median(&times),
         solve_ms_max: times.iter().fold(0.0f64, |m, &t| m.max(t)),
+        inverse,
         goals,
     })
 }
@@ -209,10 +287,37 @@ pub fn evaluate(
 fn one_goal(
     scenario: &Scenario,
     solver: &mut GoalSolver<'_>,
+    inverse: Option<&InverseModel>,
     goal: [f64; 2],
     d_m: f64,
     options: &EvaluateOptions,
 ) -> Result<GoalResult> {
+    let thrown = |tau: [f64; 6]| -> Result<([f64; 3], f64)> {
+        let outcome = throw(scenario, &Actuation::mirrored(tau), Extent::ToRelease)?;
+        Ok((outcome.landing_point_m, 1e3 * miss_m(&outcome, goal)))
+    };
+    let inverse_result = match inverse {
+        None => None,
+        Some(inverse) => {
+            let started = std::time::Instant::now();
+            let tau = warm_start_from_inverse(inverse, goal);
+            let inverse_ms = started.elapsed().as_secs_f64() * 1e3;
+            let warm = solver.solve(goal, &[tau])?;
+            let (landing, error_mm) = thrown(tau)?;
+            let (warm_landing, warm_error_mm) = thrown(warm.tau)?;
+            Some(InverseGoalResult {
+                tau,
+                landing,
+                error_mm,
+                inverse_ms,
+                warm_tau: warm.tau,
+                warm_landing,
+                warm_error_mm,
+                warm_solve_ms: inverse_ms + warm.solve_ms,
+                warm_evaluations: warm.evaluations,
+            })
+        }
+    };
     let solution = solver.solve(goal, &[])?;
     let outcome = throw(
         scenario,
@@ -243,6 +348,8 @@ fn one_goal(
         solve_ms: solution.solve_ms,
         refined_error_mm: refined.as_ref().map(|r| 1e3 * r.miss_m),
         refined_throws: refined.as_ref().map(|r| r.throws),
+        evaluations: solution.evaluations,
+        inverse: inverse_result,
     })
 }
 

@@ -15,7 +15,7 @@ use super::{
     Bounds, HalfSquaredNorm, LbfgsbOptions, Residuals,
 };
 use crate::actuation::{Actuation, Tau};
-use crate::model::Predictor;
+use crate::model::{InverseModel, Predictor};
 use crate::scenario::Scenario;
 use crate::throw::{throw, Extent, ThrowOutcome};
 use crate::Result;
@@ -76,11 +76,19 @@ pub struct Solution {
     pub evaluations: usize,
 }
 
+/// The start point the inverse model gives for `goal`: its tau, within the bounds (the
+/// amortised inverse's answer, about a microsecond). Pass it to [`GoalSolver::solve`] as the
+/// first start, or set it up once with [`GoalSolver::with_inverse`].
+pub fn warm_start_from_inverse(inverse: &InverseModel, goal: [f64; 2]) -> Tau {
+    inverse.predict(goal)
+}
+
 /// Solves goals on one model; reusable (it allocates nothing per goal).
 pub struct GoalSolver<'a> {
     predictor: &'a Predictor,
     hopper: BasinHopping<6>,
     bounds: Bounds<6>,
+    inverse: Option<&'a InverseModel>,
 }
 
 impl<'a> GoalSolver<'a> {
@@ -105,7 +113,16 @@ impl<'a> GoalSolver<'a> {
             predictor,
             hopper: BasinHopping::new(hopping, local)?,
             bounds: Bounds::uniform(-tau_bound, tau_bound)?,
+            inverse: None,
         })
+    }
+
+    /// Warm starts: from now on, a [`solve`](Self::solve) without start points starts from the
+    /// inverse model's tau for the goal ([`warm_start_from_inverse`]) instead of the centre
+    /// of the box. Explicit start points are used as given.
+    pub fn with_inverse(mut self, inverse: &'a InverseModel) -> GoalSolver<'a> {
+        self.inverse = Some(inverse);
+        self
     }
 
     /// The model it solves on.
@@ -114,16 +131,20 @@ impl<'a> GoalSolver<'a> {
     }
 
     /// The forward set whose predicted landing is nearest `goal`, starting from `starts`
-    /// (the centre of the box when empty).
+    /// (when empty: the inverse model's tau with [`with_inverse`](Self::with_inverse), else the
+    /// centre of the box). `solve_ms` includes the inverse model's evaluation.
     pub fn solve(&mut self, goal: [f64; 2], starts: &[Tau]) -> Result<Solution> {
         let start = Instant::now();
         let mut objective = HalfSquaredNorm::new(GoalResiduals {
             predictor: self.predictor,
             goal,
         });
-        let centre = [[0.0; 6]];
+        let default_start = [match self.inverse {
+            Some(inverse) => warm_start_from_inverse(inverse, goal),
+            None => [0.0; 6],
+        }];
         let starts = if starts.is_empty() {
-            &centre[..]
+            &default_start[..]
         } else {
             starts
         };
