@@ -266,3 +266,101 @@ fn the_dataset_rows_land_where_their_grid_says() {
         .all(|r| region.contains([r.landing()[0], r.landing()[1]])));
     assert!(!region.contains([10.0, 0.0]));
 }
+
+/// The amortised inverse end to end through the command line: `train --inverse` on the small
+/// grid, then `evaluate --inverse` and `solve --inverse` with it.
+#[test]
+fn inverse_model_trains_and_warm_starts_from_the_command_line() {
+    let (data, model_path) = trained();
+    let model = model_path.to_str().unwrap();
+    let data_path = data.path.to_str().unwrap();
+    let inverse_path = model_path.with_file_name("inverse.json");
+    let inverse = inverse_path.to_str().unwrap();
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_elastoss"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let trained = run(&[
+        "train",
+        "--inverse",
+        "--data",
+        data_path,
+        "--model",
+        model,
+        "--scenario",
+        FAST,
+        "--out",
+        inverse,
+        "--max-epochs",
+        "200",
+        "--rows",
+        "all",
+        "--json",
+    ]);
+    assert_eq!(trained["direction"], "inverse");
+    let loaded = elastoss::model::InverseModel::load(&inverse_path).unwrap();
+    assert_eq!(loaded.rows, elastoss::model::InverseRows::All);
+    let evaluation = run(&[
+        "evaluate",
+        "--model",
+        model,
+        "--scenario",
+        FAST,
+        "--data",
+        data_path,
+        "--goals",
+        "30",
+        "--seed",
+        "2",
+        "--inverse",
+        inverse,
+        "--threads",
+        "1",
+        "--json",
+    ]);
+    let inv = &evaluation["inverse"];
+    assert_eq!(inv["categories"]["all"]["throws"], 30);
+    assert_eq!(inv["warm_categories"]["all"]["throws"], 30);
+    let alone = inv["categories"]["all"]["mean_mm"].as_f64().unwrap();
+    let warm = inv["warm_categories"]["all"]["mean_mm"].as_f64().unwrap();
+    let cold = evaluation["categories"]["all"]["mean_mm"].as_f64().unwrap();
+    eprintln!("inverse alone {alone:.1} mm, warm-started {warm:.2} mm, cold {cold:.2} mm");
+    // The search on the model removes the inverse's own error: the warm-started throws are as
+    // good as the cold-started ones (both limited by the same model; 25 % slack for the goals
+    // where the two searches end on different solutions) and better than the inverse alone.
+    assert!(warm < alone, "warm {warm} mm vs inverse alone {alone} mm");
+    assert!(warm < 1.25 * cold + 0.5, "warm {warm} mm vs cold {cold} mm");
+    let solved = run(&[
+        "solve",
+        "--model",
+        model,
+        "--scenario",
+        FAST,
+        "--target",
+        &format!("{},{}", evaluation_goal(data).0, evaluation_goal(data).1),
+        "--inverse",
+        inverse,
+        "--json",
+    ]);
+    assert!(solved["inverse"]["error_mm"].as_f64().unwrap().is_finite());
+    // The search started at the inverse's tau and ended on the model's solution: no worse
+    // than that start, but for 1 mm of model error either way.
+    assert!(
+        solved["error_mm"].as_f64().unwrap()
+            < solved["inverse"]["error_mm"].as_f64().unwrap() + 1.0
+    );
+}
+
+/// A goal inside the grid's landings: the landing of its middle row.
+fn evaluation_goal(data: &Dataset) -> (f64, f64) {
+    let l = data.rows[data.rows.len() / 2].landing();
+    (l[0], l[1])
+}
