@@ -31,6 +31,7 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
 import argparse
 import json
+import resource
 import subprocess
 import sys
 import tempfile
@@ -108,9 +109,15 @@ def compare(args):
                    {"logistic": "sigmoid"}.get(args.activation, args.activation),
                    "--max-epochs", str(args.max_epochs), "--patience", str(args.patience),
                    "--split-out", split_path, "--json"]
+            cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             ours = json.loads(subprocess.run(cmd, check=True, capture_output=True,
                                              text=True).stdout)
-            ours = {"tool": "elastoss", "seed": seed, **ours}
+            cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            # CPU time of the whole `train` process (reading the CSV and the test errors
+            # included, under a second), less sensitive than wall time to other jobs' load.
+            cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
+            ours = {"tool": "elastoss", "seed": seed, **ours,
+                    "cpu_seconds_per_epoch": cpu / ours["epochs"]}
             print(json.dumps(ours), flush=True)
             args.split, args.seed = split_path, seed
             theirs = fit_sklearn(args, (x, y))
@@ -131,6 +138,8 @@ def compare(args):
         "elastoss_seconds_per_epoch": mean("seconds_per_epoch", 0),
         "sklearn_seconds_per_epoch": mean("seconds_per_epoch", 1),
         "speed_ratio_per_epoch": mean("seconds_per_epoch", 1) / mean("seconds_per_epoch", 0),
+        "cpu_speed_ratio_per_epoch":
+            mean("cpu_seconds_per_epoch", 1) / mean("cpu_seconds_per_epoch", 0),
     }))
 
 
@@ -164,9 +173,9 @@ def fit_sklearn(args, data=None):
         n_iter_no_change=args.patience,
         tol=0.0,
     )
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     net.fit(xs[train], ys[train][:, fit_cols])
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - cpu0
 
     pred = np.zeros((len(test), 3))
     pred[:, fit_cols] = net.predict(xs[test]).reshape(len(test), -1)
@@ -180,6 +189,7 @@ def fit_sklearn(args, data=None):
         "epochs": int(net.n_iter_),
         "seconds": seconds,
         "seconds_per_epoch": seconds / net.n_iter_,
+        "cpu_seconds_per_epoch": cpu / net.n_iter_,
         "test_mean_mm": float(err_mm.mean()),
         "test_max_mm": float(err_mm.max()),
         "best_epoch": int(np.argmax(net.validation_scores_)) + 1,
