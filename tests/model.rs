@@ -268,6 +268,51 @@ fn stop_flag_ends_training_between_epochs() {
     assert_eq!(model.training.unwrap().epochs, 0);
 }
 
+/// The validated (and returned) weights are the moving average when asked for: its
+/// validation loss wanders far less from epoch to epoch than the raw weights' does, and the
+/// model differs from the raw-weights one.
+#[test]
+fn weight_averaging_smooths_the_validation_loss() {
+    let (x, y) = tiny_problem(3000, 4);
+    let run = |decay: f64| {
+        let config = TrainConfig {
+            max_epochs: 120,
+            patience: 120,
+            weight_average_decay: decay,
+            ..TrainConfig::default()
+        };
+        let mut losses = Vec::new();
+        let model = train(
+            &x,
+            &y,
+            &config,
+            &mut |p: &EpochProgress| losses.push(p.validation_loss),
+            &no_stop(),
+        )
+        .unwrap();
+        // Noise, not trend: the share of epochs in the second half whose validation loss
+        // is higher than the epoch before (a smooth descent has none).
+        let rises = losses[60..].windows(2).filter(|w| w[1] > w[0]).count();
+        (model, rises as f64 / (losses.len() - 61) as f64, losses)
+    };
+    let (raw, raw_rises, raw_losses) = run(0.0);
+    let (averaged, averaged_rises, averaged_losses) = run(0.999);
+    eprintln!("epochs with a rise: raw {raw_rises:.3}, averaged {averaged_rises:.3}");
+    // The raw curve rises on about a quarter of the epochs here (checked above 0.1, so the
+    // comparison means something); a factor 3 fewer rises is smoothing.
+    assert!(
+        averaged_rises < raw_rises / 3.0 && raw_rises > 0.1,
+        "raw {raw_rises}, averaged {averaged_rises}"
+    );
+    assert_ne!(raw.hidden, averaged.hidden);
+    // Both learn (the averaged weights lag the raw ones by about 1000 steps, not more).
+    let best = |l: &[f64]| l.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(best(&averaged_losses) < 0.1 * averaged_losses[0]);
+    assert!(best(&raw_losses) < 0.1 * raw_losses[0]);
+    let info = averaged.training.unwrap();
+    assert_eq!(info.config.weight_average_decay, 0.999);
+}
+
 #[test]
 fn training_refuses_bad_input() {
     let (x, mut y) = common::random_rows(100, 1);
@@ -294,6 +339,11 @@ fn training_refuses_bad_input() {
         ..c.clone()
     };
     assert!(go(&x, &y, &bad).starts_with("learning_rate:"));
+    let bad = TrainConfig {
+        weight_average_decay: 1.0,
+        ..c.clone()
+    };
+    assert!(go(&x, &y, &bad).starts_with("weight_average_decay:"));
     y[17][1] = f64::NAN;
     assert!(go(&x, &y, &c).contains("target row 17 is not finite"));
 }
@@ -503,6 +553,15 @@ fn file_has_the_interface_fields() {
     assert!(v["metrics"]["test_mean_mm"].is_number() && v["metrics"]["test_max_mm"].is_number());
     assert_eq!(v["training"]["epochs"], 5);
     assert_eq!(v["training"]["stop_reason"], "max_epochs");
+    assert_eq!(v["training"]["weight_average_decay"], 0.999);
+    // Files from before weight averaging (no such field) read as raw-weight training.
+    let mut old = v.clone();
+    old["training"]
+        .as_object_mut()
+        .unwrap()
+        .remove("weight_average_decay");
+    let back = Model::from_json(&old.to_string()).unwrap();
+    assert_eq!(back.training.unwrap().config.weight_average_decay, 0.0);
     // The file's weight [h][i] is the weight from input i into hidden unit h.
     assert_eq!(
         layers[0]["weights"][5][7].as_f64().unwrap(),
