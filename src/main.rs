@@ -575,21 +575,10 @@ fn solve_command(args: &[String]) -> Result<()> {
         solver = solver.with_inverse(inverse);
     }
     // The inverse's answer alone, thrown as it is.
-    let inverse_alone = match &inverse {
-        None => None,
-        Some(inverse) => {
-            let started = std::time::Instant::now();
-            let tau = elastoss::solve::goal::warm_start_from_inverse(inverse, goal);
-            let inverse_ms = started.elapsed().as_secs_f64() * 1e3;
-            let outcome = throw(&scenario, &Actuation::mirrored(tau), Extent::ToRelease)?;
-            Some((
-                tau,
-                inverse_ms,
-                outcome.landing_point_m,
-                1e3 * miss_m(&outcome, goal),
-            ))
-        }
-    };
+    let inverse_alone = inverse
+        .as_ref()
+        .map(|inverse| elastoss::solve::goal::throw_inverse(&scenario, inverse, goal))
+        .transpose()?;
     let solution = solver.solve(goal, &[])?;
     let outcome = throw(
         &scenario,
@@ -633,13 +622,8 @@ fn solve_command(args: &[String]) -> Result<()> {
             });
             json["refine_throws"] = serde_json::json!(r.throws);
         }
-        if let Some((tau, inverse_ms, landing, error_mm)) = &inverse_alone {
-            json["inverse"] = serde_json::json!({
-                "tau": tau,
-                "inverse_ms": inverse_ms,
-                "landing": landing,
-                "error_mm": error_mm,
-            });
+        if let Some(alone) = &inverse_alone {
+            json["inverse"] = serde_json::to_value(alone).expect("an inverse throw serialises");
             json["evaluations"] = serde_json::json!(solution.evaluations);
         }
         print_json(&json);
@@ -656,11 +640,15 @@ fn solve_command(args: &[String]) -> Result<()> {
             goal[1],
             workspace::category(goal, region.d_m)
         );
-        if let Some((tau, inverse_ms, landing, error_mm)) = &inverse_alone {
-            println!("inverse tau       ({})  in {:.4} ms", fmt(tau), inverse_ms);
+        if let Some(alone) = &inverse_alone {
             println!(
-                "inverse landing   ({:.4}, {:.4}) m, error {error_mm:.3} mm (the inverse alone; the search starts there)",
-                landing[0], landing[1]
+                "inverse tau       ({})  in {:.4} ms",
+                fmt(&alone.tau),
+                alone.inverse_ms
+            );
+            println!(
+                "inverse landing   ({:.4}, {:.4}) m, error {:.3} mm (the inverse alone; the search starts there)",
+                alone.landing[0], alone.landing[1], alone.error_mm
             );
         }
         println!(

@@ -1,7 +1,7 @@
 //! The paper's Table 2: many goals drawn over the reachable workspace, each solved on the
 //! model, thrown in the simulator and measured; errors by category of distance.
 
-use super::goal::{miss_m, refine, warm_start_from_inverse, GoalSolver, SolveOptions};
+use super::goal::{miss_m, refine, throw_inverse, GoalSolver, SolveOptions};
 use crate::actuation::Actuation;
 use crate::dataset::workspace::{category, ReachableRegion};
 use crate::model::{InverseModel, Predictor};
@@ -299,21 +299,18 @@ fn one_goal(
     let inverse_result = match inverse {
         None => None,
         Some(inverse) => {
-            let started = std::time::Instant::now();
-            let tau = warm_start_from_inverse(inverse, goal);
-            let inverse_ms = started.elapsed().as_secs_f64() * 1e3;
-            let warm = solver.solve(goal, &[tau])?;
-            let (landing, error_mm) = thrown(tau)?;
+            let alone = throw_inverse(scenario, inverse, goal)?;
+            let warm = solver.solve(goal, &[alone.tau])?;
             let (warm_landing, warm_error_mm) = thrown(warm.tau)?;
             Some(InverseGoalResult {
-                tau,
-                landing,
-                error_mm,
-                inverse_ms,
+                tau: alone.tau,
+                landing: alone.landing,
+                error_mm: alone.error_mm,
+                inverse_ms: alone.inverse_ms,
                 warm_tau: warm.tau,
                 warm_landing,
                 warm_error_mm,
-                warm_solve_ms: inverse_ms + warm.solve_ms,
+                warm_solve_ms: alone.inverse_ms + warm.solve_ms,
                 warm_evaluations: warm.evaluations,
             })
         }

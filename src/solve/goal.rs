@@ -83,6 +83,35 @@ pub fn warm_start_from_inverse(inverse: &InverseModel, goal: [f64; 2]) -> Tau {
     inverse.predict(goal)
 }
 
+/// The inverse model's answer for a goal, thrown as it is (no search).
+#[derive(Debug, Clone, Serialize)]
+pub struct InverseThrow {
+    pub tau: Tau,
+    /// Time to evaluate the inverse model.
+    pub inverse_ms: f64,
+    pub landing: [f64; 3],
+    /// Simulated landing minus goal on the ground plane, in mm.
+    pub error_mm: f64,
+}
+
+/// Evaluates `inverse` for `goal` and throws its tau in the simulator (the inverse alone).
+pub fn throw_inverse(
+    scenario: &Scenario,
+    inverse: &InverseModel,
+    goal: [f64; 2],
+) -> Result<InverseThrow> {
+    let started = Instant::now();
+    let tau = warm_start_from_inverse(inverse, goal);
+    let inverse_ms = started.elapsed().as_secs_f64() * 1e3;
+    let outcome = throw(scenario, &Actuation::mirrored(tau), Extent::ToRelease)?;
+    Ok(InverseThrow {
+        tau,
+        inverse_ms,
+        landing: outcome.landing_point_m,
+        error_mm: 1e3 * miss_m(&outcome, goal),
+    })
+}
+
 /// Solves goals on one model; reusable (it allocates nothing per goal).
 pub struct GoalSolver<'a> {
     predictor: &'a Predictor,
