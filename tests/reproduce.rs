@@ -65,6 +65,7 @@ fn quick_run_writes_a_report_whose_numbers_are_the_stages_outputs_and_reuses_sta
             ("dataset".into(), false),
             ("workspace".into(), false),
             ("sweep".into(), false),
+            ("inverse".into(), false),
             ("evaluate".into(), false)
         ]
     );
@@ -147,6 +148,21 @@ fn quick_run_writes_a_report_whose_numbers_are_the_stages_outputs_and_reuses_sta
         let section = &report[report.find(table).expect("table section")..];
         assert!(section.contains(&line), "{key}: {line} in report");
     }
+    let inverse = &evaluation["inverse"];
+    for (key, table) in [
+        ("categories", "inverse alone"),
+        ("warm_categories", "warm-started"),
+    ] {
+        let all = &inverse[key]["all"];
+        let line = format!(
+            "| all | {} | {:.3} | {:.4} |",
+            all["throws"],
+            all["max_mm"].as_f64().unwrap(),
+            all["max_percent"].as_f64().unwrap()
+        );
+        let section = &report[report.find(table).expect("inverse section")..];
+        assert!(section.contains(&line), "inverse {key}: {line} in report");
+    }
     let median = evaluation["solve_ms_median"].as_f64().unwrap();
     assert!(report.contains(&format!("median {median:.4} ms")));
 
@@ -170,6 +186,7 @@ fn quick_run_writes_a_report_whose_numbers_are_the_stages_outputs_and_reuses_sta
             ("dataset".into(), true),
             ("workspace".into(), true),
             ("sweep".into(), true),
+            ("inverse".into(), true),
             ("evaluate".into(), false)
         ]
     );

@@ -1,6 +1,6 @@
 //! The paper's whole experiment from one call: the grid of throws, the workspace figures, the
-//! 12-configuration comparison, the best model, Table 2 over many goals (open loop and refined on
-//! the simulator), and a report (`report.md` + `report.json`) with every table and figure.
+//! 12-configuration comparison, the best model, the amortised inverse, Table 2 over many goals
+//! (open loop, refined on the simulator, the inverse alone and as a warm start), and a report (`report.md` + `report.json`) with every table and figure.
 //!
 //! Each stage writes its outputs into the run's folder and is entered in `manifest.json` with a
 //! key (a checksum of everything it depends on), its wall time and a digest of its main output.
@@ -13,9 +13,9 @@ mod report;
 
 use crate::dataset::workspace::{self, ReachableRegion, WorkspaceStats};
 use crate::dataset::{self, Checksum, Dataset, GenerateOptions};
-use crate::model::{self, Model, Predictor, SweepResult, TrainConfig};
+use crate::model::{self, InverseModel, InverseRows, Model, Predictor, SweepResult, TrainConfig};
 use crate::scenario::Scenario;
-use crate::solve::evaluate::{evaluate, write_figures, EvaluateOptions, Evaluation};
+use crate::solve::evaluate::{evaluate_with_inverse, write_figures, EvaluateOptions, Evaluation};
 use crate::solve::goal::SolveOptions;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -208,7 +208,51 @@ pub fn reproduce(
     )?;
     let model_digest = digest(&read(&model_path)?);
 
-    // 4. Table 2: goals over the reachable workspace, open loop and refined (Figure 7).
+    // 4. The amortised inverse (beyond the paper): goal -> tau, the paper's configuration on
+    // the canonical rows (one per 2 cm ground cell).
+    let inverse_path = dir.join("inverse.json");
+    let inverse_config = TrainConfig {
+        units: 64,
+        activation: model::Activation::Relu,
+        normalization: model::NormalizationKind::Zscore,
+        ..base.clone()
+    };
+    let inverse = run.stage(
+        "inverse",
+        "goal -> tau network",
+        &digest(format!("{}|{model_digest}|{inverse_config:?}", data.checksum).as_bytes()),
+        |record| {
+            let bytes = std::fs::read(&inverse_path).ok()?;
+            (digest(&bytes) == record.digest).then(|| InverseModel::load(&inverse_path).ok())?
+        },
+        || {
+            let mut bar = crate::progress::Progress::new(
+                "train inverse",
+                "epochs",
+                inverse_config.max_epochs as u64,
+                0,
+            );
+            let inverse = model::fit_inverse(
+                &data,
+                &best_model,
+                scenario.actuation.tau_bound,
+                InverseRows::DEFAULT,
+                &inverse_config,
+                &mut |p| bar.update(p.epoch as u64),
+                stop,
+            )?;
+            bar.finish(inverse.training.as_ref().map_or(0, |t| t.epochs as u64));
+            if stop.load(Ordering::Relaxed) {
+                return Err(interrupted("the inverse's training"));
+            }
+            inverse.save(&inverse_path)?;
+            Ok((inverse, digest(&read(&inverse_path)?)))
+        },
+    )?;
+    let inverse_digest = digest(&read(&inverse_path)?);
+
+    // 5. Table 2: goals over the reachable workspace, open loop and refined (Figure 7), and the
+    // inverse alone and as the search's warm start.
     let evaluation_path = dir.join("evaluation.json");
     let evaluate_options = EvaluateOptions {
         goals: options.goals,
@@ -226,7 +270,7 @@ pub fn reproduce(
         &format!("{} goals, open loop and refined", options.goals),
         &digest(
             format!(
-                "{model_digest}|{scenario_json}|{}|{}|{}|{}|{:?}",
+                "{model_digest}|{inverse_digest}|{scenario_json}|{}|{}|{}|{}|{:?}",
                 data.checksum,
                 evaluate_options.goals,
                 evaluate_options.seed,
@@ -249,14 +293,21 @@ pub fn reproduce(
         || {
             let region = ReachableRegion::of_dataset(&data)?;
             let predictor = Predictor::new(&best_model);
-            let evaluation = evaluate(scenario, &predictor, &region, &evaluate_options, stop)
-                .map_err(|e| {
-                    if stop.load(Ordering::Relaxed) {
-                        interrupted("the evaluation")
-                    } else {
-                        e
-                    }
-                })?;
+            let evaluation = evaluate_with_inverse(
+                scenario,
+                &predictor,
+                &region,
+                Some(&inverse),
+                &evaluate_options,
+                stop,
+            )
+            .map_err(|e| {
+                if stop.load(Ordering::Relaxed) {
+                    interrupted("the evaluation")
+                } else {
+                    e
+                }
+            })?;
             write_figures(&evaluation, dir)?;
             let text = serde_json::to_vec_pretty(&evaluation).expect("an evaluation serialises");
             crate::files::write_atomically(&evaluation_path, &text)?;
@@ -264,7 +315,7 @@ pub fn reproduce(
         },
     )?;
 
-    // 5. The report.
+    // 6. The report.
     let report = Report {
         mode: options.mode.to_string(),
         crate_version: dataset::CRATE_VERSION.to_string(),
@@ -287,6 +338,7 @@ pub fn reproduce(
                 .config,
         ),
         model_digest,
+        inverse_digest,
         evaluation,
     };
     report.write(dir)?;

@@ -44,6 +44,7 @@ pub struct Report {
     pub sweep: Vec<SweepResult>,
     pub best_configuration: String,
     pub model_digest: String,
+    pub inverse_digest: String,
     /// The evaluation without its per-goal list (that is `evaluation.json`).
     #[serde(serialize_with = "without_goals")]
     pub evaluation: Evaluation,
@@ -218,9 +219,34 @@ impl Report {
             );
             table_2(w, refined, false);
         }
+        if let Some(inverse) = &ev.inverse {
+            let _ = writeln!(
+                w,
+                "\n### The amortised inverse alone (beyond the paper)\n\nA second network from goal \
+                 to tau (`inverse.json`, {}), its answer thrown as it is.\n",
+                self.inverse_digest
+            );
+            table_2(w, &inverse.categories, false);
+            let _ = writeln!(
+                w,
+                "\n### Basin-Hopping warm-started from the inverse (beyond the paper)\n"
+            );
+            table_2(w, &inverse.warm_categories, false);
+            let _ = writeln!(
+                w,
+                "\nThe inverse answers in {:.4} ms (median); warm-started, the search takes {:.4} ms \
+                 median ({:.3} ms max) and {} objective evaluations median, against {} cold.",
+                inverse.inverse_ms_median,
+                inverse.warm_solve_ms_median,
+                inverse.warm_solve_ms_max,
+                inverse.warm_evaluations_median,
+                inverse.cold_evaluations_median
+            );
+        }
         let _ = writeln!(
             w,
-            "\nSolve time per goal (Basin-Hopping on the model): median {:.4} ms, max {:.3} ms.\n",
+            "\nSolve time per goal (Basin-Hopping on the model, cold start): median {:.4} ms, max \
+             {:.3} ms.\n",
             ev.solve_ms_median, ev.solve_ms_max
         );
         let _ = writeln!(w, "![Goals by category and error](goals.png)\n");
@@ -245,6 +271,7 @@ impl Report {
             self.dataset_rows, self.dataset_checksum
         );
         let _ = writeln!(w, "| model `model.json` | {} |", self.model_digest);
+        let _ = writeln!(w, "| inverse `inverse.json` | {} |", self.inverse_digest);
         let _ = writeln!(w, "| model file format | {} |", crate::model::MODEL_FORMAT);
         let _ = writeln!(
             w,

@@ -66,7 +66,7 @@ pub struct GoalResult {
 }
 
 /// One goal with the inverse model.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct InverseGoalResult {
     /// The inverse's tau, thrown as it is.
     pub tau: [f64; 6],
@@ -84,7 +84,7 @@ pub struct InverseGoalResult {
 }
 
 /// The inverse model's rows of Table 2.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct InverseEvaluation {
     /// The inverse alone (its tau thrown), by category.
     pub categories: BTreeMap<String, CategoryStats>,
