@@ -8,6 +8,7 @@
 //! - [`rod`]: the discrete Cosserat rod and its position-Verlet time stepper.
 //! - [`throw`]: one throw: wind-up, swing, release, ballistic flight to the ground.
 //! - [`solve`]: bounded L-BFGS and Basin-Hopping, the optimisers of the inverse.
+//! - [`reproduce`]: the paper's whole experiment and its report, resumable stage by stage.
 //! - [`render`]: the 3D scene of a throw drawn with egui (workbench and videos).
 //! - [`app`]: the workbench, its window and its headless runner.
 
@@ -23,6 +24,7 @@ pub mod plot;
 pub mod progress;
 pub mod record;
 pub mod render;
+pub mod reproduce;
 pub mod rod;
 pub mod scenario;
 pub mod solve;

@@ -22,12 +22,19 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   merge      --out D.csv SHARD.csv...                                 join shards
   train      --data D.csv --out M.json [--units 64] [--activation relu|tanh|sigmoid]
              [--normalization zscore|rescaling] [--seed S] [--max-epochs N] [--patience N] [--sweep]
+             [--weight-average-decay 0.999]
+  train      --inverse --data D.csv --out INV.json [--model M.json] [--rows canonical|all] [--cell-m 0.02]
+             [same network flags]                                     the goal -> tau network
              [--split-out SPLIT.json]
   solve      --model M.json --scenario F --target x,y [--refine] [--data D.csv] [--throw-nearest]
+             [--inverse PATH|shipped]
   evaluate   --model M.json --scenario F [--data D.csv] --goals 1502 --seed S [--refine] [--report DIR]
+             [--inverse PATH|shipped]
   workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
   record     --scenario F --tau a1,...,b3 [--tau-ru ...] [--target x,y] --out R.rrd [--rate HZ]
              [--open-at start|landing] [--connect [ADDR]] [--spawn]  one throw as a Rerun recording
+  reproduce  [--scenario F] [--out DIR] [--quick] [--levels ...] [--max-epochs N] [--patience N]
+             [--goals N] [--seed S] [--threads N]   the paper's experiment end to end: DIR/report.md
   help     this text
 
 --scenario takes a scenario file, or `paper` for the embedded preset (the default).";
@@ -57,6 +64,7 @@ fn run(args: &[String]) -> Result<()> {
         "solve" => solve_command(rest),
         "evaluate" => evaluate_command(rest),
         "record" => record_command(rest),
+        "reproduce" => reproduce_command(rest),
         "app" => app_command(rest),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
@@ -203,20 +211,24 @@ fn workspace_command(args: &[String]) -> Result<()> {
     } else {
         println!("rows                          {}", stats.rows);
         println!(
-            "d (half side of the square)   {:.4} m   (paper: 1.256 m)",
-            stats.d_m
+            "d (half side of the square)   {:.4} m   (paper: {} m)",
+            stats.d_m,
+            workspace::PAPER_D_M
         );
         println!(
-            "farthest landing (diagonal)   {:.4} m   (paper: 3.55 m)",
-            stats.farthest_landing_m
+            "farthest landing (diagonal)   {:.4} m   (paper: {} m)",
+            stats.farthest_landing_m,
+            workspace::PAPER_FARTHEST_LANDING_M
         );
         println!(
-            "arm's own reach (diagonal)    {:.4} m   (paper: 1.37 m)",
-            stats.reach_m
+            "arm's own reach (diagonal)    {:.4} m   (paper: {} m)",
+            stats.reach_m,
+            workspace::PAPER_REACH_M
         );
         println!(
-            "workspace growth              {:.1} %   (paper: ~260 %)",
-            stats.growth_percent
+            "workspace growth              {:.1} %   (paper: ~{} %)",
+            stats.growth_percent,
+            workspace::PAPER_GROWTH_PERCENT
         );
         println!(
             "farthest landing from base    {:.4} m",
@@ -244,9 +256,14 @@ fn train_command(args: &[String]) -> Result<()> {
             "--seed",
             "--max-epochs",
             "--patience",
+            "--weight-average-decay",
             "--split-out",
+            "--model",
+            "--scenario",
+            "--rows",
+            "--cell-m",
         ],
-        &["--sweep", "--json"],
+        &["--sweep", "--json", "--inverse"],
     )?;
     let data = Dataset::load(flags.required("--data")?.as_ref())?;
     let out = std::path::PathBuf::from(flags.required("--out")?);
@@ -268,11 +285,16 @@ fn train_command(args: &[String]) -> Result<()> {
         seed: flags.number("--seed", defaults.seed)?,
         max_epochs: flags.number("--max-epochs", defaults.max_epochs)?,
         patience: flags.number("--patience", defaults.patience)?,
+        weight_average_decay: flags
+            .number("--weight-average-decay", defaults.weight_average_decay)?,
         ..defaults
     };
     if let Some(path) = flags.path("--split-out") {
         // The train/test rows `fit` uses, for comparing other trainers on the same split.
         model::Split::new(data.rows.len(), model::TEST_FRACTION, base.seed)?.save(&path)?;
+    }
+    if flags.switch("--inverse") {
+        return train_inverse_command(&flags, &data, &out, &base);
     }
     let configs = if flags.switch("--sweep") {
         model::sweep_configurations(&base)
@@ -280,86 +302,115 @@ fn train_command(args: &[String]) -> Result<()> {
         vec![base]
     };
     elastoss::interrupt::install_ctrl_c_handler();
-    let stop = elastoss::interrupt::stop_flag();
-    let mut results = Vec::new();
-    let mut best: Option<model::Model> = None;
-    for (k, config) in configs.iter().enumerate() {
-        let label = model::label(config);
-        let mut bar = elastoss::progress::Progress::new(
-            &format!("train {}/{} {label}", k + 1, configs.len()),
-            "epochs",
-            config.max_epochs as u64,
-            0,
-        );
-        let trained = model::fit(
-            &data,
-            config,
-            &mut |p| {
-                bar.note = format!("val {:.3e} best@{}", p.validation_loss, p.best_epoch);
-                bar.update(p.epoch as u64);
-            },
-            stop,
-        )?;
-        let info = trained.training.clone().expect("training info");
-        bar.finish(info.epochs as u64);
-        let metrics = trained.metrics.expect("test metrics");
-        results.push(serde_json::json!({
-            "configuration": label,
-            "units": config.units,
-            "activation": config.activation.name(),
-            "normalization": config.normalization.name(),
-            "test_mean_mm": metrics.test_mean_mm,
-            "test_max_mm": metrics.test_max_mm,
-            "epochs": info.epochs,
-            "best_epoch": info.best_epoch,
-            "seconds": info.seconds,
-            "seconds_per_epoch": info.seconds / info.epochs.max(1) as f64,
-        }));
-        if best
-            .as_ref()
-            .is_none_or(|b| metrics.test_mean_mm < b.metrics.expect("metrics").test_mean_mm)
-        {
-            best = Some(trained);
-        }
-        if stop.load(std::sync::atomic::Ordering::Relaxed) {
-            break;
-        }
-    }
-    let best = best.expect("at least one configuration");
-    best.save(&out)?;
+    let sweep = model::run_sweep(&data, &configs, None, elastoss::interrupt::stop_flag())?;
+    sweep.best_model.save(&out)?;
     if flags.switch("--sweep") {
-        let table = serde_json::to_string_pretty(&results).expect("results serialise");
+        let table = serde_json::to_string_pretty(&sweep.results).expect("results serialise");
         elastoss::files::write_atomically(&out.with_extension("sweep.json"), table.as_bytes())?;
-        let rows: Vec<elastoss::plot::ConfigurationError> = results
-            .iter()
-            .map(|r| elastoss::plot::ConfigurationError {
-                label: r["configuration"].as_str().unwrap_or("").to_string(),
-                mean_mm: r["test_mean_mm"].as_f64().unwrap_or(f64::NAN),
-                max_mm: r["test_max_mm"].as_f64().unwrap_or(f64::NAN),
-            })
-            .collect();
-        elastoss::plot::configuration_errors_figure(&out.with_extension("sweep.png"), &rows)?;
+        model::sweep_figure(&out.with_extension("sweep.png"), &sweep.results)?;
     }
     if flags.switch("--json") {
         if flags.switch("--sweep") {
-            print_json(&serde_json::Value::Array(results));
+            print_json(&serde_json::to_value(&sweep.results).expect("results serialise"));
         } else {
-            print_json(&results[0]);
+            print_json(&serde_json::to_value(&sweep.results[0]).expect("results serialise"));
         }
     } else {
-        for r in &results {
+        for r in &sweep.results {
             println!(
                 "{:<24} test mean {:.3} mm, max {:.3} mm, {} epochs in {:.1} s",
-                r["configuration"].as_str().unwrap_or(""),
-                r["test_mean_mm"].as_f64().unwrap_or(f64::NAN),
-                r["test_max_mm"].as_f64().unwrap_or(f64::NAN),
-                r["epochs"],
-                r["seconds"].as_f64().unwrap_or(f64::NAN)
+                r.configuration, r.test_mean_mm, r.test_max_mm, r.epochs, r.seconds
             );
         }
         println!("model written to {}", out.display());
     }
     Ok(())
+}
+
+/// `train --inverse`: the goal -> tau network on the same data and split.
+fn train_inverse_command(
+    flags: &Flags,
+    data: &Dataset,
+    out: &std::path::Path,
+    config: &elastoss::model::TrainConfig,
+) -> Result<()> {
+    use elastoss::model::{self, InverseRows};
+    if flags.switch("--sweep") {
+        return Err(Error::new("--sweep: not available with --inverse"));
+    }
+    let scenario = load_scenario(flags)?;
+    let direct = load_model(flags, &scenario, Some(data))?;
+    let rows = match flags.value("--rows").unwrap_or("canonical") {
+        "all" => InverseRows::All,
+        "canonical" => match InverseRows::DEFAULT {
+            InverseRows::Canonical { cell_m } => InverseRows::Canonical {
+                cell_m: positive_number(flags, "--cell-m", cell_m)?,
+            },
+            InverseRows::All => InverseRows::All,
+        },
+        other => {
+            return Err(Error::new(format!(
+                "--rows: unknown \"{other}\" (expected all or canonical)"
+            )))
+        }
+    };
+    elastoss::interrupt::install_ctrl_c_handler();
+    let stop = elastoss::interrupt::stop_flag();
+    let mut bar = elastoss::progress::Progress::new(
+        &format!("train inverse {}", model::label(config)),
+        "epochs",
+        config.max_epochs as u64,
+        0,
+    );
+    let inverse = model::fit_inverse(
+        data,
+        &direct,
+        scenario.actuation.tau_bound,
+        rows,
+        config,
+        &mut |p| {
+            bar.note = format!("val {:.3e} best@{}", p.validation_loss, p.best_epoch);
+            bar.update(p.epoch as u64);
+        },
+        stop,
+    )?;
+    let info = inverse.training.clone().expect("training info");
+    bar.finish(info.epochs as u64);
+    inverse.save(out)?;
+    let metrics = inverse.metrics.expect("test metrics");
+    if flags.switch("--json") {
+        print_json(&serde_json::json!({
+            "configuration": model::label(config),
+            "direction": "inverse",
+            "rows": info.train_rows + info.validation_rows,
+            "test_mean_mm": metrics.test_mean_mm,
+            "test_max_mm": metrics.test_max_mm,
+            "epochs": info.epochs,
+            "best_epoch": info.best_epoch,
+            "seconds": info.seconds,
+        }));
+    } else {
+        println!(
+            "inverse {} on {} rows: test miss through the direct model mean {:.3} mm, max {:.3} mm, {} epochs in {:.1} s",
+            model::label(config),
+            info.train_rows + info.validation_rows,
+            metrics.test_mean_mm,
+            metrics.test_max_mm,
+            info.epochs,
+            info.seconds
+        );
+        println!("inverse model written to {}", out.display());
+    }
+    Ok(())
+}
+
+/// A flag's value as a finite number > 0.
+fn positive_number(flags: &Flags, flag: &str, default: f64) -> Result<f64> {
+    let v: f64 = flags.number(flag, default)?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(Error::new(format!("{flag}: must be a number > 0, got {v}")));
+    }
+    Ok(v)
 }
 
 /// The model, with a warning when it was trained on other data than `data`.
@@ -455,6 +506,7 @@ fn solve_command(args: &[String]) -> Result<()> {
             "--data",
             "--iterations",
             "--seed",
+            "--inverse",
         ],
         &["--refine", "--throw-nearest", "--json"],
     )?;
@@ -468,11 +520,20 @@ fn solve_command(args: &[String]) -> Result<()> {
     let region = reachable_region(data.as_ref(), &model)?;
     let goal = reachable_goal(&region, target, flags.switch("--throw-nearest"))?;
     let predictor = elastoss::model::Predictor::new(&model);
+    let inverse = load_inverse(&flags)?;
     let mut solver = GoalSolver::new(
         &predictor,
         scenario.actuation.tau_bound,
         &solve_options(&flags)?,
     )?;
+    if let Some(inverse) = &inverse {
+        solver = solver.with_inverse(inverse);
+    }
+    // The inverse's answer alone, thrown as it is.
+    let inverse_alone = inverse
+        .as_ref()
+        .map(|inverse| elastoss::solve::goal::throw_inverse(&scenario, inverse, goal))
+        .transpose()?;
     let solution = solver.solve(goal, &[])?;
     let outcome = throw(
         &scenario,
@@ -516,6 +577,10 @@ fn solve_command(args: &[String]) -> Result<()> {
             });
             json["refine_throws"] = serde_json::json!(r.throws);
         }
+        if let Some(alone) = &inverse_alone {
+            json["inverse"] = serde_json::to_value(alone).expect("an inverse throw serialises");
+            json["evaluations"] = serde_json::json!(solution.evaluations);
+        }
         print_json(&json);
     } else {
         let fmt = |t: &[f64; 6]| {
@@ -530,6 +595,17 @@ fn solve_command(args: &[String]) -> Result<()> {
             goal[1],
             workspace::category(goal, region.d_m)
         );
+        if let Some(alone) = &inverse_alone {
+            println!(
+                "inverse tau       ({})  in {:.4} ms",
+                fmt(&alone.tau),
+                alone.inverse_ms
+            );
+            println!(
+                "inverse landing   ({:.4}, {:.4}) m, error {:.3} mm (the inverse alone; the search starts there)",
+                alone.landing[0], alone.landing[1], alone.error_mm
+            );
+        }
         println!(
             "tau               ({})  found in {:.2} ms",
             fmt(&solution.tau),
@@ -563,7 +639,9 @@ fn solve_command(args: &[String]) -> Result<()> {
 }
 
 fn evaluate_command(args: &[String]) -> Result<()> {
-    use elastoss::solve::evaluate::{evaluate, table_2, write_figures, EvaluateOptions};
+    use elastoss::solve::evaluate::{
+        evaluate_with_inverse, table_2, write_figures, EvaluateOptions,
+    };
     let flags = Flags::parse(
         "evaluate",
         args,
@@ -576,6 +654,7 @@ fn evaluate_command(args: &[String]) -> Result<()> {
             "--threads",
             "--iterations",
             "--report",
+            "--inverse",
         ],
         &["--refine", "--json"],
     )?;
@@ -596,10 +675,12 @@ fn evaluate_command(args: &[String]) -> Result<()> {
     };
     elastoss::interrupt::install_ctrl_c_handler();
     let predictor = elastoss::model::Predictor::new(&model);
-    let evaluation = evaluate(
+    let inverse = load_inverse(&flags)?;
+    let evaluation = evaluate_with_inverse(
         &scenario,
         &predictor,
         &region,
+        inverse.as_ref(),
         &options,
         elastoss::interrupt::stop_flag(),
     )?;
@@ -620,6 +701,9 @@ fn evaluate_command(args: &[String]) -> Result<()> {
             json["open_loop_categories"] = json["categories"].clone();
             json["categories"] = serde_json::to_value(refined).expect("stats serialise");
         }
+        if let Some(inverse) = &evaluation.inverse {
+            json["inverse"] = serde_json::to_value(inverse).expect("stats serialise");
+        }
         print_json(&json);
     } else {
         println!(
@@ -633,8 +717,43 @@ fn evaluate_command(args: &[String]) -> Result<()> {
         if let Some(refined) = &evaluation.refined_categories {
             print!("{}", table_2("refined on the simulator", refined));
         }
+        if let Some(inverse) = &evaluation.inverse {
+            print!(
+                "{}",
+                table_2(
+                    &format!(
+                        "inverse model alone (median {:.4} ms per goal)",
+                        inverse.inverse_ms_median
+                    ),
+                    &inverse.categories
+                )
+            );
+            print!(
+                "{}",
+                table_2(
+                    &format!(
+                        "Basin-Hopping warm-started by the inverse (median solve {:.3} ms, max {:.2} ms; median evaluations {} warm vs {} cold)",
+                        inverse.warm_solve_ms_median,
+                        inverse.warm_solve_ms_max,
+                        inverse.warm_evaluations_median,
+                        inverse.cold_evaluations_median
+                    ),
+                    &inverse.warm_categories
+                )
+            );
+        }
     }
     Ok(())
+}
+
+/// `--inverse PATH|shipped`: the inverse model, when asked for.
+fn load_inverse(flags: &Flags) -> Result<Option<elastoss::model::InverseModel>> {
+    use elastoss::model::InverseModel;
+    match flags.value("--inverse") {
+        None => Ok(None),
+        Some("shipped") => Ok(Some(InverseModel::shipped())),
+        Some(path) => InverseModel::load(path.as_ref()).map(Some),
+    }
 }
 
 fn record_command(args: &[String]) -> Result<()> {
@@ -864,6 +983,72 @@ fn app_command(args: &[String]) -> Result<()> {
         if let Some(path) = &report.recording {
             println!("recording         {}", path.display());
         }
+    }
+    Ok(())
+}
+
+fn reproduce_command(args: &[String]) -> Result<()> {
+    use elastoss::reproduce::{reproduce, ReproduceOptions};
+    let flags = Flags::parse(
+        "reproduce",
+        args,
+        &[
+            "--scenario",
+            "--out",
+            "--levels",
+            "--max-epochs",
+            "--patience",
+            "--goals",
+            "--seed",
+            "--threads",
+        ],
+        &["--quick", "--json"],
+    )?;
+    let scenario = load_scenario(&flags)?;
+    let quick = flags.switch("--quick");
+    let out = flags.path("--out").unwrap_or_else(|| {
+        if quick {
+            "reproduce-quick"
+        } else {
+            "reproduce"
+        }
+        .into()
+    });
+    let defaults = if quick {
+        ReproduceOptions::quick(out, threads(&flags)?)
+    } else {
+        ReproduceOptions::full(out, threads(&flags)?)
+    };
+    let options = ReproduceOptions {
+        levels: match flags.value("--levels") {
+            Some(text) => dataset::parse_levels(text)?,
+            None => defaults.levels.clone(),
+        },
+        max_epochs: flags.number("--max-epochs", defaults.max_epochs)?,
+        patience: flags.number("--patience", defaults.patience)?,
+        goals: flags.number("--goals", defaults.goals)?,
+        seed: flags.number("--seed", defaults.seed)?,
+        ..defaults
+    };
+    elastoss::interrupt::install_ctrl_c_handler();
+    let report = reproduce(&scenario, &options, elastoss::interrupt::stop_flag())?;
+    let path = options.out.join("report.md");
+    if flags.switch("--json") {
+        print_json(&serde_json::json!({
+            "report": path,
+            "seconds": report.total_seconds,
+            "stages": report.stages,
+        }));
+    } else {
+        for s in &report.stages {
+            let how = if s.reused { "reused" } else { "computed" };
+            println!("{:<10} {:>9.1} s  {how:<8}  {}", s.name, s.seconds, s.what);
+        }
+        println!(
+            "report written to {} ({:.1} s)",
+            path.display(),
+            report.total_seconds
+        );
     }
     Ok(())
 }

@@ -344,7 +344,9 @@ fn playback_bar(wb: &mut Workbench, ui: &mut egui::Ui) {
             duration.is_some(),
             egui::Slider::new(&mut time, 0.0..=end.max(1e-3))
                 .text("time (s)")
-                .fixed_decimals(3),
+                // Shown to the millisecond, but not rounded: `fixed_decimals` would round
+                // the playback's time every frame.
+                .custom_formatter(|v, _| format!("{v:.3}")),
         );
         if slider.changed() {
             playback.time_s = time;

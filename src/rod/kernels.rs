@@ -1,15 +1,17 @@
 //! The loops of one rod step, each a function of plain slices.
 //!
-//! Every output is a `&mut` slice parameter, which the compiler knows aliases nothing
-//! else, so each loop vectorises without run-time overlap checks. The maths of each loop
-//! is documented on [`super::Rod::step`].
+//! Every loop runs over whole chunks of [`LANES`] entries (`chunks` of them, covering the
+//! n + 1 nodes) as [`F4`] values: the rod's arrays are padded so that no loop has a scalar
+//! remainder, and each operation is one vector instruction. Padding entries are kept inert
+//! (zero velocities, rest frames, zero loads, see [`super::Rod`]), so they never touch the
+//! real elements. The maths of each loop is documented on [`super::Rod::step`].
 
 #![allow(clippy::too_many_arguments)]
 
+use super::lanes::{below, chunks as lanes, chunks_mut as lanes_mut, Real, F4, LANES};
 use super::rotation::{
-    exp_coefficients_series, exp_rotation, mat_mul, relative_rotation_parts,
-    relative_rotation_series, relative_rotation_vector, rotation_from_coefficients,
-    EXP_SERIES_LIMIT, LOG_SERIES_LIMIT,
+    dot, exp_coefficients_series, relative_rotation_parts, relative_rotation_series,
+    relative_rotation_vector, rotation_increment, turn, turned, EXP_SERIES_LIMIT, LOG_SERIES_LIMIT,
 };
 
 /// Three components, read-only.
@@ -19,21 +21,52 @@ pub struct Vec3s<'a> {
     pub z: &'a [f64],
 }
 
+/// Three components, written.
+pub struct Vec3sMut<'a> {
+    pub x: &'a mut [f64],
+    pub y: &'a mut [f64],
+    pub z: &'a mut [f64],
+}
+
 /// Nine director components (row-major), read-only.
 pub type Frames<'a> = [&'a [f64]; 9];
 
-/// x < limit, false for NaN: a NaN takes the exact (and then divergence-reporting) path.
-#[inline(always)]
-fn below(x: f64, limit: f64) -> bool {
-    x < limit
+/// x + h v, entry by entry.
+pub fn drifted(x: &[f64], v: &[f64], h: f64) -> Vec<f64> {
+    x.iter().zip(v).map(|(x, v)| h.mul_add(*v, *x)).collect()
 }
 
-/// x += h v.
+/// The nine director columns from entry `offset` on, as `chunks` chunks. Written out (not
+/// `map`ped) so that the compiler sees every length and drops the loops' bounds checks.
 #[inline(always)]
-pub fn drift(x: &mut [f64], v: &[f64], h: f64) {
-    for (x, v) in x.iter_mut().zip(v) {
-        *x += h * v;
-    }
+fn lanes9<'a>(q: &Frames<'a>, offset: usize, chunks: usize) -> [&'a [[f64; LANES]]; 9] {
+    [
+        lanes(&q[0][offset..], chunks),
+        lanes(&q[1][offset..], chunks),
+        lanes(&q[2][offset..], chunks),
+        lanes(&q[3][offset..], chunks),
+        lanes(&q[4][offset..], chunks),
+        lanes(&q[5][offset..], chunks),
+        lanes(&q[6][offset..], chunks),
+        lanes(&q[7][offset..], chunks),
+        lanes(&q[8][offset..], chunks),
+    ]
+}
+
+/// Chunk `i` of nine columns.
+#[inline(always)]
+fn load9<C: std::ops::Deref<Target = [[f64; LANES]]>>(columns: &[C; 9], i: usize) -> [F4; 9] {
+    [
+        F4(columns[0][i]),
+        F4(columns[1][i]),
+        F4(columns[2][i]),
+        F4(columns[3][i]),
+        F4(columns[4][i]),
+        F4(columns[5][i]),
+        F4(columns[6][i]),
+        F4(columns[7][i]),
+        F4(columns[8][i]),
+    ]
 }
 
 /// Constants of the element loop.
@@ -43,11 +76,16 @@ pub struct ElementConstants {
     pub inertia: [f64; 3],
 }
 
-/// Per element: length, dilatation, the shear/stretch force f_e (lab frame) and the
+/// Per element in `chunks` chunks: length, dilatation, the shear/stretch force f_e (lab
+/// frame, written at index e + 1 so that node i finds f_i - f_(i-1) at i + 1 and i) and the
 /// element-local torques (shear couple, Lagrangian transport, unsteady dilatation, external).
+/// Positions are those half a step ahead. Forces and torques of the padding (elements from
+/// `elements` on) are set to zero.
 #[inline(always)]
 pub fn element_loads(
     c: &ElementConstants,
+    chunks: usize,
+    elements: usize,
     q: Frames<'_>,
     p: Vec3s<'_>,
     v: Vec3s<'_>,
@@ -56,280 +94,571 @@ pub fn element_loads(
     couple_d2: &[f64],
     length: &mut [f64],
     dilatation: &mut [f64],
-    fx: &mut [f64],
-    fy: &mut [f64],
-    fz: &mut [f64],
-    tx: &mut [f64],
-    ty: &mut [f64],
-    tz: &mut [f64],
+    f: Vec3sMut<'_>,
+    t: Vec3sMut<'_>,
 ) {
-    let n = length.len();
+    let k = F4::splat;
     let l_hat = c.element_length_m;
     let inv_l_hat = 1.0 / l_hat;
     let [s0, s1, s2] = c.shear_stiffness;
-    let [j0, j1, j2] = c.inertia;
-    let q = q.map(|column| &column[..n]);
-    let (px, py, pz) = (&p.x[..=n], &p.y[..=n], &p.z[..=n]);
-    let (vx, vy, vz) = (&v.x[..=n], &v.y[..=n], &v.z[..=n]);
-    let (wx, wy, wz) = (&w.x[..n], &w.y[..n], &w.z[..n]);
-    let (couple_d1, couple_d2) = (&couple_d1[..n], &couple_d2[..n]);
-    let (dilatation, fx, fy, fz) = (
-        &mut dilatation[..n],
-        &mut fx[..n],
-        &mut fy[..n],
-        &mut fz[..n],
+    // n = S sigma, sigma = Q t / l_hat - (0, 0, 1): S / l_hat folded.
+    let (n_scale0, n_scale1, n_scale2) = (k(s0 * inv_l_hat), k(s1 * inv_l_hat), k(s2 * inv_l_hat));
+    let (one, minus_s2) = (k(1.0), k(-s2));
+    let (l_hat, inv_l_hat) = (k(l_hat), k(inv_l_hat));
+    let (j0, j1, j2) = (k(c.inertia[0]), k(c.inertia[1]), k(c.inertia[2]));
+    let q = lanes9(&q, 0, chunks);
+    let (px, py, pz) = (lanes(p.x, chunks), lanes(p.y, chunks), lanes(p.z, chunks));
+    let (px1, py1, pz1) = (
+        lanes(&p.x[1..], chunks),
+        lanes(&p.y[1..], chunks),
+        lanes(&p.z[1..], chunks),
     );
-    let (tx, ty, tz) = (&mut tx[..n], &mut ty[..n], &mut tz[..n]);
-    for e in 0..n {
-        let (q0, q1, q2) = (q[0][e], q[1][e], q[2][e]);
-        let (q3, q4, q5) = (q[3][e], q[4][e], q[5][e]);
-        let (q6, q7, q8) = (q[6][e], q[7][e], q[8][e]);
-        let (ex, ey, ez) = (px[e + 1] - px[e], py[e + 1] - py[e], pz[e + 1] - pz[e]);
-        let l = (ex * ex + ey * ey + ez * ez).sqrt();
+    let (vx, vy, vz) = (lanes(v.x, chunks), lanes(v.y, chunks), lanes(v.z, chunks));
+    let (vx1, vy1, vz1) = (
+        lanes(&v.x[1..], chunks),
+        lanes(&v.y[1..], chunks),
+        lanes(&v.z[1..], chunks),
+    );
+    let (wx, wy, wz) = (lanes(w.x, chunks), lanes(w.y, chunks), lanes(w.z, chunks));
+    let (couple_d1, couple_d2) = (lanes(couple_d1, chunks), lanes(couple_d2, chunks));
+    let (length, dilatation) = (lanes_mut(length, chunks), lanes_mut(dilatation, chunks));
+    let (fx, fy, fz) = (
+        lanes_mut(&mut f.x[1..], chunks),
+        lanes_mut(&mut f.y[1..], chunks),
+        lanes_mut(&mut f.z[1..], chunks),
+    );
+    let (tx, ty, tz) = (
+        lanes_mut(t.x, chunks),
+        lanes_mut(t.y, chunks),
+        lanes_mut(t.z, chunks),
+    );
+    for e in 0..chunks {
+        let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = load9(&q, e);
+        let edge = [
+            F4(px1[e]) - F4(px[e]),
+            F4(py1[e]) - F4(py[e]),
+            F4(pz1[e]) - F4(pz[e]),
+        ];
+        let l = dot(edge, edge).sqrt();
+        // One division per element: 1 / e, l_hat / l and 1 / (l l_hat) all follow from 1 / l.
+        let inv_l = one / l;
         let dil = l * inv_l_hat;
-        length[e] = l;
-        dilatation[e] = dil;
+        let inv_dil = l_hat * inv_l;
+        length[e] = l.0;
+        dilatation[e] = dil.0;
         // The edge in the element frame, Q t.
         let (a0, a1, a2) = (
-            q0 * ex + q1 * ey + q2 * ez,
-            q3 * ex + q4 * ey + q5 * ez,
-            q6 * ex + q7 * ey + q8 * ez,
+            dot([q0, q1, q2], edge),
+            dot([q3, q4, q5], edge),
+            dot([q6, q7, q8], edge),
         );
-        // n = S sigma, sigma = Q t / l_hat - (0, 0, 1).
-        let (n0, n1, n2) = (
-            s0 * (a0 * inv_l_hat),
-            s1 * (a1 * inv_l_hat),
-            s2 * (a2 * inv_l_hat - 1.0),
-        );
-        let inv_dil = 1.0 / dil;
-        fx[e] = (q0 * n0 + q3 * n1 + q6 * n2) * inv_dil;
-        fy[e] = (q1 * n0 + q4 * n1 + q7 * n2) * inv_dil;
-        fz[e] = (q2 * n0 + q5 * n1 + q8 * n2) * inv_dil;
+        let (n0, n1, n2) = (a0 * n_scale0, a1 * n_scale1, a2.mul_add(n_scale2, minus_s2));
+        let stress = [n0, n1, n2];
+        fx[e] = (dot([q0, q3, q6], stress) * inv_dil).0;
+        fy[e] = (dot([q1, q4, q7], stress) * inv_dil).0;
+        fz[e] = (dot([q2, q5, q8], stress) * inv_dil).0;
         // (Q t / l x n) l_hat
-        let scale = l_hat / l;
-        let (u0, u1, u2) = (a0 * scale, a1 * scale, a2 * scale);
-        let mut t0 = u1 * n2 - u2 * n1;
-        let mut t1 = u2 * n0 - u0 * n2;
-        let mut t2 = u0 * n1 - u1 * n0;
+        let (u0, u1, u2) = (a0 * inv_dil, a1 * inv_dil, a2 * inv_dil);
+        let t0 = u1.mul_add(n2, -(u2 * n1));
+        let t1 = u2.mul_add(n0, -(u0 * n2));
+        let t2 = u0.mul_add(n1, -(u1 * n0));
         // (J w / e) x w + (J w / e^2) de/dt, de/dt = t . (v_(e+1) - v_e) / (l l_hat).
-        let (w0, w1, w2) = (wx[e], wy[e], wz[e]);
+        let (w0, w1, w2) = (F4(wx[e]), F4(wy[e]), F4(wz[e]));
         let (k0, k1, k2) = (j0 * w0 * inv_dil, j1 * w1 * inv_dil, j2 * w2 * inv_dil);
-        t0 += k1 * w2 - k2 * w1;
-        t1 += k2 * w0 - k0 * w2;
-        t2 += k0 * w1 - k1 * w0;
-        let (dvx, dvy, dvz) = (vx[e + 1] - vx[e], vy[e + 1] - vy[e], vz[e + 1] - vz[e]);
-        let rate = (ex * dvx + ey * dvy + ez * dvz) / (l * l_hat) * inv_dil;
-        tx[e] = t0 + k0 * rate + couple_d1[e];
-        ty[e] = t1 + k1 * rate + couple_d2[e];
-        tz[e] = t2 + k2 * rate;
+        let t0 = (-k2).mul_add(w1, k1.mul_add(w2, t0));
+        let t1 = (-k0).mul_add(w2, k2.mul_add(w0, t1));
+        let t2 = (-k1).mul_add(w0, k0.mul_add(w1, t2));
+        let edge_rate = [
+            F4(vx1[e]) - F4(vx[e]),
+            F4(vy1[e]) - F4(vy[e]),
+            F4(vz1[e]) - F4(vz[e]),
+        ];
+        let rate = dot(edge, edge_rate) * (inv_l * inv_l_hat) * inv_dil;
+        tx[e] = (k0.mul_add(rate, t0) + F4(couple_d1[e])).0;
+        ty[e] = (k1.mul_add(rate, t1) + F4(couple_d2[e])).0;
+        tz[e] = k2.mul_add(rate, t2).0;
+    }
+    for component in [f.x, f.y, f.z] {
+        component[elements + 1..].fill(0.0);
+    }
+    for component in [t.x, t.y, t.z] {
+        component[elements..].fill(0.0);
     }
 }
 
-/// Per Voronoi region: the rotation vector phi_j with Q_(j+1) = exp(-[phi]x) Q_j
-/// (kappa_j = phi_j / D_hat). Branch-free by the series; large angles are redone exactly.
+/// The bending terms of one Voronoi region from its rotation vector phi and 1 / eps^3:
+/// tau = B kappa (kappa = phi / D_hat), d = tau / eps^3 and a = (kappa x tau) D_hat / eps^3 / 2.
+/// B is diagonal, so kappa x tau = (k1 k2 (B2 - B1), k2 k0 (B0 - B2), k0 k1 (B1 - B0)): with
+/// the constants folded, d = phi (B / D_hat) / eps^3 and a_0 = phi1 phi2 (B2 - B1) / (2 D_hat)
+/// / eps^3 and so on.
 #[inline(always)]
-pub fn neighbour_rotations(q: Frames<'_>, kx: &mut [f64], ky: &mut [f64], kz: &mut [f64]) {
-    let m = kx.len();
-    let q = q.map(|column| &column[..=m]);
-    let (ky, kz) = (&mut ky[..m], &mut kz[..m]);
-    let mut any_large = false;
-    for j in 0..m {
-        let prev: [f64; 9] = std::array::from_fn(|k| q[k][j]);
-        let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
-        let (s, one_plus_cos) = relative_rotation_parts(&prev, &next);
-        let (phi, u) = relative_rotation_series(s, one_plus_cos);
-        any_large |= !(below(u, LOG_SERIES_LIMIT) && below(0.5, one_plus_cos));
-        kx[j] = phi[0];
-        ky[j] = phi[1];
-        kz[j] = phi[2];
-    }
-    if any_large {
-        for j in 0..m {
-            let prev: [f64; 9] = std::array::from_fn(|k| q[k][j]);
-            let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
-            [kx[j], ky[j], kz[j]] = relative_rotation_vector(&prev, &next);
+fn bending_at<T: Real>(c: &BendConstants, phi: [T; 3], inv_eps3: T) -> ([T; 3], [T; 3]) {
+    let k = T::splat;
+    let [p0, p1, p2] = phi;
+    let (g0, g1, g2) = (
+        k(c.cross[0]) * inv_eps3,
+        k(c.cross[1]) * inv_eps3,
+        k(c.cross[2]) * inv_eps3,
+    );
+    (
+        [
+            p0 * k(c.direct[0]) * inv_eps3,
+            p1 * k(c.direct[1]) * inv_eps3,
+            p2 * k(c.direct[2]) * inv_eps3,
+        ],
+        [p1 * p2 * g0, p2 * p0 * g1, p0 * p1 * g2],
+    )
+}
+
+/// The constants of [`bending_at`].
+struct BendConstants {
+    /// B / D_hat.
+    direct: [f64; 3],
+    /// (B2 - B1, B0 - B2, B1 - B0) / (2 D_hat).
+    cross: [f64; 3],
+}
+
+impl BendConstants {
+    fn new(element_length_m: f64, [b0, b1, b2]: [f64; 3]) -> BendConstants {
+        let l_hat = element_length_m;
+        BendConstants {
+            direct: [b0 / l_hat, b1 / l_hat, b2 / l_hat],
+            cross: [
+                (b2 - b1) / (2.0 * l_hat),
+                (b0 - b2) / (2.0 * l_hat),
+                (b1 - b0) / (2.0 * l_hat),
+            ],
         }
     }
 }
 
-/// Per Voronoi region: tau = B kappa, and the two bending terms before they are spread onto
-/// elements: d = tau / eps^3 and a = (kappa x tau) D_hat / eps^3 / 2.
+/// Per Voronoi region j in `chunks` chunks (between elements j and j + 1): the rotation
+/// vector phi_j with Q_(j+1) = exp(-[phi]x) Q_j, and from it the bending terms d and a (see
+/// [`bending_at`]), written at index j + 1 so that element e finds its two regions at e + 1
+/// and e. Branch-free by the series; if any of the `regions` real ones (those where
+/// `real_region` is nonzero) has too large an angle, they are all redone exactly. Regions
+/// from `regions` on are set to zero.
 #[inline(always)]
 pub fn bending_terms(
     element_length_m: f64,
     bend_stiffness: [f64; 3],
-    phi: Vec3s<'_>,
+    chunks: usize,
+    regions: usize,
+    real_region: &[f64],
+    q: Frames<'_>,
     length: &[f64],
-    dx: &mut [f64],
-    dy: &mut [f64],
-    dz: &mut [f64],
-    ax: &mut [f64],
-    ay: &mut [f64],
-    az: &mut [f64],
+    d: Vec3sMut<'_>,
+    a: Vec3sMut<'_>,
 ) {
-    let m = dx.len();
-    let l_hat = element_length_m;
-    let inv_l_hat = 1.0 / l_hat;
-    let [b0, b1, b2] = bend_stiffness;
-    let (px, py, pz) = (&phi.x[..m], &phi.y[..m], &phi.z[..m]);
-    let length = &length[..=m];
-    let (dy, dz, ax, ay, az) = (
-        &mut dy[..m],
-        &mut dz[..m],
-        &mut ax[..m],
-        &mut ay[..m],
-        &mut az[..m],
+    let constants = BendConstants::new(element_length_m, bend_stiffness);
+    let half_over_l_hat = 0.5 / element_length_m;
+    let prev_frames = lanes9(&q, 0, chunks);
+    let next_frames = lanes9(&q, 1, chunks);
+    let (length_prev, length_next) = (lanes(length, chunks), lanes(&length[1..], chunks));
+    let real_region = lanes(real_region, chunks);
+    let (dx, dy, dz) = (
+        lanes_mut(&mut d.x[1..], chunks),
+        lanes_mut(&mut d.y[1..], chunks),
+        lanes_mut(&mut d.z[1..], chunks),
     );
-    for j in 0..m {
-        let (k0, k1, k2) = (px[j] * inv_l_hat, py[j] * inv_l_hat, pz[j] * inv_l_hat);
-        let (c0, c1, c2) = (b0 * k0, b1 * k1, b2 * k2);
-        let eps = 0.5 * (length[j] + length[j + 1]) * inv_l_hat;
-        let inv_eps3 = 1.0 / (eps * eps * eps);
-        dx[j] = c0 * inv_eps3;
-        dy[j] = c1 * inv_eps3;
-        dz[j] = c2 * inv_eps3;
-        let g = 0.5 * l_hat * inv_eps3;
-        ax[j] = (k1 * c2 - k2 * c1) * g;
-        ay[j] = (k2 * c0 - k0 * c2) * g;
-        az[j] = (k0 * c1 - k1 * c0) * g;
+    let (ax, ay, az) = (
+        lanes_mut(&mut a.x[1..], chunks),
+        lanes_mut(&mut a.y[1..], chunks),
+        lanes_mut(&mut a.z[1..], chunks),
+    );
+    let one = F4::splat(1.0);
+    let half_over_l_hat_lanes = F4::splat(half_over_l_hat);
+    let zero = F4::splat(0.0);
+    // Over the real regions: the largest u and the smallest 1 + cos, tested after the loop.
+    let (mut largest_u, mut smallest_one_plus_cos) = (zero, one);
+    for j in 0..chunks {
+        let prev = load9(&prev_frames, j);
+        let next = load9(&next_frames, j);
+        let (s, one_plus_cos) = relative_rotation_parts(&prev, &next);
+        // The Voronoi dilatation; one division gives both 1 / (1 + cos) and 1 / eps^3.
+        let eps = (F4(length_prev[j]) + F4(length_next[j])) * half_over_l_hat_lanes;
+        let eps3 = eps * eps * eps;
+        let inv_both = one / (one_plus_cos * eps3);
+        let (phi, u) = relative_rotation_series(s, inv_both * eps3);
+        let real = F4(real_region[j]);
+        largest_u = largest_u.max(real.select_below(0.5, zero, u));
+        smallest_one_plus_cos =
+            smallest_one_plus_cos.min(real.select_below(0.5, one, one_plus_cos));
+        let (dj, aj) = bending_at(&constants, phi, inv_both * one_plus_cos);
+        (dx[j], dy[j], dz[j]) = (dj[0].0, dj[1].0, dj[2].0);
+        (ax[j], ay[j], az[j]) = (aj[0].0, aj[1].0, aj[2].0);
+    }
+    let (dx, dy, dz) = (&mut d.x[1..], &mut d.y[1..], &mut d.z[1..]);
+    let (ax, ay, az) = (&mut a.x[1..], &mut a.y[1..], &mut a.z[1..]);
+    if largest_u.any_not_below(LOG_SERIES_LIMIT) || smallest_one_plus_cos.any_not_above(0.5) {
+        for j in 0..regions {
+            let prev: [f64; 9] = std::array::from_fn(|k| q[k][j]);
+            let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
+            let phi = relative_rotation_vector(&prev, &next);
+            let eps = (length[j] + length[j + 1]) * half_over_l_hat;
+            let (dj, aj) = bending_at(&constants, phi, 1.0 / (eps * eps * eps));
+            [dx[j], dy[j], dz[j]] = dj;
+            [ax[j], ay[j], az[j]] = aj;
+        }
+    }
+    for component in [dx, dy, dz, ax, ay, az] {
+        component[regions..].fill(0.0);
     }
 }
 
-/// Spreads Voronoi values onto the n elements: t_e += (d_e - d_(e-1)) + (a_e + a_(e-1)),
-/// with zero beyond the ends (the difference Delta and the two-point average).
-#[inline(always)]
-pub fn spread_onto_elements(d: &[f64], a: &[f64], t: &mut [f64]) {
-    let m = d.len();
-    let (a, t) = (&a[..m], &mut t[..=m]);
-    t[0] += d[0] + a[0];
-    for e in 1..m {
-        t[e] += (d[e] - d[e - 1]) + (a[e] + a[e - 1]);
-    }
-    t[m] += -d[m - 1] + a[m - 1];
-}
-
-/// w += dt e J^-1 T, then damped; element 0 is clamped at rest. Returns whether all are finite.
+/// w += dt e J^-1 T with T the element torque plus the bending terms spread onto the element,
+/// (d_e - d_(e-1)) + (a_e + a_(e-1)) (zero beyond the ends), then damped; element 0 is
+/// clamped at rest. Returns whether all are finite.
 #[inline(always)]
 pub fn kick_elements(
     step_over_inertia: [f64; 3],
     damping: f64,
+    chunks: usize,
     dilatation: &[f64],
     t: Vec3s<'_>,
-    wx: &mut [f64],
-    wy: &mut [f64],
-    wz: &mut [f64],
+    d: Vec3s<'_>,
+    a: Vec3s<'_>,
+    w: Vec3sMut<'_>,
 ) -> bool {
-    let n = wx.len();
-    let (dilatation, tx, ty, tz) = (&dilatation[..n], &t.x[..n], &t.y[..n], &t.z[..n]);
-    let (wy, wz) = (&mut wy[..n], &mut wz[..n]);
-    let [i0, i1, i2] = step_over_inertia;
-    let mut finite = true;
-    for e in 1..n {
-        let d = dilatation[e];
-        wx[e] = (wx[e] + i0 * d * tx[e]) * damping;
-        wy[e] = (wy[e] + i1 * d * ty[e]) * damping;
-        wz[e] = (wz[e] + i2 * d * tz[e]) * damping;
-        finite &= (wx[e] + wy[e] + wz[e]).is_finite();
-    }
-    wx[0] = 0.0;
-    wy[0] = 0.0;
-    wz[0] = 0.0;
-    finite
-}
-
-/// v += dt (F + gravity) / m with F_i = f_i - f_(i-1), then damped; node 0 is clamped.
-/// Returns whether all are finite.
-#[inline(always)]
-pub fn kick_nodes(
-    step_over_mass: &[f64],
-    gravity_step: f64,
-    damping: f64,
-    f: Vec3s<'_>,
-    vx: &mut [f64],
-    vy: &mut [f64],
-    vz: &mut [f64],
-) -> bool {
-    let n = f.x.len();
-    let (fx, fy, fz) = (&f.x[..n], &f.y[..n], &f.z[..n]);
-    let (vx, vy, vz, step) = (
-        &mut vx[..=n],
-        &mut vy[..=n],
-        &mut vz[..=n],
-        &step_over_mass[..=n],
+    let dilatation = lanes(dilatation, chunks);
+    let (tx, ty, tz) = (lanes(t.x, chunks), lanes(t.y, chunks), lanes(t.z, chunks));
+    let (dx, dy, dz) = (lanes(d.x, chunks), lanes(d.y, chunks), lanes(d.z, chunks));
+    let (dx1, dy1, dz1) = (
+        lanes(&d.x[1..], chunks),
+        lanes(&d.y[1..], chunks),
+        lanes(&d.z[1..], chunks),
     );
-    let mut finite = true;
-    for i in 1..n {
-        vx[i] = (vx[i] + step[i] * (fx[i] - fx[i - 1])) * damping;
-        vy[i] = (vy[i] + step[i] * (fy[i] - fy[i - 1])) * damping;
-        vz[i] = (vz[i] + step[i] * (fz[i] - fz[i - 1]) - gravity_step) * damping;
-        finite &= (vx[i] + vy[i] + vz[i]).is_finite();
+    let (ax, ay, az) = (lanes(a.x, chunks), lanes(a.y, chunks), lanes(a.z, chunks));
+    let (ax1, ay1, az1) = (
+        lanes(&a.x[1..], chunks),
+        lanes(&a.y[1..], chunks),
+        lanes(&a.z[1..], chunks),
+    );
+    let (wx, wy, wz) = (
+        lanes_mut(w.x, chunks),
+        lanes_mut(w.y, chunks),
+        lanes_mut(w.z, chunks),
+    );
+    let (i0, i1, i2) = (
+        F4::splat(step_over_inertia[0]),
+        F4::splat(step_over_inertia[1]),
+        F4::splat(step_over_inertia[2]),
+    );
+    let damping = F4::splat(damping);
+    // Stays zero while everything is finite (an inf or NaN times zero is NaN): a vector sum
+    // instead of a per-lane test in the loop.
+    let (zero, mut poison) = (F4::splat(0.0), F4::splat(0.0));
+    for e in 0..chunks {
+        let dil = F4(dilatation[e]);
+        let t0 = F4(tx[e]) + ((F4(dx1[e]) - F4(dx[e])) + (F4(ax1[e]) + F4(ax[e])));
+        let t1 = F4(ty[e]) + ((F4(dy1[e]) - F4(dy[e])) + (F4(ay1[e]) + F4(ay[e])));
+        let t2 = F4(tz[e]) + ((F4(dz1[e]) - F4(dz[e])) + (F4(az1[e]) + F4(az[e])));
+        let w0 = (i0 * dil).mul_add(t0, F4(wx[e])) * damping;
+        let w1 = (i1 * dil).mul_add(t1, F4(wy[e])) * damping;
+        let w2 = (i2 * dil).mul_add(t2, F4(wz[e])) * damping;
+        poison = (w0 + w1 + w2).mul_add(zero, poison);
+        (wx[e], wy[e], wz[e]) = (w0.0, w1.0, w2.0);
     }
-    vx[n] = (vx[n] - step[n] * fx[n - 1]) * damping;
-    vy[n] = (vy[n] - step[n] * fy[n - 1]) * damping;
-    vz[n] = (vz[n] - step[n] * fz[n - 1] - gravity_step) * damping;
-    finite &= (vx[n] + vy[n] + vz[n]).is_finite();
-    vx[0] = 0.0;
-    vy[0] = 0.0;
-    vz[0] = 0.0;
-    finite
+    w.x[0] = 0.0;
+    w.y[0] = 0.0;
+    w.z[0] = 0.0;
+    poison.all_finite()
 }
 
-/// Q_e = exp(-[w_e h]x) Q_e for elements 1.. (element 0 is clamped). Branch-free by the
-/// series; a turn too large for it (|w| h >= 0.1) is redone exactly.
+/// Per node in `chunks` chunks: v += dt (F + gravity) / m with F_i = f_i - f_(i-1) (f stored
+/// one index up), then damped; then the positions drift a half step to the full step and on
+/// by another half step, ahead for the next step's loads. Node 0 (clamped) and the padding
+/// have zero `step_over_mass` and `gravity_step`, so they stay at rest. Returns whether all
+/// velocities are finite.
 #[inline(always)]
-pub fn turn_directors(
-    h: f64,
-    w: Vec3s<'_>,
-    q0: &mut [f64],
-    q1: &mut [f64],
-    q2: &mut [f64],
-    q3: &mut [f64],
-    q4: &mut [f64],
-    q5: &mut [f64],
-    q6: &mut [f64],
-    q7: &mut [f64],
-    q8: &mut [f64],
-) {
-    let n = q0.len();
-    let (wx, wy, wz) = (&w.x[..n], &w.y[..n], &w.z[..n]);
-    let mut q = [q0, q1, q2, q3, q4, q5, q6, q7, q8];
-    for column in q.iter_mut() {
-        *column = &mut std::mem::take(column)[..n];
+pub fn kick_and_drift_nodes(
+    step_over_mass: &[f64],
+    gravity_step: &[f64],
+    damping: f64,
+    half_dt: f64,
+    chunks: usize,
+    f: Vec3s<'_>,
+    v: Vec3sMut<'_>,
+    position: Vec3sMut<'_>,
+    position_ahead: Vec3sMut<'_>,
+) -> bool {
+    let (fx, fy, fz) = (lanes(f.x, chunks), lanes(f.y, chunks), lanes(f.z, chunks));
+    let (fx1, fy1, fz1) = (
+        lanes(&f.x[1..], chunks),
+        lanes(&f.y[1..], chunks),
+        lanes(&f.z[1..], chunks),
+    );
+    let (step, gravity_step) = (lanes(step_over_mass, chunks), lanes(gravity_step, chunks));
+    let (vx, vy, vz) = (
+        lanes_mut(v.x, chunks),
+        lanes_mut(v.y, chunks),
+        lanes_mut(v.z, chunks),
+    );
+    let (x, y, z) = (
+        lanes_mut(position.x, chunks),
+        lanes_mut(position.y, chunks),
+        lanes_mut(position.z, chunks),
+    );
+    let (xa, ya, za) = (
+        lanes_mut(position_ahead.x, chunks),
+        lanes_mut(position_ahead.y, chunks),
+        lanes_mut(position_ahead.z, chunks),
+    );
+    let (damping, h) = (F4::splat(damping), F4::splat(half_dt));
+    // As in kick_elements: zero while all is finite.
+    let (zero, mut poison) = (F4::splat(0.0), F4::splat(0.0));
+    for i in 0..chunks {
+        let s = F4(step[i]);
+        let v0 = s.mul_add(F4(fx1[i]) - F4(fx[i]), F4(vx[i])) * damping;
+        let v1 = s.mul_add(F4(fy1[i]) - F4(fy[i]), F4(vy[i])) * damping;
+        let v2 = (s.mul_add(F4(fz1[i]) - F4(fz[i]), F4(vz[i])) - F4(gravity_step[i])) * damping;
+        poison = (v0 + v1 + v2).mul_add(zero, poison);
+        let (x0, x1, x2) = (
+            h.mul_add(v0, F4(xa[i])),
+            h.mul_add(v1, F4(ya[i])),
+            h.mul_add(v2, F4(za[i])),
+        );
+        (vx[i], vy[i], vz[i]) = (v0.0, v1.0, v2.0);
+        (x[i], y[i], z[i]) = (x0.0, x1.0, x2.0);
+        (xa[i], ya[i], za[i]) = (
+            h.mul_add(v0, x0).0,
+            h.mul_add(v1, x1).0,
+            h.mul_add(v2, x2).0,
+        );
     }
+    poison.all_finite()
+}
+
+/// Q_e = exp(-[w_e h]x) Q_e for the elements in `chunks` chunks (a zero w, as for the
+/// clamped element 0 and the padding, turns by exactly the identity). Branch-free by the
+/// series; a turn too large for it (|w| h >= 0.0316, see [`EXP_SERIES_LIMIT`]) is redone
+/// exactly.
+#[inline(always)]
+pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
+    let (wx, wy, wz) = (lanes(w.x, chunks), lanes(w.y, chunks), lanes(w.z, chunks));
+    // Nine separate locals (not an array indexed in a loop), so the compiler keeps their
+    // lengths and drops the bounds checks.
     let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = q;
-    let mut any_large = false;
-    for e in 1..n {
-        let phi = [h * wx[e], h * wy[e], h * wz[e]];
-        let theta2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2];
-        any_large |= !below(theta2, EXP_SERIES_LIMIT);
+    let (q0, q1, q2) = (
+        lanes_mut(q0, chunks),
+        lanes_mut(q1, chunks),
+        lanes_mut(q2, chunks),
+    );
+    let (q3, q4, q5) = (
+        lanes_mut(q3, chunks),
+        lanes_mut(q4, chunks),
+        lanes_mut(q5, chunks),
+    );
+    let (q6, q7, q8) = (
+        lanes_mut(q6, chunks),
+        lanes_mut(q7, chunks),
+        lanes_mut(q8, chunks),
+    );
+    let step = F4::splat(h);
+    // The largest turn, tested after the loop. (A NaN w has already failed the kick's
+    // finiteness check, so the step fails whatever its frames become.)
+    let mut largest = F4::splat(0.0);
+    for e in 0..chunks {
+        let phi = [step * F4(wx[e]), step * F4(wy[e]), step * F4(wz[e])];
+        let theta2 = dot(phi, phi);
+        largest = largest.max(theta2);
         let (a, b) = exp_coefficients_series(theta2);
-        let r = rotation_from_coefficients(phi, a, b);
+        let increment = rotation_increment(phi, theta2, a, b);
         let old = [
-            q0[e], q1[e], q2[e], q3[e], q4[e], q5[e], q6[e], q7[e], q8[e],
+            F4(q0[e]),
+            F4(q1[e]),
+            F4(q2[e]),
+            F4(q3[e]),
+            F4(q4[e]),
+            F4(q5[e]),
+            F4(q6[e]),
+            F4(q7[e]),
+            F4(q8[e]),
         ];
         // A large turn keeps the old frame here and is redone below.
-        let small = theta2 < EXP_SERIES_LIMIT;
-        let new = mat_mul(&r, &old).map(|value| value);
-        let pick = |k: usize| if small { new[k] } else { old[k] };
-        [
-            q0[e], q1[e], q2[e], q3[e], q4[e], q5[e], q6[e], q7[e], q8[e],
-        ] = std::array::from_fn(pick);
+        let new = turned(&increment, &old);
+        let pick = |k: usize| theta2.select_below(EXP_SERIES_LIMIT, new[k], old[k]).0;
+        (q0[e], q1[e], q2[e]) = (pick(0), pick(1), pick(2));
+        (q3[e], q4[e], q5[e]) = (pick(3), pick(4), pick(5));
+        (q6[e], q7[e], q8[e]) = (pick(6), pick(7), pick(8));
     }
-    if any_large {
-        for e in 1..n {
-            let phi = [h * wx[e], h * wy[e], h * wz[e]];
-            if !below(
-                phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2],
-                EXP_SERIES_LIMIT,
-            ) {
-                let old = [
-                    q0[e], q1[e], q2[e], q3[e], q4[e], q5[e], q6[e], q7[e], q8[e],
-                ];
-                let new = mat_mul(&exp_rotation(phi), &old);
-                [
-                    q0[e], q1[e], q2[e], q3[e], q4[e], q5[e], q6[e], q7[e], q8[e],
-                ] = new;
+    if largest.any_not_below(EXP_SERIES_LIMIT) {
+        let mut columns = [q0, q1, q2, q3, q4, q5, q6, q7, q8];
+        for e in 0..chunks * LANES {
+            let (c, lane) = (e / LANES, e % LANES);
+            let phi = [h * wx[c][lane], h * wy[c][lane], h * wz[c][lane]];
+            if !below(dot(phi, phi), EXP_SERIES_LIMIT) {
+                let old: [f64; 9] = std::array::from_fn(|k| columns[k][c][lane]);
+                let new = turn(phi, &old);
+                for (column, value) in columns.iter_mut().zip(new) {
+                    column[c][lane] = value;
+                }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rod::rotation::exp_rotation;
+
+    const L_HAT: f64 = 0.02;
+    const B: [f64; 3] = [0.3, 0.3, 0.2];
+
+    /// Nine columns (width + 1 entries each) from frames given per element.
+    fn columns(frames: &[[f64; 9]]) -> Vec<Vec<f64>> {
+        (0..9)
+            .map(|k| frames.iter().map(|f| f[k]).collect())
+            .collect()
+    }
+
+    /// The bending terms of `regions` real regions between `frames` by the kernel, and by the
+    /// scalar exact inverse, region by region.
+    fn kernel_and_scalar(frames: &[[f64; 9]], regions: usize) -> [(Vec<f64>, Vec<f64>); 6] {
+        let len = frames.len();
+        let chunks = (len - 1) / LANES;
+        let q = columns(frames);
+        let q: Frames<'_> = std::array::from_fn(|k| q[k].as_slice());
+        let length: Vec<f64> = (0..len).map(|e| L_HAT * (1.0 + 0.01 * e as f64)).collect();
+        let real: Vec<f64> = (0..len).map(|j| f64::from(j < regions)).collect();
+        let mut out: [Vec<f64>; 6] = std::array::from_fn(|_| vec![f64::NAN; len]);
+        let [dx, dy, dz, ax, ay, az] = &mut out;
+        let (d, a) = (
+            Vec3sMut {
+                x: dx,
+                y: dy,
+                z: dz,
+            },
+            Vec3sMut {
+                x: ax,
+                y: ay,
+                z: az,
+            },
+        );
+        bending_terms(L_HAT, B, chunks, regions, &real, q, &length, d, a);
+        for (c, component) in out.iter().enumerate() {
+            assert!(
+                component[regions + 1..].iter().all(|&x| x == 0.0),
+                "component {c}: the padding regions are zeroed"
+            );
+        }
+        let constants = BendConstants::new(L_HAT, B);
+        std::array::from_fn(|c| {
+            let expected = (0..regions)
+                .map(|j| {
+                    let phi = relative_rotation_vector(&frames[j], &frames[j + 1]);
+                    let eps = (length[j] + length[j + 1]) * (0.5 / L_HAT);
+                    let (d, a) = bending_at(&constants, phi, 1.0 / (eps * eps * eps));
+                    if c < 3 {
+                        d[c]
+                    } else {
+                        a[c - 3]
+                    }
+                })
+                .collect();
+            (out[c][1..=regions].to_vec(), expected)
+        })
+    }
+
+    /// Frames turning by `turn(j)` from element j to j + 1.
+    fn frames(len: usize, turn: impl Fn(usize) -> [f64; 3]) -> Vec<[f64; 9]> {
+        let mut frame = exp_rotation([0.3, -0.2, 0.9]);
+        (0..len)
+            .map(|j| {
+                let this = frame;
+                frame = super::turn(turn(j), &frame);
+                this
+            })
+            .collect()
+    }
+
+    #[test]
+    fn bending_series_matches_the_exact_inverse_at_small_angles() {
+        // 9 elements (two chunks of regions), 7 real regions at up to 0.1 rad. The series is
+        // exact to f64; the two paths differ by the rounding of a few operations (1e-14).
+        let frames = frames(9, |j| [0.01 * j as f64, -0.004 * j as f64, 0.002]);
+        for (component, (ours, exact)) in kernel_and_scalar(&frames, 7).iter().enumerate() {
+            for (j, (x, y)) in ours.iter().zip(exact).enumerate() {
+                let scale = exact.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert!(
+                    (x - y).abs() <= 1e-14 * scale,
+                    "component {component}, region {j}: {x} vs {y}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_large_real_angle_redoes_the_bending_exactly() {
+        // Region 2 turns by 0.8 rad (u = tan^2(0.4) = 0.18, beyond the series).
+        let frames = frames(9, |j| {
+            if j == 2 {
+                [0.0, 0.8, 0.0]
+            } else {
+                [0.01, 0.0, 0.0]
+            }
+        });
+        for (component, (ours, exact)) in kernel_and_scalar(&frames, 5).iter().enumerate() {
+            assert_eq!(ours, exact, "component {component}");
+        }
+    }
+
+    #[test]
+    fn a_large_angle_in_the_padding_leaves_the_real_regions_alone() {
+        // Regions from 3 on are padding; the one from element 3 to 4 is a half turn.
+        let frames = frames(9, |j| {
+            if j == 3 {
+                [0.0, 3.0, 0.0]
+            } else {
+                [0.01, 0.0, 0.0]
+            }
+        });
+        let result = kernel_and_scalar(&frames, 3);
+        for (component, (ours, exact)) in result.iter().enumerate() {
+            for (x, y) in ours.iter().zip(exact) {
+                assert!(
+                    (x - y).abs() <= 1e-14 * y.abs().max(1e-300),
+                    "component {component}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_large_turn_is_redone_exactly_and_small_ones_match_the_scalar_turn() {
+        let h = 1e-3;
+        let old: Vec<[f64; 9]> = (0..5)
+            .map(|e| exp_rotation([0.1 * e as f64, 0.2, -0.3]))
+            .collect();
+        // Lane 2 turns by |w| h = 0.5 rad, far beyond the series.
+        let w: [[f64; 3]; 4] = [
+            [0.0; 3],
+            [3.0, -1.0, 2.0],
+            [300.0, 400.0, 0.0],
+            [-5.0, 0.5, 1.0],
+        ];
+        let (wx, wy, wz): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+            w.iter().map(|w| w[0]).collect(),
+            w.iter().map(|w| w[1]).collect(),
+            w.iter().map(|w| w[2]).collect(),
+        );
+        let mut q = columns(&old);
+        let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = &mut q[..] else {
+            unreachable!("nine columns")
+        };
+        let w = Vec3s {
+            x: &wx,
+            y: &wy,
+            z: &wz,
+        };
+        turn_directors(h, 1, w, [q0, q1, q2, q3, q4, q5, q6, q7, q8]);
+        for e in 0..4 {
+            let phi = [h * wx[e], h * wy[e], h * wz[e]];
+            let expected = super::turn(phi, &old[e]);
+            let ours: [f64; 9] = std::array::from_fn(|k| q[k][e]);
+            assert_eq!(ours, expected, "element {e}");
+        }
+        assert_eq!(q[0][4], old[4][0], "the spare entry is not touched");
     }
 }
