@@ -24,5 +24,6 @@ pub mod rod;
 pub mod scenario;
 pub mod solve;
 pub mod throw;
+pub mod video;
 
 pub use error::{Error, Result};
