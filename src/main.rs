@@ -28,6 +28,9 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
   record     --scenario F --tau a1,...,b3 [--tau-ru ...] [--target x,y] --out R.rrd [--rate HZ]
              [--open-at start|landing] [--connect [ADDR]] [--spawn]  one throw as a Rerun recording
+  video      --targets "x,y;x,y" --out V.mp4 [--model M.json] [--scenario F] [--fps 60]
+             [--size 1920x1080] [--slowmo 0.25] [--camera orbit|side|top] [--gif]
+             [--iterations N] [--seed S]                            an off-screen demo video
   help     this text
 
 --scenario takes a scenario file, or `paper` for the embedded preset (the default).";
@@ -58,6 +61,7 @@ fn run(args: &[String]) -> Result<()> {
         "evaluate" => evaluate_command(rest),
         "record" => record_command(rest),
         "app" => app_command(rest),
+        "video" => video_command(rest),
         "help" | "--help" | "-h" => {
             println!("{HELP}");
             Ok(())
@@ -863,6 +867,88 @@ fn app_command(args: &[String]) -> Result<()> {
         }
         if let Some(path) = &report.recording {
             println!("recording         {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+fn video_command(args: &[String]) -> Result<()> {
+    use elastoss::video::{self, CameraPreset, VideoFormat, VideoOptions};
+    let flags = Flags::parse(
+        "video",
+        args,
+        &[
+            "--model",
+            "--scenario",
+            "--targets",
+            "--out",
+            "--fps",
+            "--size",
+            "--slowmo",
+            "--camera",
+            "--iterations",
+            "--seed",
+        ],
+        &["--gif", "--json"],
+    )?;
+    let targets = video::parse_targets(flags.required("--targets")?)?;
+    let out = flags
+        .path("--out")
+        .ok_or_else(|| Error::new("--out: required by `elastoss video`"))?;
+    let format = if flags.switch("--gif") {
+        VideoFormat::Gif
+    } else {
+        VideoFormat::Mp4
+    };
+    let extension = out.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if !extension.eq_ignore_ascii_case(format.extension()) {
+        return Err(Error::new(format!(
+            "--out: {} should end in .{} for {} (add --gif for a GIF)",
+            out.display(),
+            format.extension(),
+            if format == VideoFormat::Gif { "a GIF" } else { "an H.264 MP4" },
+        )));
+    }
+    let scenario = load_scenario(&flags)?;
+    let mut options = VideoOptions::new(targets, out);
+    options.model = load_model(&flags, &scenario, None)?;
+    options.scenario = scenario;
+    options.format = format;
+    // GIF delays are hundredths of a second: 25 fps is its natural rate.
+    let default_fps = if format == VideoFormat::Gif { 25 } else { 60 };
+    options.fps = flags.number("--fps", default_fps)?;
+    if let Some(size) = flags.value("--size") {
+        options.size_px = video::parse_size(size)?;
+    }
+    options.slowmo = flags.number("--slowmo", options.slowmo)?;
+    if let Some(camera) = flags.value("--camera") {
+        options.camera = CameraPreset::parse("--camera", camera)?;
+    }
+    options.solve = solve_options(&flags)?;
+    elastoss::interrupt::install_ctrl_c_handler();
+    let report = video::render_video(&options)?;
+    if flags.switch("--json") {
+        print_json(&serde_json::json!({
+            "path": report.path,
+            "frames": report.frames,
+            "seconds": report.seconds,
+            "throws": report.throws,
+            "wall_s": report.wall_s,
+        }));
+    } else {
+        println!("video             {}", report.path.display());
+        println!(
+            "frames            {} ({:.2} s at {} fps), made in {:.1} s",
+            report.frames, report.seconds, options.fps, report.wall_s
+        );
+        for (k, t) in report.throws.iter().enumerate() {
+            println!(
+                "throw {}           goal ({:.3}, {:.3}) m, error {:.1} mm",
+                k + 1,
+                t.goal[0],
+                t.goal[1],
+                t.error_mm
+            );
         }
     }
     Ok(())

@@ -254,3 +254,86 @@ fn unfinished_video_leaves_no_file() {
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+fn elastoss(args: &[&str]) -> (bool, String, String) {
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_elastoss"))
+        .args(args)
+        .env("ELASTOSS_QUIET", "1")
+        .output()
+        .expect("the binary runs");
+    (
+        output.status.success(),
+        String::from_utf8_lossy(&output.stdout).into_owned(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+/// `elastoss video`: two throws on the shipped model, a small MP4 whose sample count is the
+/// frame count the command reports, and an error per throw from the simulated landing.
+#[test]
+fn video_command_writes_the_frames_it_reports() {
+    let dir = temp_dir("cli");
+    let out = dir.join("demo.mp4");
+    let (ok, stdout, stderr) = elastoss(&[
+        "video",
+        "--targets",
+        "0.6,0.45; -0.5,0.8",
+        "--out",
+        out.to_str().unwrap(),
+        "--size",
+        "160x96",
+        "--fps",
+        "10",
+        "--slowmo",
+        "1",
+        "--camera",
+        "side",
+        "--json",
+    ]);
+    assert!(ok, "video failed: {stderr}");
+    let json: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    assert_eq!(json["path"].as_str(), out.to_str());
+    let frames = json["frames"].as_u64().unwrap();
+    let throws = json["throws"].as_array().unwrap();
+    assert_eq!(throws.len(), 2);
+    for t in throws {
+        // The shipped model aims within centimetres of a reachable goal.
+        let error = t["error_mm"].as_f64().unwrap();
+        assert!(error.is_finite() && error < 100.0, "error {error} mm");
+    }
+    let bytes = std::fs::read(&out).unwrap();
+    let reader =
+        mp4::Mp4Reader::read_header(std::io::Cursor::new(&bytes), bytes.len() as u64).unwrap();
+    let track = reader.tracks().values().next().unwrap();
+    assert_eq!(track.sample_count() as u64, frames);
+    assert_eq!((track.width(), track.height()), (160, 96));
+    // Nothing else left beside it (no temporary file).
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn video_command_refuses_bad_flags_in_one_line() {
+    let dir = temp_dir("cli-bad");
+    let out = dir.join("x.mp4");
+    let out = out.to_str().unwrap();
+    for (args, expected) in [
+        (vec!["--size", "161x96"], "--size:"),
+        (vec!["--size", "wide"], "--size:"),
+        (vec!["--camera", "drone"], "--camera:"),
+        (vec!["--slowmo", "0"], "--slowmo:"),
+        (vec!["--gif"], "--out:"),
+    ] {
+        let mut all = vec!["video", "--targets", "0.6,0.45", "--out", out];
+        all.extend(args.iter().copied());
+        let (ok, stdout, stderr) = elastoss(&all);
+        assert!(!ok, "{all:?} should fail");
+        assert!(stdout.is_empty(), "{all:?}: {stdout}");
+        assert_eq!(stderr.lines().count(), 1, "{all:?}: {stderr}");
+        assert!(stderr.contains(expected), "{all:?}: {stderr}");
+    }
+    let (ok, _, stderr) = elastoss(&["video", "--out", out]);
+    assert!(!ok && stderr.contains("--targets:"), "{stderr}");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

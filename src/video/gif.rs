@@ -36,9 +36,11 @@ impl GifEncoder {
                 "--fps: {fps} for a GIF; give 1 to {MAX_GIF_FPS} (GIF delays are hundredths of a second), e.g. --fps 25"
             )));
         }
-        let mut encoder = gif::Encoder::new(Vec::new(), width as u16, height as u16, &[])
+        let mut encoder =
+            gif::Encoder::new(Vec::new(), width as u16, height as u16, &[]).map_err(gif_error)?;
+        encoder
+            .set_repeat(gif::Repeat::Infinite)
             .map_err(gif_error)?;
-        encoder.set_repeat(gif::Repeat::Infinite).map_err(gif_error)?;
         Ok(GifEncoder {
             encoder,
             width,
@@ -88,8 +90,12 @@ impl GifEncoder {
                         rgba.extend_from_slice(if unchanged { &[0, 0, 0, 0] } else { &opaque });
                     }
                 }
-                let mut f =
-                    gif::Frame::from_rgba_speed(width as u16, height as u16, &mut rgba, QUANTISER_SPEED);
+                let mut f = gif::Frame::from_rgba_speed(
+                    width as u16,
+                    height as u16,
+                    &mut rgba,
+                    QUANTISER_SPEED,
+                );
                 f.left = left as u16;
                 f.top = top as u16;
                 f

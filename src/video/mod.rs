@@ -1,13 +1,17 @@
 //! Demo videos of throws, drawn off-screen by the workbench's own scene code
 //! ([`crate::render`]) and encoded without any system library.
 //!
+//! - [`render_video`]: the `elastoss video` command's work (solve, throw, draw, encode).
 //! - [`VideoWriter`]: frames in, an H.264 MP4 ([`mp4`]) or a looping GIF ([`gif`]) out,
 //!   written atomically when finished (an interrupted or failed video leaves no file).
 //! - [`yuv`]: the RGBA to YUV 4:2:0 conversion (BT.709, limited range).
 
+pub mod demo;
 pub mod gif;
 pub mod mp4;
 pub mod yuv;
+
+pub use demo::{parse_targets, render_video, CameraPreset, VideoOptions, VideoReport, VideoThrow};
 
 use crate::{files, Error, Result};
 use std::path::{Path, PathBuf};

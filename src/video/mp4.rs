@@ -152,11 +152,16 @@ impl Mp4Encoder {
         let config = mp4::Mp4Config {
             major_brand: brand(b"isom"),
             minor_version: 512,
-            compatible_brands: vec![brand(b"isom"), brand(b"iso2"), brand(b"avc1"), brand(b"mp41")],
+            compatible_brands: vec![
+                brand(b"isom"),
+                brand(b"iso2"),
+                brand(b"avc1"),
+                brand(b"mp41"),
+            ],
             timescale: 1000,
         };
-        let mut muxer = mp4::Mp4Writer::write_start(Cursor::new(Vec::new()), &config)
-            .map_err(mp4_error)?;
+        let mut muxer =
+            mp4::Mp4Writer::write_start(Cursor::new(Vec::new()), &config).map_err(mp4_error)?;
         muxer
             .add_track(&mp4::TrackConfig {
                 track_type: mp4::TrackType::Video,
