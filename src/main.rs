@@ -28,7 +28,7 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   workspace  --data D.csv [--figure F.png]                           workspace statistics and Figure 3c
   record     --scenario F --tau a1,...,b3 [--tau-ru ...] [--target x,y] --out R.rrd [--rate HZ]
              [--open-at start|landing] [--connect [ADDR]] [--spawn]  one throw as a Rerun recording
-  video      --targets "x,y;x,y" --out V.mp4 [--model M.json] [--scenario F] [--fps 60]
+  video      --targets 'x,y;x,y' --out V.mp4 [--model M.json] [--scenario F] [--fps 60]
              [--size 1920x1080] [--slowmo 0.25] [--camera orbit|side|top] [--gif]
              [--iterations N] [--seed S]                            an off-screen demo video
   help     this text
@@ -906,7 +906,11 @@ fn video_command(args: &[String]) -> Result<()> {
             "--out: {} should end in .{} for {} (add --gif for a GIF)",
             out.display(),
             format.extension(),
-            if format == VideoFormat::Gif { "a GIF" } else { "an H.264 MP4" },
+            if format == VideoFormat::Gif {
+                "a GIF"
+            } else {
+                "an H.264 MP4"
+            },
         )));
     }
     let scenario = load_scenario(&flags)?;
