@@ -51,7 +51,7 @@ impl Mp4Encoder {
             .rate_control_mode(RateControlMode::Bitrate)
             // Every frame is kept: the video's timing is one sample per frame.
             .skip_frames(false)
-            .usage_type(UsageType::ScreenContentNonRealTime)
+            .usage_type(UsageType::ScreenContentRealTime)
             .intra_frame_period(IntraFramePeriod::from_num_frames(2 * fps))
             .vui(VuiConfig::bt709());
         let encoder = Encoder::with_api_config(OpenH264API::from_source(), config)
