@@ -36,7 +36,8 @@ impl VideoFormat {
 }
 
 enum Encoder {
-    Mp4(mp4::Mp4Encoder),
+    // Boxed: OpenH264's encoder state is kilobytes, the GIF one a few words.
+    Mp4(Box<mp4::Mp4Encoder>),
     Gif(gif::GifEncoder),
 }
 
@@ -55,7 +56,7 @@ impl VideoWriter {
         fps: u32,
     ) -> Result<VideoWriter> {
         let encoder = match format {
-            VideoFormat::Mp4 => Encoder::Mp4(mp4::Mp4Encoder::new(size_px, fps)?),
+            VideoFormat::Mp4 => Encoder::Mp4(Box::new(mp4::Mp4Encoder::new(size_px, fps)?)),
             VideoFormat::Gif => Encoder::Gif(gif::GifEncoder::new(size_px, fps)?),
         };
         Ok(VideoWriter {

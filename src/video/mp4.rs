@@ -191,7 +191,7 @@ impl Mp4Encoder {
 /// Refuses sizes H.264 4:2:0 cannot hold, naming the flag.
 pub fn check_even_size(size_px: [u32; 2]) -> Result<()> {
     let [width, height] = size_px;
-    if width == 0 || height == 0 || width % 2 != 0 || height % 2 != 0 {
+    if width == 0 || height == 0 || !width.is_multiple_of(2) || !height.is_multiple_of(2) {
         return Err(Error::new(format!(
             "--size: {width}x{height} cannot be encoded, H.264 with 4:2:0 colour needs an even, non-zero width and height"
         )));

@@ -20,7 +20,7 @@ const KG: f32 = 1.0 - KR - KB;
 /// height), then `U` and `V` (each width/2 x height/2). Width and height must be even.
 pub fn rgba_to_i420(rgba: &[u8], width: usize, height: usize) -> Vec<u8> {
     assert!(
-        width % 2 == 0 && height % 2 == 0,
+        width.is_multiple_of(2) && height.is_multiple_of(2),
         "4:2:0 needs even dimensions"
     );
     assert_eq!(rgba.len(), width * height * 4, "RGBA buffer size");
