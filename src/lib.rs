@@ -29,5 +29,6 @@ pub mod rod;
 pub mod scenario;
 pub mod solve;
 pub mod throw;
+pub mod video;
 
 pub use error::{Error, Result};
