@@ -15,7 +15,7 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
 
   app        the workbench window (also plain `elastoss`): click a target, watch the throw
   app --headless --target x,y [--target ...] [--screenshot F.png] [--size WxH] [--speed S]
-             [--pause-at T] [--refine] [--no-record]   the same workbench without a window
+             [--pause-at T] [--refine] [--cold-start] [--no-record]   the same workbench without a window
 
   throw      --scenario F --tau a1,a2,a3,b1,b2,b3 [--tau-ru ...]   simulate one throw
   dataset    --scenario F --out D.csv [--levels 0.5,0.3,...] [--shard K/N] [--resume] [--threads N]
@@ -905,7 +905,13 @@ fn app_command(args: &[String]) -> Result<()> {
             "--pause-at",
             "--iterations",
         ],
-        &["--headless", "--json", "--refine", "--no-record"],
+        &[
+            "--headless",
+            "--json",
+            "--refine",
+            "--cold-start",
+            "--no-record",
+        ],
     )?;
     let mut config = WorkbenchConfig::shipped(if flags.switch("--no-record") {
         None
@@ -968,6 +974,7 @@ fn app_command(args: &[String]) -> Result<()> {
                 "--iterations",
                 elastoss::app::SolverSettings::default().iterations,
             )?,
+            warm_start: !flags.switch("--cold-start"),
         },
         ..defaults
     };

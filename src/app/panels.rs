@@ -49,6 +49,11 @@ fn left_panel(wb: &mut Workbench, ui: &mut egui::Ui) {
     ui.separator();
     ui.strong("Solver");
     ui.checkbox(&mut wb.settings.refine, "Refine on the simulator");
+    ui.checkbox(
+        &mut wb.settings.warm_start,
+        "Warm start from the amortised inverse",
+    )
+    .on_hover_text("start Basin-Hopping at the goal -> tau network's answer, not the box's centre");
     ui.horizontal(|ui| {
         let label = ui.label("Basin-Hopping iterations");
         ui.add(egui::DragValue::new(&mut wb.settings.iterations).range(1..=1000))

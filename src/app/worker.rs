@@ -5,7 +5,7 @@
 
 use crate::actuation::{Actuation, Tau};
 use crate::dataset::workspace::ReachableRegion;
-use crate::model::{Model, Predictor};
+use crate::model::{InverseModel, Model, Predictor};
 use crate::record::{self, Capture, RecordOptions, RodFrame, Session};
 use crate::scenario::Scenario;
 use crate::solve::goal::{refine, GoalSolver, Refinement, Solution, SolveOptions};
@@ -26,6 +26,9 @@ pub struct SolverSettings {
     pub refine: bool,
     /// Basin-Hopping iterations at most.
     pub iterations: usize,
+    /// Start the search from the amortised inverse's answer (the shipped goal -> tau network)
+    /// rather than the centre of the box: fewer model evaluations, most at the workspace's rim.
+    pub warm_start: bool,
 }
 
 impl Default for SolverSettings {
@@ -33,6 +36,7 @@ impl Default for SolverSettings {
         SolverSettings {
             refine: false,
             iterations: SolveOptions::default().iterations,
+            warm_start: true,
         }
     }
 }
@@ -175,6 +179,7 @@ pub(crate) fn run(
     updates: Sender<Update>,
 ) {
     let predictor = Predictor::new(&model);
+    let inverse = InverseModel::shipped();
     let mut recording = Recording {
         path: recording_path,
         session: None,
@@ -194,7 +199,11 @@ pub(crate) fn run(
                     repaint.request_repaint();
                 };
                 let d_m = region.as_ref().map(|r| r.d_m);
-                match throw_at(id, &predictor, &scenario, goal, settings, d_m, &send) {
+                let solver = Solver {
+                    predictor: &predictor,
+                    inverse: &inverse,
+                };
+                match throw_at(id, &solver, &scenario, goal, settings, d_m, &send) {
                     Ok((actuation, notes)) => {
                         let result = recording.add(Logged {
                             scenario,
@@ -223,11 +232,17 @@ pub(crate) fn run(
     recording.finish();
 }
 
+/// The networks a throw is solved with.
+struct Solver<'a> {
+    predictor: &'a Predictor,
+    inverse: &'a InverseModel,
+}
+
 /// Solves, simulates and (when asked) refines one throw, sending each result as it comes.
 /// Returns the actuation finally thrown and the notes for the recording.
 fn throw_at(
     id: u64,
-    predictor: &Predictor,
+    models: &Solver,
     scenario: &Scenario,
     goal: [f64; 2],
     settings: SolverSettings,
@@ -238,13 +253,21 @@ fn throw_at(
         iterations: settings.iterations,
         ..SolveOptions::default()
     };
-    let mut solver = GoalSolver::new(predictor, scenario.actuation.tau_bound, &options)
+    let mut solver = GoalSolver::new(models.predictor, scenario.actuation.tau_bound, &options)
         .map_err(|e| e.to_string())?;
+    if settings.warm_start {
+        solver = solver.with_inverse(models.inverse);
+    }
     let solution = solver.solve(goal, &[]).map_err(|e| e.to_string())?;
     let tau: Tau = solution.tau;
     let mut notes = vec![format!(
-        "solver: Basin-Hopping on the model ({} iterations at most), {:.3} ms, {} local minimisations, predicted landing ({:.4}, {:.4}) m",
+        "solver: Basin-Hopping on the model ({} iterations at most, {}), {:.3} ms, {} local minimisations, predicted landing ({:.4}, {:.4}) m",
         settings.iterations,
+        if settings.warm_start {
+            "warm-started by the amortised inverse"
+        } else {
+            "cold start"
+        },
         solution.solve_ms,
         solution.local_minimizations,
         solution.predicted[0],
