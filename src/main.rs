@@ -360,11 +360,9 @@ fn train_inverse_command(
     };
     elastoss::interrupt::install_ctrl_c_handler();
     let stop = elastoss::interrupt::stop_flag();
-    let mut bar = elastoss::progress::Progress::new(
+    let mut bar = model::EpochBar::new(
         &format!("train inverse {}", model::label(config)),
-        "epochs",
-        config.max_epochs as u64,
-        0,
+        config.max_epochs,
     );
     let inverse = model::fit_inverse(
         data,
@@ -372,14 +370,11 @@ fn train_inverse_command(
         scenario.actuation.tau_bound,
         rows,
         config,
-        &mut |p| {
-            bar.note = format!("val {:.3e} best@{}", p.validation_loss, p.best_epoch);
-            bar.update(p.epoch as u64);
-        },
+        &mut |p| bar.update(p),
         stop,
     )?;
     let info = inverse.training.clone().expect("training info");
-    bar.finish(info.epochs as u64);
+    bar.finish(info.epochs);
     inverse.save(out)?;
     let metrics = inverse.metrics.expect("test metrics");
     if flags.switch("--json") {

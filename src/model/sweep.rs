@@ -2,9 +2,8 @@
 //! `elastoss train --sweep` and `elastoss reproduce`: each configuration is trained with
 //! [`fit`], its held-out errors tabled, and the best (lowest test mean) kept.
 
-use super::{fit, label, Model, TrainConfig};
+use super::{fit, label, EpochBar, Model, TrainConfig};
 use crate::dataset::Dataset;
-use crate::progress::Progress;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -94,22 +93,12 @@ pub fn run_sweep(
             reused += 1;
             continue;
         }
-        let mut bar = Progress::new(
+        let mut bar = EpochBar::new(
             &format!("train {}/{} {name}", k + 1, configs.len()),
-            "epochs",
-            config.max_epochs as u64,
-            0,
+            config.max_epochs,
         );
-        let model = fit(
-            data,
-            config,
-            &mut |p| {
-                bar.note = format!("val {:.3e} best@{}", p.validation_loss, p.best_epoch);
-                bar.update(p.epoch as u64);
-            },
-            stop,
-        )?;
-        bar.finish(model.training.as_ref().map_or(0, |t| t.epochs as u64));
+        let model = fit(data, config, &mut |p| bar.update(p), stop)?;
+        bar.finish(model.training.as_ref().map_or(0, |t| t.epochs));
         if stop.load(Ordering::Relaxed) {
             return Err(Error::new(format!(
                 "sweep: interrupted while training {name}; {} of {} configurations done",

@@ -226,22 +226,17 @@ pub fn reproduce(
             (digest(&bytes) == record.digest).then(|| InverseModel::load(&inverse_path).ok())?
         },
         || {
-            let mut bar = crate::progress::Progress::new(
-                "train inverse",
-                "epochs",
-                inverse_config.max_epochs as u64,
-                0,
-            );
+            let mut bar = model::EpochBar::new("train inverse", inverse_config.max_epochs);
             let inverse = model::fit_inverse(
                 &data,
                 &best_model,
                 scenario.actuation.tau_bound,
                 InverseRows::DEFAULT,
                 &inverse_config,
-                &mut |p| bar.update(p.epoch as u64),
+                &mut |p| bar.update(p),
                 stop,
             )?;
-            bar.finish(inverse.training.as_ref().map_or(0, |t| t.epochs as u64));
+            bar.finish(inverse.training.as_ref().map_or(0, |t| t.epochs));
             if stop.load(Ordering::Relaxed) {
                 return Err(interrupted("the inverse's training"));
             }
