@@ -31,6 +31,20 @@ impl eframe::App for WorkbenchApp {
     }
 }
 
+/// Ctrl-C in the terminal closes the window as its close button does, so the session's
+/// recording is completed rather than left as a temporary file.
+fn close_on_ctrl_c(ctx: egui::Context) {
+    crate::interrupt::install_ctrl_c_handler();
+    std::thread::spawn(move || {
+        let stop = crate::interrupt::stop_flag();
+        while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        ctx.request_repaint();
+    });
+}
+
 /// Opens the workbench window and returns when it is closed. Without a display, or when the
 /// window cannot be created, the error is [`no_window`]'s line.
 pub fn run_window(config: WorkbenchConfig) -> Result<()> {
@@ -48,7 +62,8 @@ pub fn run_window(config: WorkbenchConfig) -> Result<()> {
     eframe::run_native(
         "elastoss",
         options,
-        Box::new(move |_cc| {
+        Box::new(move |cc| {
+            close_on_ctrl_c(cc.egui_ctx.clone());
             Ok(Box::new(WorkbenchApp {
                 workbench: Workbench::new(config),
             }))
