@@ -128,7 +128,7 @@ pub fn reproduce(
         )
         .as_bytes(),
     );
-    let data = run.stage(
+    let (data, _) = run.stage(
         "dataset",
         &format!("{} throws", grid_rows(options)),
         &key,
@@ -156,7 +156,7 @@ pub fn reproduce(
 
     // 2. The workspace (Figure 3c).
     let workspace_path = dir.join("workspace.json");
-    let stats = run.stage(
+    let (stats, _) = run.stage(
         "workspace",
         "d, reach, growth, Figure 3c",
         &digest(data.checksum.as_bytes()),
@@ -184,29 +184,32 @@ pub fn reproduce(
     let configs = model::sweep_configurations(&base);
     let sweep_path = dir.join("sweep.json");
     let model_path = dir.join("model.json");
-    let (results, best_model) = run.stage(
+    let ((results, best_model), model_digest) = run.stage(
         "sweep",
         &format!("{} configurations, best model", configs.len()),
         &digest(format!("{}|{configs:?}", data.checksum).as_bytes()),
         |record| {
-            let model_bytes = std::fs::read(&model_path).ok()?;
+            let model_text = std::fs::read_to_string(&model_path).ok()?;
+            if digest(model_text.as_bytes()) != record.digest || !dir.join("sweep.png").exists() {
+                return None;
+            }
             let results: Vec<SweepResult> =
                 serde_json::from_slice(&std::fs::read(&sweep_path).ok()?).ok()?;
-            let model = Model::load(&model_path).ok()?;
-            (digest(&model_bytes) == record.digest && dir.join("sweep.png").exists())
-                .then_some((results, model))
+            Some((results, Model::from_json(&model_text).ok()?))
         },
         || {
             let sweep = model::run_sweep(&data, &configs, Some(&dir.join("sweep")), stop)?;
             let text = serde_json::to_vec_pretty(&sweep.results).expect("results serialise");
             crate::files::write_atomically(&sweep_path, &text)?;
             model::sweep_figure(&dir.join("sweep.png"), &sweep.results)?;
-            sweep.best_model.save(&model_path)?;
-            let model_digest = digest(&read(&model_path)?);
-            Ok(((sweep.results, sweep.best_model), model_digest))
+            let model_text = sweep.best_model.to_json()?;
+            crate::files::write_atomically(&model_path, model_text.as_bytes())?;
+            Ok((
+                (sweep.results, sweep.best_model),
+                digest(model_text.as_bytes()),
+            ))
         },
     )?;
-    let model_digest = digest(&read(&model_path)?);
 
     // 4. The amortised inverse (beyond the paper): goal -> tau, the paper's configuration on
     // the canonical rows (one per 2 cm ground cell).
@@ -217,13 +220,14 @@ pub fn reproduce(
         normalization: model::NormalizationKind::Zscore,
         ..base.clone()
     };
-    let inverse = run.stage(
+    let (inverse, inverse_digest) = run.stage(
         "inverse",
         "goal -> tau network",
         &digest(format!("{}|{model_digest}|{inverse_config:?}", data.checksum).as_bytes()),
         |record| {
-            let bytes = std::fs::read(&inverse_path).ok()?;
-            (digest(&bytes) == record.digest).then(|| InverseModel::load(&inverse_path).ok())?
+            let text = std::fs::read_to_string(&inverse_path).ok()?;
+            (digest(text.as_bytes()) == record.digest)
+                .then(|| InverseModel::from_json(&text).ok())?
         },
         || {
             let mut bar = model::EpochBar::new("train inverse", inverse_config.max_epochs);
@@ -240,11 +244,11 @@ pub fn reproduce(
             if stop.load(Ordering::Relaxed) {
                 return Err(interrupted("the inverse's training"));
             }
-            inverse.save(&inverse_path)?;
-            Ok((inverse, digest(&read(&inverse_path)?)))
+            let text = inverse.to_json()?;
+            crate::files::write_atomically(&inverse_path, text.as_bytes())?;
+            Ok((inverse, digest(text.as_bytes())))
         },
     )?;
-    let inverse_digest = digest(&read(&inverse_path)?);
 
     // 5. Table 2: goals over the reachable workspace, open loop and refined (Figure 7), and the
     // inverse alone and as the search's warm start.
@@ -260,7 +264,7 @@ pub fn reproduce(
         },
         ..EvaluateOptions::default()
     };
-    let evaluation = run.stage(
+    let (evaluation, _) = run.stage(
         "evaluate",
         &format!("{} goals, open loop and refined", options.goals),
         &digest(
@@ -386,7 +390,7 @@ struct Run<'a> {
 impl Run<'_> {
     /// Reuses the stage when the manifest has it with this key and `reuse` finds its outputs
     /// matching; otherwise computes it (`compute` returns the value and its output's digest)
-    /// and enters it in the manifest.
+    /// and enters it in the manifest. Returns the value and its output's digest.
     fn stage<T>(
         &mut self,
         name: &str,
@@ -394,40 +398,38 @@ impl Run<'_> {
         key: &str,
         reuse: impl FnOnce(&StageRecord) -> Option<T>,
         compute: impl FnOnce() -> Result<(T, String)>,
-    ) -> Result<T> {
+    ) -> Result<(T, String)> {
         let known = self.manifest.stages.get(name).filter(|r| r.key == key);
-        if let Some(record) = known {
-            if let Some(value) = reuse(record) {
+        let reused = known.and_then(|record| Some((reuse(record)?, record.clone())));
+        let (value, record, reused) = match reused {
+            Some((value, record)) => {
                 eprintln!("reproduce: {name}: reused ({what})");
-                self.summaries.push(StageSummary {
-                    name: name.to_string(),
-                    what: what.to_string(),
-                    seconds: record.seconds,
-                    reused: true,
-                });
-                return Ok(value);
+                (value, record, true)
             }
-        }
-        eprintln!("reproduce: {name}: computing ({what})");
-        let start = Instant::now();
-        let (value, digest) = compute()?;
-        let seconds = start.elapsed().as_secs_f64();
-        self.manifest.stages.insert(
-            name.to_string(),
-            StageRecord {
-                key: key.to_string(),
-                seconds,
-                digest,
-            },
-        );
-        let text = serde_json::to_vec_pretty(&self.manifest).expect("a manifest serialises");
-        crate::files::write_atomically(&self.dir.join("manifest.json"), &text)?;
+            None => {
+                eprintln!("reproduce: {name}: computing ({what})");
+                let start = Instant::now();
+                let (value, digest) = compute()?;
+                let record = StageRecord {
+                    key: key.to_string(),
+                    seconds: start.elapsed().as_secs_f64(),
+                    digest,
+                };
+                self.manifest
+                    .stages
+                    .insert(name.to_string(), record.clone());
+                let text =
+                    serde_json::to_vec_pretty(&self.manifest).expect("a manifest serialises");
+                crate::files::write_atomically(&self.dir.join("manifest.json"), &text)?;
+                (value, record, false)
+            }
+        };
         self.summaries.push(StageSummary {
             name: name.to_string(),
             what: what.to_string(),
-            seconds,
-            reused: false,
+            seconds: record.seconds,
+            reused,
         });
-        Ok(value)
+        Ok((value, record.digest))
     }
 }
