@@ -1,4 +1,5 @@
-//! Files appear only complete: written under a temporary name, then renamed.
+//! Files appear only complete: written under a temporary name, then renamed. And the
+//! project's own JSON files are read back with their format tag checked.
 
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -30,4 +31,26 @@ pub fn write_atomically(path: &Path, contents: &[u8]) -> Result<()> {
         let _ = std::fs::remove_file(&tmp);
     }
     written
+}
+
+/// Reads one of the project's JSON files (a `format`-tagged object): parsed into `T`, then its
+/// tag (`format_of`) compared with `expected_format`. Errors name the file, what it should be
+/// (`what`, e.g. "dataset sidecar") and the tag found.
+pub fn read_tagged_json<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    what: &str,
+    expected_format: &str,
+    format_of: impl Fn(&T) -> &str,
+) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
+    let value: T = serde_json::from_str(&text)
+        .map_err(|e| Error::new(format!("{}: not a {what}: {e}", path.display())))?;
+    let format = format_of(&value);
+    if format != expected_format {
+        return Err(Error::new(format!(
+            "{}: format: expected \"{expected_format}\", got \"{format}\"",
+            path.display()
+        )));
+    }
+    Ok(value)
 }

@@ -192,16 +192,12 @@ impl Sidecar {
     /// Reads the sidecar of `data`.
     pub fn load(data: &Path) -> Result<Sidecar> {
         let path = sidecar_path(data);
-        let text = std::fs::read_to_string(&path).map_err(|e| Error::io("read", &path, e))?;
-        let sidecar: Sidecar = serde_json::from_str(&text)
-            .map_err(|e| Error::new(format!("{}: not a dataset sidecar: {e}", path.display())))?;
-        if sidecar.format != SIDECAR_FORMAT {
-            return Err(Error::new(format!(
-                "{}: format '{}' is not {SIDECAR_FORMAT}",
-                path.display(),
-                sidecar.format
-            )));
-        }
+        let sidecar: Sidecar = crate::files::read_tagged_json(
+            &path,
+            "dataset sidecar",
+            SIDECAR_FORMAT,
+            |s: &Sidecar| &s.format,
+        )?;
         Ok(sidecar)
     }
 }

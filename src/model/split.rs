@@ -70,16 +70,10 @@ impl Split {
 
     /// Reads a split file, checking that every row is used exactly once.
     pub fn load(path: &Path) -> Result<Split> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
-        let split: Split = serde_json::from_str(&text)
-            .map_err(|e| Error::new(format!("{}: not a split file: {e}", path.display())))?;
-        if split.format != SPLIT_FORMAT {
-            return Err(Error::new(format!(
-                "{}: format: expected \"{SPLIT_FORMAT}\", got \"{}\"",
-                path.display(),
-                split.format
-            )));
-        }
+        let split: Split =
+            crate::files::read_tagged_json(path, "split file", SPLIT_FORMAT, |s: &Split| {
+                &s.format
+            })?;
         if split.train.len() + split.test.len() != split.rows {
             return Err(Error::new(format!(
                 "{}: {} train and {} test rows do not add up to rows = {}",

@@ -356,10 +356,6 @@ fn digest(bytes: &[u8]) -> String {
     checksum.label()
 }
 
-fn read(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| Error::io("read", path, e))
-}
-
 fn load_manifest(path: &Path) -> Result<Manifest> {
     if !path.exists() {
         return Ok(Manifest {
@@ -367,17 +363,12 @@ fn load_manifest(path: &Path) -> Result<Manifest> {
             ..Manifest::default()
         });
     }
-    let text = read(path)?;
-    let manifest: Manifest = serde_json::from_slice(&text)
-        .map_err(|e| Error::new(format!("{}: not a reproduce manifest: {e}", path.display())))?;
-    if manifest.format != MANIFEST_FORMAT {
-        return Err(Error::new(format!(
-            "{}: format is {:?}, expected {MANIFEST_FORMAT:?}",
-            path.display(),
-            manifest.format
-        )));
-    }
-    Ok(manifest)
+    crate::files::read_tagged_json(
+        path,
+        "reproduce manifest",
+        MANIFEST_FORMAT,
+        |m: &Manifest| &m.format,
+    )
 }
 
 /// The stages' bookkeeping during one run.
