@@ -256,14 +256,36 @@ fn unreachable_and_malformed_goals_are_refused_clearly() {
 }
 
 #[test]
-fn the_dataset_rows_land_where_their_grid_says() {
-    // The region is built from landings: every dataset landing is inside it.
+fn the_region_holds_the_landings_inside_the_rim_and_nothing_far_past_it() {
+    // The region is the strict closing of the landings: the landings inside it are covered,
+    // a landing on the rim may fall outside (nothing is known past it), and every covered
+    // cell lies within the closing radius of a landing.
     let (data, _) = trained();
     let region = ReachableRegion::of_dataset(data).unwrap();
-    assert!(data
+    let landings: Vec<[f64; 2]> = data
         .rows
         .iter()
-        .all(|r| region.contains([r.landing()[0], r.landing()[1]])));
+        .map(|r| [r.landing()[0], r.landing()[1]])
+        .collect();
+    let inside = landings.iter().filter(|&&p| region.contains(p)).count();
+    assert!(
+        inside * 10 >= landings.len() * 7,
+        "{inside} of {} landings inside",
+        landings.len()
+    );
+    for goal in region.sample(
+        200,
+        &mut <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(3),
+    ) {
+        let nearest = landings
+            .iter()
+            .map(|p| (p[0] - goal[0]).hypot(p[1] - goal[1]))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest <= region.closing_m + region.cell_m,
+            "goal {goal:?}: {nearest} m"
+        );
+    }
     assert!(!region.contains([10.0, 0.0]));
 }
 

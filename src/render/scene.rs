@@ -482,40 +482,22 @@ fn draw_rings(view: &View, scene: &SceneAt) {
     }
 }
 
-/// The covered cells shaded in one mesh, and the region's outline: the cell edges between a
-/// covered cell and the outside (uncovered cells connected to the grid's border; holes inside
-/// the region are left unshaded but not outlined, which keeps the outline readable).
+/// The covered cells shaded in one mesh (a quad per run of cells along a row), and the
+/// region's outline.
 fn draw_region(view: &View, region: &ReachableRegion) {
-    let columns = region.columns;
-    let mut is_covered = vec![false; columns * columns];
-    for &cell in &region.covered {
-        if let Some(slot) = is_covered.get_mut(cell) {
-            *slot = true;
-        }
-    }
-    let outside = outside_cells(&is_covered, columns);
-    let is_outside = |i: isize, j: isize| {
-        i < 0
-            || j < 0
-            || i as usize >= columns
-            || j as usize >= columns
-            || outside[j as usize * columns + i as usize]
-    };
-    let corner = |i: isize, j: isize| {
+    let at = |i: usize, j: usize| {
         view.ground([
             region.corner[0] + i as f64 * region.cell_m,
             region.corner[1] + j as f64 * region.cell_m,
         ])
     };
     let mut mesh = Mesh::default();
-    let mut edges = Vec::new();
-    for &cell in &region.covered {
-        let (i, j) = ((cell % columns) as isize, (cell / columns) as isize);
+    for &[j, first, last] in &region.runs {
         let quad = [
-            corner(i, j),
-            corner(i + 1, j),
-            corner(i + 1, j + 1),
-            corner(i, j + 1),
+            at(first, j),
+            at(last + 1, j),
+            at(last + 1, j + 1),
+            at(first, j + 1),
         ]
         .map(|p| view.project(p));
         if let [Some(a), Some(b), Some(c), Some(d)] = quad {
@@ -526,59 +508,12 @@ fn draw_region(view: &View, region: &ReachableRegion) {
             mesh.add_triangle(base, base + 1, base + 2);
             mesh.add_triangle(base, base + 2, base + 3);
         }
-        if is_outside(i, j - 1) {
-            edges.push((corner(i, j), corner(i + 1, j)));
-        }
-        if is_outside(i, j + 1) {
-            edges.push((corner(i, j + 1), corner(i + 1, j + 1)));
-        }
-        if is_outside(i - 1, j) {
-            edges.push((corner(i, j), corner(i, j + 1)));
-        }
-        if is_outside(i + 1, j) {
-            edges.push((corner(i + 1, j), corner(i + 1, j + 1)));
-        }
     }
     view.painter.add(Shape::mesh(mesh));
     let stroke = Stroke::new(1.5, palette::REGION_EDGE);
-    for (a, b) in edges {
-        view.segment(a, b, stroke);
+    for [a, b] in region.outline() {
+        view.segment(view.ground(a), view.ground(b), stroke);
     }
-}
-
-/// The uncovered cells reachable from the grid's border through uncovered cells (4-connected).
-fn outside_cells(is_covered: &[bool], columns: usize) -> Vec<bool> {
-    let mut outside = vec![false; is_covered.len()];
-    let mut stack: Vec<usize> = (0..columns)
-        .flat_map(|k| {
-            [
-                k,
-                (columns - 1) * columns + k,
-                k * columns,
-                k * columns + columns - 1,
-            ]
-        })
-        .collect();
-    while let Some(cell) = stack.pop() {
-        if outside[cell] || is_covered[cell] {
-            continue;
-        }
-        outside[cell] = true;
-        let (i, j) = (cell % columns, cell / columns);
-        if i > 0 {
-            stack.push(cell - 1);
-        }
-        if i + 1 < columns {
-            stack.push(cell + 1);
-        }
-        if j > 0 {
-            stack.push(cell - columns);
-        }
-        if j + 1 < columns {
-            stack.push(cell + columns);
-        }
-    }
-    outside
 }
 
 /// The base: a mount plate at the origin and a plumb line to its projection on the ground.
