@@ -22,7 +22,8 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   merge      --out D.csv SHARD.csv...                                 join shards
   train      --data D.csv --out M.json [--units 64] [--activation relu|tanh|sigmoid]
              [--normalization zscore|rescaling] [--seed S] [--max-epochs N] [--patience N] [--sweep]
-             [--weight-average-decay 0.999]
+             [--weight-average-decay 0.999] [--learning-rate 1e-3] [--final-learning-rate LR]
+             [--members K]   K networks from other starts averaged into one (an ensemble)
   train      --inverse --data D.csv --out INV.json [--model M.json] [--rows canonical|all] [--cell-m 0.02]
              [same network flags]                                     the goal -> tau network
              [--split-out SPLIT.json]
@@ -34,7 +35,8 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   record     --scenario F --tau a1,...,b3 [--tau-ru ...] [--target x,y] --out R.rrd [--rate HZ]
              [--open-at start|landing] [--connect [ADDR]] [--spawn]  one throw as a Rerun recording
   reproduce  [--scenario F] [--out DIR] [--quick] [--levels ...] [--max-epochs N] [--patience N]
-             [--goals N] [--seed S] [--threads N]   the paper's experiment end to end: DIR/report.md
+             [--goals N] [--seed S] [--threads N] [--members 4]
+                                                the paper's experiment end to end: DIR/report.md
   video      --targets 'x,y;x,y' --out V.mp4 [--model M.json] [--scenario F] [--fps 60]
              [--size 1920x1080] [--slowmo 0.25] [--camera orbit|side|top] [--gif]
              [--iterations N] [--seed S]                            an off-screen demo video
@@ -261,6 +263,9 @@ fn train_command(args: &[String]) -> Result<()> {
             "--max-epochs",
             "--patience",
             "--weight-average-decay",
+            "--learning-rate",
+            "--final-learning-rate",
+            "--members",
             "--split-out",
             "--model",
             "--scenario",
@@ -291,6 +296,12 @@ fn train_command(args: &[String]) -> Result<()> {
         patience: flags.number("--patience", defaults.patience)?,
         weight_average_decay: flags
             .number("--weight-average-decay", defaults.weight_average_decay)?,
+        learning_rate: flags.number("--learning-rate", defaults.learning_rate)?,
+        members: flags.number("--members", defaults.members)?,
+        final_learning_rate: match flags.value("--final-learning-rate") {
+            Some(_) => Some(flags.number("--final-learning-rate", 0.0)?),
+            None => None,
+        },
         ..defaults
     };
     if let Some(path) = flags.path("--split-out") {
@@ -1007,6 +1018,7 @@ fn reproduce_command(args: &[String]) -> Result<()> {
             "--goals",
             "--seed",
             "--threads",
+            "--members",
         ],
         &["--quick", "--json"],
     )?;
@@ -1034,8 +1046,12 @@ fn reproduce_command(args: &[String]) -> Result<()> {
         patience: flags.number("--patience", defaults.patience)?,
         goals: flags.number("--goals", defaults.goals)?,
         seed: flags.number("--seed", defaults.seed)?,
+        members: flags.number("--members", defaults.members)?,
         ..defaults
     };
+    if options.members == 0 {
+        return Err(Error::new("--members: must be at least 1"));
+    }
     elastoss::interrupt::install_ctrl_c_handler();
     let report = reproduce(&scenario, &options, elastoss::interrupt::stop_flag())?;
     let path = options.out.join("report.md");

@@ -3,8 +3,9 @@
 mod common;
 
 use elastoss::model::{
-    landing_errors, split_rows, train, Activation, Dense, EpochProgress, Model, Normalization,
-    NormalizationKind, Predictor, Split, StopReason, TrainConfig, INPUTS,
+    landing_errors, learning_rate_at, split_rows, train, train_member, Activation, Dense,
+    EpochProgress, Model, Normalization, NormalizationKind, Predictor, Split, StopReason,
+    TrainConfig, INPUTS,
 };
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -197,6 +198,88 @@ fn same_seed_same_weights_other_seed_other_weights() {
         .unwrap();
         assert_ne!(a.hidden, c.hidden);
     }
+}
+
+#[test]
+fn an_ensemble_is_one_network_predicting_the_members_mean() {
+    let (x, y) = common::random_rows(1500, 4);
+    let config = TrainConfig {
+        max_epochs: 20,
+        units: 16,
+        activation: Activation::Sigmoid,
+        normalization: NormalizationKind::Rescaling,
+        ..TrainConfig::default()
+    };
+    let members: Vec<Model> = (0..3)
+        .map(|k| train_member(&x, &y, &config, k, &mut |_| {}, &no_stop()).unwrap())
+        .collect();
+    // Member 0 is `train`'s network; the others start elsewhere but hold out the same rows.
+    let single = train(&x, &y, &config, &mut |_| {}, &no_stop()).unwrap();
+    assert_eq!(members[0].hidden, single.hidden);
+    assert_ne!(members[1].hidden, members[0].hidden);
+    let rows = |m: &Model| {
+        let t = m.training.as_ref().unwrap();
+        (t.train_rows, t.validation_rows)
+    };
+    assert_eq!(rows(&members[1]), rows(&members[0]));
+    let ensemble = Model::average(&members).unwrap();
+    assert_eq!(ensemble.units(), 48);
+    ensemble.validate().unwrap();
+    let mut rng = StdRng::seed_from_u64(5);
+    for _ in 0..50 {
+        let input: [f64; INPUTS] = std::array::from_fn(|_| rng.random_range(-0.5..0.5));
+        let mean = members
+            .iter()
+            .map(|m| m.predict(&input))
+            .fold([0.0; 3], |a, p| {
+                [a[0] + p[0] / 3.0, a[1] + p[1] / 3.0, a[2] + p[2] / 3.0]
+            });
+        let got = ensemble.predict(&input);
+        for o in 0..3 {
+            assert!((got[o] - mean[o]).abs() < 1e-12, "{got:?} vs {mean:?}");
+        }
+        // The Predictor (the solver's path) agrees too.
+        let (p, _) = Predictor::new(&ensemble).predict_with_jacobian(&[0.1; 6]);
+        assert!((p[0] - ensemble.predict(&Predictor::input_for_tau(&[0.1; 6]))[0]).abs() < 1e-12);
+    }
+    // Members trained on other rows normalise differently: refused, saying why.
+    let (x2, y2) = common::random_rows(1500, 9);
+    let other = train(&x2, &y2, &config, &mut |_| {}, &no_stop()).unwrap();
+    let e = Model::average(&[members[0].clone(), other]).unwrap_err();
+    assert!(
+        e.to_string().contains("member 1 normalises differently"),
+        "{e}"
+    );
+    assert!(Model::average(&[]).is_err());
+}
+
+#[test]
+fn the_cosine_schedule_runs_from_the_first_step_to_the_last() {
+    let config = TrainConfig {
+        learning_rate: 3e-3,
+        final_learning_rate: Some(1e-5),
+        max_epochs: 101,
+        ..TrainConfig::default()
+    };
+    assert_eq!(learning_rate_at(&config, 1), 3e-3);
+    assert!((learning_rate_at(&config, 51) - (3e-3 + 1e-5) / 2.0).abs() < 1e-15);
+    assert!((learning_rate_at(&config, 101) - 1e-5).abs() < 1e-15);
+    let constant = TrainConfig::default();
+    assert_eq!(learning_rate_at(&constant, 77), constant.learning_rate);
+    let bad = TrainConfig {
+        final_learning_rate: Some(1.0),
+        ..TrainConfig::default()
+    };
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("final_learning_rate"));
+    let none = TrainConfig {
+        members: 0,
+        ..TrainConfig::default()
+    };
+    assert!(none.validate().unwrap_err().to_string().contains("members"));
 }
 
 #[test]

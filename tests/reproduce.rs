@@ -65,6 +65,7 @@ fn quick_run_writes_a_report_whose_numbers_are_the_stages_outputs_and_reuses_sta
             ("dataset".into(), false),
             ("workspace".into(), false),
             ("sweep".into(), false),
+            ("ensemble".into(), false),
             ("inverse".into(), false),
             ("evaluate".into(), false)
         ]
@@ -128,6 +129,25 @@ fn quick_run_writes_a_report_whose_numbers_are_the_stages_outputs_and_reuses_sta
         best["test_mean_mm"].as_f64(),
         "model.json is the best configuration"
     );
+    // The goals are thrown with the best configuration's ensemble (--quick: 2 members), one
+    // network of twice the units, whose test errors the report gives.
+    let ensemble = read_json(&dir.join("ensemble.json"));
+    let units = |m: &Value| m["layers"][0]["weights"].as_array().unwrap().len();
+    assert_eq!(units(&ensemble), 2 * units(&model));
+    assert_eq!(ensemble["training"]["members"], 2);
+    assert_eq!(
+        ensemble["training"]["activation"],
+        model["training"]["activation"]
+    );
+    let ensemble_mean = ensemble["metrics"]["test_mean_mm"].as_f64().unwrap();
+    assert!(
+        report.contains(&format!("test mean {ensemble_mean:.3} mm")),
+        "ensemble's test error in report"
+    );
+    assert_eq!(
+        read_json(&dir.join("report.json"))["final_model"]["file"],
+        "ensemble.json"
+    );
 
     // Table 2, open loop and refined, and the solve times.
     let evaluation = read_json(&dir.join("evaluation.json"));
@@ -186,6 +206,7 @@ fn quick_run_writes_a_report_whose_numbers_are_the_stages_outputs_and_reuses_sta
             ("dataset".into(), true),
             ("workspace".into(), true),
             ("sweep".into(), true),
+            ("ensemble".into(), true),
             ("inverse".into(), true),
             ("evaluate".into(), false)
         ]
@@ -198,9 +219,13 @@ fn quick_run_writes_a_report_whose_numbers_are_the_stages_outputs_and_reuses_sta
         13
     );
 
-    // A changed output is not trusted: the stage runs again.
-    std::fs::write(dir.join("model.json"), b"{}").unwrap();
+    // A changed output is not trusted: the stage runs again, and the ones after it.
+    std::fs::write(dir.join("ensemble.json"), b"{}").unwrap();
     let fourth = reproduce(&dir, "13");
-    assert_eq!(reused(&fourth)[2], ("sweep".into(), false));
+    assert_eq!(reused(&fourth)[2], ("sweep".into(), true));
+    assert_eq!(reused(&fourth)[3], ("ensemble".into(), false));
+    std::fs::write(dir.join("model.json"), b"{}").unwrap();
+    let fifth = reproduce(&dir, "13");
+    assert_eq!(reused(&fifth)[2], ("sweep".into(), false));
     let _ = std::fs::remove_dir_all(&dir);
 }

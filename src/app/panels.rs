@@ -192,7 +192,14 @@ fn model_section(wb: &mut Workbench, ui: &mut egui::Ui) {
         grid_row(
             ui,
             "network",
-            format!("{} units, {}", m.units(), m.activation.name()),
+            match m.training.as_ref().map_or(1, |t| t.config.members) {
+                1 => format!("{} units, {}", m.units(), m.activation.name()),
+                k => format!(
+                    "{} units, {} (mean of {k} networks)",
+                    m.units(),
+                    m.activation.name()
+                ),
+            },
         );
         if let Some(t) = &m.trained_on {
             grid_row(ui, "trained on", t.data.clone());
@@ -211,7 +218,7 @@ fn model_section(wb: &mut Workbench, ui: &mut egui::Ui) {
             Some(r) => grid_row(
                 ui,
                 "workspace",
-                format!("d = {:.4} m, {} cells", r.d_m, r.covered.len()),
+                format!("d = {:.4} m, {:.2} m^2 covered", r.d_m, r.area_m2()),
             ),
             None => grid_row(ui, "workspace", "not recorded in the model file"),
         }

@@ -30,6 +30,11 @@ impl Adam {
         }
     }
 
+    /// Changes the step size (a schedule); the moments are kept.
+    pub fn set_learning_rate(&mut self, learning_rate: f64) {
+        self.learning_rate = learning_rate;
+    }
+
     /// One step: `params -= lr * m_hat / (sqrt(v_hat) + eps)`, with bias-corrected moments.
     pub fn step(&mut self, params: &mut [f64], grad: &[F]) {
         self.beta1_t *= BETA1;

@@ -253,7 +253,7 @@ pub fn train_inverse(
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
 ) -> Result<InverseModel> {
-    let net = train_network(goals, taus, config, progress, stop)?;
+    let net = train_network(goals, taus, config, 0, progress, stop)?;
     let model = InverseModel {
         activation: config.activation,
         input_normalization: net.input_normalization,

@@ -331,6 +331,10 @@ struct MetricsOut {
     test_max_mm: f64,
 }
 
+fn is_one(n: &usize) -> bool {
+    *n == 1
+}
+
 #[derive(Serialize)]
 struct TrainingOut<'a> {
     units: usize,
@@ -343,6 +347,10 @@ struct TrainingOut<'a> {
     patience: usize,
     validation_fraction: f64,
     weight_average_decay: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    final_learning_rate: Option<f64>,
+    #[serde(skip_serializing_if = "is_one")]
+    members: usize,
     train_rows: usize,
     validation_rows: usize,
     epochs: usize,
@@ -366,6 +374,8 @@ impl<'a> TrainingOut<'a> {
             patience: c.patience,
             validation_fraction: c.validation_fraction,
             weight_average_decay: c.weight_average_decay,
+            final_learning_rate: c.final_learning_rate,
+            members: c.members,
             train_rows: t.train_rows,
             validation_rows: t.validation_rows,
             epochs: t.epochs,
@@ -590,6 +600,15 @@ fn read_training(o: &Obj) -> Result<TrainingInfo> {
             weight_average_decay: match o.map.get("weight_average_decay") {
                 None => 0.0,
                 Some(_) => o.f64("weight_average_decay")?,
+            },
+            // Absent: a constant step.
+            final_learning_rate: match o.map.get("final_learning_rate") {
+                None => None,
+                Some(_) => Some(o.f64("final_learning_rate")?),
+            },
+            members: match o.map.get("members") {
+                None => 1,
+                Some(_) => o.usize("members")?,
             },
         },
         train_rows: o.usize("train_rows")?,

@@ -95,10 +95,10 @@ pub fn run_sweep(
         }
         let mut bar = EpochBar::new(
             &format!("train {}/{} {name}", k + 1, configs.len()),
-            config.max_epochs,
+            config.members * config.max_epochs,
         );
         let model = fit(data, config, &mut |p| bar.update(p), stop)?;
-        bar.finish(model.training.as_ref().map_or(0, |t| t.epochs));
+        bar.finish(model.training.as_ref().map_or(0, |t| t.epochs) * config.members);
         if stop.load(Ordering::Relaxed) {
             return Err(Error::new(format!(
                 "sweep: interrupted while training {name}; {} of {} configurations done",

@@ -45,6 +45,33 @@ pub struct TrainConfig {
     /// of about 1000 steps, 1.5 epochs of the paper grid) moves by about 0.1 % per epoch and
     /// stops on the real plateau.
     pub weight_average_decay: f64,
+    /// Adam's step at the last epoch: the step follows a cosine from `learning_rate` down to
+    /// this over `max_epochs` (`None`: constant, the paper's). A constant step leaves the
+    /// weights jittering at a noise floor set by the step; annealing it lets them settle.
+    pub final_learning_rate: Option<f64>,
+    /// Networks trained and averaged into one (an ensemble; 1: a single network). Members
+    /// share the training and validation rows and differ in their initial weights and
+    /// shuffles; their mean is itself one network of `members x units` hidden units
+    /// ([`super::Model::average`]), so the file format does not change.
+    pub members: usize,
+}
+
+/// Adam's step for `epoch` (from 1): constant, or the cosine of
+/// [`TrainConfig::final_learning_rate`].
+pub fn learning_rate_at(config: &TrainConfig, epoch: usize) -> f64 {
+    match config.final_learning_rate {
+        None => config.learning_rate,
+        Some(last) => {
+            let progress = if config.max_epochs > 1 {
+                (epoch.saturating_sub(1)) as f64 / (config.max_epochs - 1) as f64
+            } else {
+                1.0
+            };
+            last + (config.learning_rate - last)
+                * 0.5
+                * (1.0 + (std::f64::consts::PI * progress).cos())
+        }
+    }
 }
 
 impl Default for TrainConfig {
@@ -60,6 +87,8 @@ impl Default for TrainConfig {
             patience: 100,
             validation_fraction: 0.1,
             weight_average_decay: 0.999,
+            final_learning_rate: None,
+            members: 1,
         }
     }
 }
@@ -76,6 +105,9 @@ impl TrainConfig {
                 self.learning_rate
             )));
         }
+        if self.members == 0 {
+            return Err(Error::new("members: must be at least 1"));
+        }
         if self.batch_size == 0 {
             return Err(Error::new("batch_size: must be at least 1"));
         }
@@ -90,6 +122,14 @@ impl TrainConfig {
                 "weight_average_decay: must be in [0, 1), got {}",
                 self.weight_average_decay
             )));
+        }
+        if let Some(last) = self.final_learning_rate {
+            if !(last.is_finite() && last > 0.0 && last <= self.learning_rate) {
+                return Err(Error::new(format!(
+                    "final_learning_rate: must be a finite number in (0, learning_rate = {}], got {last}",
+                    self.learning_rate
+                )));
+            }
         }
         if !(self.validation_fraction > 0.0 && self.validation_fraction < 1.0) {
             return Err(Error::new(format!(
@@ -147,7 +187,21 @@ pub fn train(
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
 ) -> Result<Model> {
-    let net = train_network(inputs, targets, config, progress, stop)?;
+    train_member(inputs, targets, config, 0, progress, stop)
+}
+
+/// Member `member` of an ensemble of `config`: member 0 is [`train`]'s network; the others
+/// draw their initial weights and shuffles from their own stream, on the same training and
+/// validation rows.
+pub fn train_member(
+    inputs: &[[f64; INPUTS]],
+    targets: &[[f64; OUTPUTS]],
+    config: &TrainConfig,
+    member: usize,
+    progress: &mut dyn FnMut(&EpochProgress),
+    stop: &AtomicBool,
+) -> Result<Model> {
+    let net = train_network(inputs, targets, config, member, progress, stop)?;
     Ok(Model {
         activation: config.activation,
         input_normalization: net.input_normalization,
@@ -178,6 +232,7 @@ pub(super) fn train_network<const I: usize, const O: usize>(
     inputs: &[[f64; I]],
     targets: &[[f64; O]],
     config: &TrainConfig,
+    member: usize,
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
 ) -> Result<TrainedNetwork> {
@@ -228,6 +283,16 @@ pub(super) fn train_network<const I: usize, const O: usize>(
     let (val_rows, train_rows) = order.split_at(n_val);
     let val_rows = val_rows.to_vec();
     let mut train_rows = train_rows.to_vec();
+    if member > 0 {
+        // After the validation carve-out, so that every member holds out the same rows.
+        rng = StdRng::seed_from_u64(
+            config.seed ^ (member as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        );
+        params = glorot_init(layout, &mut rng);
+        for &k in &frozen {
+            params[k] = 0.0;
+        }
+    }
 
     let mut adam = Adam::new(layout.len(), config.learning_rate);
     let mut scratch = Scratch::new(layout);
@@ -253,6 +318,7 @@ pub(super) fn train_network<const I: usize, const O: usize>(
             break StopReason::MaxEpochs;
         }
         epochs += 1;
+        adam.set_learning_rate(learning_rate_at(config, epochs));
         train_rows.shuffle(&mut rng);
         let mut sse = 0.0;
         for batch in train_rows.chunks(config.batch_size) {

@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-pub use report::{Report, StageSummary};
+pub use report::{FinalModel, Report, StageSummary};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -44,7 +44,14 @@ pub struct ReproduceOptions {
     /// Seeds the split, the training, the goals and the searches.
     pub seed: u64,
     pub threads: usize,
+    /// Networks in the final model (beyond the paper): the best configuration trained this
+    /// many times from other starts and averaged into one network; 1 keeps the sweep's best.
+    pub members: usize,
 }
+
+/// Adam's step for the final model's members: three times the paper's, which the members'
+/// held-out errors favour (1.28 against 1.47 mm for one network on the paper grid).
+pub const ENSEMBLE_LEARNING_RATE: f64 = 3e-3;
 
 impl ReproduceOptions {
     /// The paper's experiment: the 6^6 grid, up to 2500 epochs, 1502 goals.
@@ -59,6 +66,7 @@ impl ReproduceOptions {
             goals: 1502,
             seed: 1,
             threads,
+            members: 4,
         }
     }
 
@@ -71,6 +79,7 @@ impl ReproduceOptions {
             max_epochs: 1000,
             patience: 50,
             goals: 300,
+            members: 2,
             ..ReproduceOptions::full(out, threads)
         }
     }
@@ -211,6 +220,49 @@ pub fn reproduce(
         },
     )?;
 
+    // 3b. The final model (beyond the paper): the best configuration as an ensemble, one
+    // network whose prediction is the mean of `members` networks trained from other starts.
+    let best_config = best_model
+        .training
+        .as_ref()
+        .ok_or_else(|| Error::new("model.json: has no training record"))?
+        .config
+        .clone();
+    let (final_model, model_digest) = if options.members <= 1 {
+        (best_model, model_digest)
+    } else {
+        let ensemble_config = TrainConfig {
+            members: options.members,
+            learning_rate: ENSEMBLE_LEARNING_RATE,
+            ..best_config.clone()
+        };
+        let ensemble_path = dir.join("ensemble.json");
+        run.stage(
+            "ensemble",
+            &format!("{} x {}", options.members, model::label(&best_config)),
+            &digest(format!("{}|{model_digest}|{ensemble_config:?}", data.checksum).as_bytes()),
+            |record| {
+                let text = std::fs::read_to_string(&ensemble_path).ok()?;
+                (digest(text.as_bytes()) == record.digest).then(|| Model::from_json(&text).ok())?
+            },
+            || {
+                let mut bar = model::EpochBar::new(
+                    &format!("train {}", model::label(&ensemble_config)),
+                    ensemble_config.members * ensemble_config.max_epochs,
+                );
+                let ensemble = model::fit(&data, &ensemble_config, &mut |p| bar.update(p), stop)?;
+                bar.finish(ensemble.training.as_ref().map_or(0, |t| t.epochs));
+                if stop.load(Ordering::Relaxed) {
+                    return Err(interrupted("the ensemble's training"));
+                }
+                let text = ensemble.to_json()?;
+                crate::files::write_atomically(&ensemble_path, text.as_bytes())?;
+                Ok((ensemble, digest(text.as_bytes())))
+            },
+        )?
+    };
+    let best_model = final_model;
+
     // 4. The amortised inverse (beyond the paper): goal -> tau, the paper's configuration on
     // the canonical rows (one per 2 cm ground cell).
     let inverse_path = dir.join("inverse.json");
@@ -329,13 +381,24 @@ pub fn reproduce(
         dataset_checksum: data.checksum.clone(),
         workspace: stats,
         sweep: results,
-        best_configuration: model::label(
-            &best_model
-                .training
-                .as_ref()
-                .ok_or_else(|| Error::new("model.json: has no training record"))?
-                .config,
-        ),
+        best_configuration: model::label(&best_config),
+        final_model: FinalModel {
+            configuration: model::label(
+                &best_model
+                    .training
+                    .as_ref()
+                    .ok_or_else(|| Error::new("the final model has no training record"))?
+                    .config,
+            ),
+            file: if options.members > 1 {
+                "ensemble.json"
+            } else {
+                "model.json"
+            }
+            .to_string(),
+            test_mean_mm: best_model.metrics.map_or(f64::NAN, |m| m.test_mean_mm),
+            test_max_mm: best_model.metrics.map_or(f64::NAN, |m| m.test_max_mm),
+        },
         model_digest,
         inverse_digest,
         evaluation,

@@ -43,11 +43,24 @@ pub struct Report {
     pub workspace: WorkspaceStats,
     pub sweep: Vec<SweepResult>,
     pub best_configuration: String,
+    /// The model thrown with: the ensemble of the best configuration, or the best itself.
+    pub final_model: FinalModel,
+    /// Digest of the final model's file.
     pub model_digest: String,
     pub inverse_digest: String,
     /// The evaluation without its per-goal list (that is `evaluation.json`).
     #[serde(serialize_with = "without_goals")]
     pub evaluation: Evaluation,
+}
+
+/// The model the goals are thrown with.
+#[derive(Debug, Clone, Serialize)]
+pub struct FinalModel {
+    pub configuration: String,
+    /// Its file in the run's folder.
+    pub file: String,
+    pub test_mean_mm: f64,
+    pub test_max_mm: f64,
 }
 
 fn without_goals<S: serde::Serializer>(
@@ -194,9 +207,24 @@ impl Report {
         }
         let _ = writeln!(
             w,
-            "\nThe best configuration, `{}`, is saved as `model.json` ({}).\n",
-            self.best_configuration, self.model_digest
+            "\nThe best configuration, `{}`, is saved as `model.json`.",
+            self.best_configuration
         );
+        let f = &self.final_model;
+        if f.file != "model.json" {
+            let _ = writeln!(
+                w,
+                "Beyond the paper, the goals are thrown with `{}` (`{}`): that configuration \
+                 trained from several starts (Adam step {}) and averaged into one network, test \
+                 mean {:.3} mm, max {:.3} mm.",
+                f.configuration,
+                f.file,
+                super::ENSEMBLE_LEARNING_RATE,
+                f.test_mean_mm,
+                f.test_max_mm
+            );
+        }
+        let _ = writeln!(w, "Model thrown with: {}.\n", self.model_digest);
         let _ = writeln!(w, "![Configurations](sweep.png)\n");
 
         let ev = &self.evaluation;
@@ -270,7 +298,11 @@ impl Report {
             "| dataset `data.csv` ({} rows) | {} |",
             self.dataset_rows, self.dataset_checksum
         );
-        let _ = writeln!(w, "| model `model.json` | {} |", self.model_digest);
+        let _ = writeln!(
+            w,
+            "| model `{}` | {} |",
+            self.final_model.file, self.model_digest
+        );
         let _ = writeln!(w, "| inverse `inverse.json` | {} |", self.inverse_digest);
         let _ = writeln!(w, "| model file format | {} |", crate::model::MODEL_FORMAT);
         let _ = writeln!(
