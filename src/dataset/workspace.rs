@@ -111,7 +111,8 @@ const CLOSING_SPACINGS: f64 = 5.0;
 const CELLS_PER_CLOSING: f64 = 6.0;
 
 impl ReachableRegion {
-    /// The region covered by `landings` (x, y); see the type's documentation.
+    /// The region covered by `landings` (x, y); see the type's documentation. Refuses landings
+    /// that cover no cell (a handful of points far apart).
     pub fn new(landings: &[[f64; 2]]) -> Result<ReachableRegion> {
         if landings.is_empty() {
             return Err(Error::new("the dataset has no landings"));
@@ -176,6 +177,12 @@ impl ReachableRegion {
                     _ => {}
                 }
             }
+        }
+        if runs.is_empty() {
+            return Err(Error::new(format!(
+                "the {} landings are too few or too spread out to cover a region",
+                landings.len()
+            )));
         }
         Ok(ReachableRegion {
             d_m,
@@ -298,7 +305,6 @@ impl ReachableRegion {
 
     /// `count` goals drawn uniformly over the region (rejection sampling in the grid's square).
     pub fn sample(&self, count: usize, rng: &mut impl rand::Rng) -> Vec<[f64; 2]> {
-        assert!(!self.runs.is_empty(), "sampling an empty region");
         let side = self.columns as f64 * self.cell_m;
         let mut goals = Vec::with_capacity(count);
         while goals.len() < count {
@@ -506,6 +512,13 @@ mod tests {
         for [a, b] in &segments {
             assert!(a[0] == b[0] || a[1] == b[1]);
         }
+    }
+
+    #[test]
+    fn a_lone_landing_covers_no_region_and_says_so() {
+        let e = ReachableRegion::new(&[[1.0, 0.3]]).unwrap_err();
+        assert!(e.to_string().contains("too few or too spread out"), "{e}");
+        assert!(ReachableRegion::new(&[]).is_err());
     }
 
     #[test]

@@ -64,9 +64,8 @@ pub fn fit(
         test_mean_mm: errors.mean_mm,
         test_max_mm: errors.max_mm,
     });
-    model.workspace = Some(crate::dataset::workspace::ReachableRegion::of_dataset(
-        data,
-    )?);
+    // A dataset too sparse to cover a region still trains; its model has no workspace.
+    model.workspace = crate::dataset::workspace::ReachableRegion::of_dataset(data).ok();
     model.trained_on = Some(TrainedOn {
         data: data.path.display().to_string(),
         checksum: data.checksum.clone(),
