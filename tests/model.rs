@@ -238,10 +238,13 @@ fn an_ensemble_is_one_network_predicting_the_members_mean() {
         for o in 0..3 {
             assert!((got[o] - mean[o]).abs() < 1e-12, "{got:?} vs {mean:?}");
         }
-        // The Predictor (the solver's path) agrees too.
-        let (p, _) = Predictor::new(&ensemble).predict_with_jacobian(&[0.1; 6]);
-        assert!((p[0] - ensemble.predict(&Predictor::input_for_tau(&[0.1; 6]))[0]).abs() < 1e-12);
     }
+    // The solver's path (the Predictor, mirrored tau) gives the members' mean too.
+    let tau = [0.1, -0.2, 0.3, -0.4, 0.25, 0.05];
+    let (p, _) = Predictor::new(&ensemble).predict_with_jacobian(&tau);
+    let input = Predictor::input_for_tau(&tau);
+    let mean_x: f64 = members.iter().map(|m| m.predict(&input)[0]).sum::<f64>() / 3.0;
+    assert!((p[0] - mean_x).abs() < 1e-12, "{} vs {mean_x}", p[0]);
     // Members trained on other rows normalise differently: refused, saying why.
     let (x2, y2) = common::random_rows(1500, 9);
     let other = train(&x2, &y2, &config, &mut |_| {}, &no_stop()).unwrap();
