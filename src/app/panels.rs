@@ -194,11 +194,7 @@ fn model_section(wb: &mut Workbench, ui: &mut egui::Ui) {
             "network",
             match m.training.as_ref().map_or(1, |t| t.config.members) {
                 1 => format!("{} units, {}", m.units(), m.activation.name()),
-                k => format!(
-                    "{} units, {} (mean of {k} networks)",
-                    m.units(),
-                    m.activation.name()
-                ),
+                k => format!("{k} x {} {}, averaged", m.units() / k, m.activation.name()),
             },
         );
         if let Some(t) = &m.trained_on {
