@@ -35,7 +35,7 @@ usage: elastoss <command> [flags]   (--json prints the result as one JSON object
   record     --scenario F --tau a1,...,b3 [--tau-ru ...] [--target x,y] --out R.rrd [--rate HZ]
              [--open-at start|landing] [--connect [ADDR]] [--spawn]  one throw as a Rerun recording
   reproduce  [--scenario F] [--out DIR] [--quick] [--levels ...] [--max-epochs N] [--patience N]
-             [--goals N] [--seed S] [--threads N] [--members 4]
+             [--goals N] [--seed S] [--threads N] [--members 8]
                                                 the paper's experiment end to end: DIR/report.md
   video      --targets 'x,y;x,y' --out V.mp4 [--model M.json] [--scenario F] [--fps 60]
              [--size 1920x1080] [--slowmo 0.25] [--camera orbit|side|top] [--gif]

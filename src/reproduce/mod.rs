@@ -66,7 +66,7 @@ impl ReproduceOptions {
             goals: 1502,
             seed: 1,
             threads,
-            members: 4,
+            members: 8,
         }
     }
 
