@@ -63,7 +63,10 @@ fn draw(root: &Area<'_>, goals: &[GoalPoint], d: f64) -> DrawResult<()> {
         }
     }
 
-    let area = titled(root, "Goals by distance category and landing error")?;
+    let area = titled(
+        root,
+        "Goals by distance category and open-loop landing error",
+    )?;
     let (width, _) = area.dim_in_pixel();
     let (plot_area, legend_area) = area.split_horizontally(width - 330);
 

@@ -396,7 +396,8 @@ pub fn write_figures(evaluation: &Evaluation, dir: &std::path::Path) -> Result<(
             x: g.goal[0],
             y: g.goal[1],
             category: g.category,
-            error_mm: g.refined_error_mm.unwrap_or(g.error_mm),
+            // The paper's Figure 7: the open-loop throw (refined errors have their histogram).
+            error_mm: g.error_mm,
         })
         .collect();
     crate::plot::goals_figure(&dir.join("goals.png"), &points, evaluation.d_m)?;
