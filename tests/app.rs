@@ -409,9 +409,11 @@ fn headless_run_clicks_each_target_and_renders_the_window() {
 /// the open loop's millimetres.
 #[test]
 fn refinement_replaces_the_throw_with_a_closer_one() {
+    // A goal near the base, which the shipped model's open loop misses by about 1.7 mm.
+    const NEAR_BASE: [f64; 2] = [0.3, 0.2];
     let mut harness = harness();
     harness.state_mut().settings_mut().refine = true;
-    let pos = harness.state().screen_point_of(GOAL).unwrap();
+    let pos = harness.state().screen_point_of(NEAR_BASE).unwrap();
     click(&mut harness, pos);
     step_until(&mut harness, |wb| {
         wb.history().first().is_some_and(|e| e.refinement.is_some())
@@ -419,8 +421,13 @@ fn refinement_replaces_the_throw_with_a_closer_one() {
     let entry = harness.state().history()[0].clone();
     let d_m = harness.state().region().unwrap().d_m;
     let open_loop_mm = 1e3 * elastoss::solve::goal::miss_m(&entry.open_loop, entry.goal);
+    let tolerance_mm = 1e3 * 1e-4 * d_m;
+    assert!(
+        open_loop_mm > tolerance_mm,
+        "the premise: the open loop misses by more than the tolerance ({open_loop_mm} mm)"
+    );
     assert!(entry.error_mm() < open_loop_mm);
-    assert!(entry.error_mm() < 0.1 * d_m, "{} mm", entry.error_mm());
+    assert!(entry.error_mm() < tolerance_mm, "{} mm", entry.error_mm());
     assert_eq!(entry.tau(), entry.refinement.as_ref().unwrap().tau);
     assert_eq!(
         entry.landing_m(),
