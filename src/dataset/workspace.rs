@@ -103,6 +103,10 @@ pub struct ReachableRegion {
     pub columns: usize,
     /// The covered cells as runs along rows, `[row, first column, last column]`, sorted.
     pub runs: Vec<[usize; 3]>,
+    /// The boundary ([`Self::outline`]), derived from the runs once: the scene draws it every
+    /// frame.
+    #[serde(skip)]
+    outline: Vec<[[f64; 2]; 2]>,
 }
 
 /// Closing radius in landing spacings d / sqrt(n).
@@ -132,12 +136,16 @@ impl ReachableRegion {
             .filter(|&(i, j)| ((i * i + j * j) as f64) * cell_m * cell_m <= closing_m * closing_m)
             .collect();
         let n = columns as isize;
-        let centre = |i: isize, j: isize| {
-            [
-                corner[0] + (i as f64 + 0.5) * cell_m,
-                corner[1] + (j as f64 + 0.5) * cell_m,
-            ]
+        let mut region = ReachableRegion {
+            d_m,
+            cell_m,
+            closing_m,
+            corner,
+            columns,
+            runs: Vec::new(),
+            outline: Vec::new(),
         };
+        let centre = |i: isize, j: isize| region.grid_point(i as f64 + 0.5, j as f64 + 0.5);
         // Dilation: cells whose centre is within R of a landing.
         let mut near = vec![false; columns * columns];
         for p in landings {
@@ -184,20 +192,24 @@ impl ReachableRegion {
                 landings.len()
             )));
         }
-        Ok(ReachableRegion {
-            d_m,
-            cell_m,
-            closing_m,
-            corner,
-            columns,
-            runs,
-        })
+        region.runs = runs;
+        region.outline = region.boundary();
+        Ok(region)
     }
 
     /// The region of a dataset's rows.
     pub fn of_dataset(data: &Dataset) -> Result<ReachableRegion> {
         let landings: Vec<[f64; 2]> = data.rows.iter().map(|r| [r[12], r[13]]).collect();
         ReachableRegion::new(&landings)
+    }
+
+    /// The ground point at grid coordinates (`i`, `j`), in cells from the grid's corner: cell
+    /// (i, j) spans from (i, j) to (i + 1, j + 1), its centre is at (i + 0.5, j + 0.5).
+    pub fn grid_point(&self, i: f64, j: f64) -> [f64; 2] {
+        [
+            self.corner[0] + i * self.cell_m,
+            self.corner[1] + j * self.cell_m,
+        ]
     }
 
     /// The cell (column, row) holding `p`, if on the grid.
@@ -243,10 +255,7 @@ impl ReachableRegion {
             .iter()
             .map(|r| {
                 let i = column.clamp(r[1] as f64, r[2] as f64);
-                let q = [
-                    self.corner[0] + (i + 0.5) * self.cell_m,
-                    self.corner[1] + (r[0] as f64 + 0.5) * self.cell_m,
-                ];
+                let q = self.grid_point(i + 0.5, r[0] as f64 + 0.5);
                 (q, (q[0] - p[0]).hypot(q[1] - p[1]))
             })
             .min_by(|a, b| a.1.total_cmp(&b.1))
@@ -255,13 +264,13 @@ impl ReachableRegion {
 
     /// The region's boundary on the ground as segments `[from, to]` along the cell edges,
     /// collinear unit edges merged (holes are outlined too).
-    pub fn outline(&self) -> Vec<[[f64; 2]; 2]> {
-        let at = |i: usize, j: usize| {
-            [
-                self.corner[0] + i as f64 * self.cell_m,
-                self.corner[1] + j as f64 * self.cell_m,
-            ]
-        };
+    pub fn outline(&self) -> &[[[f64; 2]; 2]] {
+        &self.outline
+    }
+
+    /// Computes [`Self::outline`] from the runs.
+    fn boundary(&self) -> Vec<[[f64; 2]; 2]> {
+        let at = |i: usize, j: usize| self.grid_point(i as f64, j as f64);
         let rows = self.rows();
         let mut segments = Vec::new();
         // Horizontal edges at the line between rows j - 1 and j: where exactly one is covered.
@@ -395,14 +404,17 @@ impl TryFrom<RegionFile> for ReachableRegion {
                 return Err(format!("runs[{k}]: not sorted after runs[{}]", k - 1));
             }
         }
-        Ok(ReachableRegion {
+        let mut region = ReachableRegion {
             d_m: file.d_m,
             cell_m: file.cell_m,
             closing_m: file.closing_m,
             corner: file.corner,
             columns,
             runs,
-        })
+            outline: Vec::new(),
+        };
+        region.outline = region.boundary();
+        Ok(region)
     }
 }
 
@@ -452,10 +464,7 @@ mod tests {
         // Every covered cell's centre is within R of a landing.
         for &[j, first, last] in &region.runs {
             for i in [first, last] {
-                let c = [
-                    region.corner[0] + (i as f64 + 0.5) * region.cell_m,
-                    region.corner[1] + (j as f64 + 0.5) * region.cell_m,
-                ];
+                let c = region.grid_point(i as f64 + 0.5, j as f64 + 0.5);
                 let nearest = landings
                     .iter()
                     .map(|p| (p[0] - c[0]).hypot(p[1] - c[1]))
@@ -509,7 +518,7 @@ mod tests {
         // A staircase around a circle is 4/pi times as long as the circle: 8 m.
         assert!((length - 8.0).abs() < 0.1, "outline {length} m");
         // Every segment is axis-parallel and on the grid lines.
-        for [a, b] in &segments {
+        for [a, b] in segments {
             assert!(a[0] == b[0] || a[1] == b[1]);
         }
     }

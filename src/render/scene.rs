@@ -485,12 +485,7 @@ fn draw_rings(view: &View, scene: &SceneAt) {
 /// The covered cells shaded in one mesh (a quad per run of cells along a row), and the
 /// region's outline.
 fn draw_region(view: &View, region: &ReachableRegion) {
-    let at = |i: usize, j: usize| {
-        view.ground([
-            region.corner[0] + i as f64 * region.cell_m,
-            region.corner[1] + j as f64 * region.cell_m,
-        ])
-    };
+    let at = |i: usize, j: usize| view.ground(region.grid_point(i as f64, j as f64));
     let mut mesh = Mesh::default();
     for &[j, first, last] in &region.runs {
         let quad = [
@@ -511,7 +506,7 @@ fn draw_region(view: &View, region: &ReachableRegion) {
     }
     view.painter.add(Shape::mesh(mesh));
     let stroke = Stroke::new(1.5, palette::REGION_EDGE);
-    for [a, b] in region.outline() {
+    for &[a, b] in region.outline() {
         view.segment(view.ground(a), view.ground(b), stroke);
     }
 }
