@@ -385,7 +385,7 @@ fn train_inverse_command(
         stop,
     )?;
     let info = inverse.training.clone().expect("training info");
-    bar.finish(info.epochs);
+    bar.finish();
     inverse.save(out)?;
     let metrics = inverse.metrics.expect("test metrics");
     if flags.switch("--json") {

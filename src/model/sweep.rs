@@ -98,7 +98,7 @@ pub fn run_sweep(
             config.members * config.max_epochs,
         );
         let model = fit(data, config, &mut |p| bar.update(p), stop)?;
-        bar.finish(model.training.as_ref().map_or(0, |t| t.epochs) * config.members);
+        bar.finish();
         if stop.load(Ordering::Relaxed) {
             return Err(Error::new(format!(
                 "sweep: interrupted while training {name}; {} of {} configurations done",

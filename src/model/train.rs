@@ -468,27 +468,30 @@ fn to_layers(layout: Layout, p: &[f64]) -> (Dense, Dense) {
 
 /// Training's progress bar on stderr: epochs of the configured maximum, with the validation
 /// loss and the best epoch so far.
-pub struct EpochBar(crate::progress::Progress);
+pub struct EpochBar {
+    bar: crate::progress::Progress,
+    /// The last epoch shown (for an ensemble, the members' epochs summed).
+    epochs: usize,
+}
 
 impl EpochBar {
     /// A bar labelled `label` for up to `max_epochs`.
     pub fn new(label: &str, max_epochs: usize) -> EpochBar {
-        EpochBar(crate::progress::Progress::new(
-            label,
-            "epochs",
-            max_epochs as u64,
-            0,
-        ))
+        EpochBar {
+            bar: crate::progress::Progress::new(label, "epochs", max_epochs as u64, 0),
+            epochs: 0,
+        }
     }
 
     /// Shows one finished epoch.
     pub fn update(&mut self, p: &EpochProgress) {
-        self.0.note = format!("val {:.3e} best@{}", p.validation_loss, p.best_epoch);
-        self.0.update(p.epoch as u64);
+        self.bar.note = format!("val {:.3e} best@{}", p.validation_loss, p.best_epoch);
+        self.epochs = p.epoch;
+        self.bar.update(p.epoch as u64);
     }
 
-    /// Ends the bar at the epochs actually run.
-    pub fn finish(&mut self, epochs: usize) {
-        self.0.finish(epochs as u64);
+    /// Ends the bar at the epochs actually run (the last one shown).
+    pub fn finish(&mut self) {
+        self.bar.finish(self.epochs as u64);
     }
 }

@@ -251,7 +251,7 @@ pub fn reproduce(
                     ensemble_config.members * ensemble_config.max_epochs,
                 );
                 let ensemble = model::fit(&data, &ensemble_config, &mut |p| bar.update(p), stop)?;
-                bar.finish(ensemble.training.as_ref().map_or(0, |t| t.epochs));
+                bar.finish();
                 if stop.load(Ordering::Relaxed) {
                     return Err(interrupted("the ensemble's training"));
                 }
@@ -292,7 +292,7 @@ pub fn reproduce(
                 &mut |p| bar.update(p),
                 stop,
             )?;
-            bar.finish(inverse.training.as_ref().map_or(0, |t| t.epochs));
+            bar.finish();
             if stop.load(Ordering::Relaxed) {
                 return Err(interrupted("the inverse's training"));
             }
