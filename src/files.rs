@@ -33,6 +33,13 @@ pub fn write_atomically(path: &Path, contents: &[u8]) -> Result<()> {
     written
 }
 
+/// Reads the text file `path` and parses it with `parse`; a parse error is prefixed with the
+/// file's path ("PATH: field: reason").
+pub fn read_parsed<T>(path: &Path, parse: impl FnOnce(&str) -> Result<T>) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
+    parse(&text).map_err(|e| Error::new(format!("{}: {e}", path.display())))
+}
+
 /// Reads one of the project's JSON files (a `format`-tagged object): parsed into `T`, then its
 /// tag (`format_of`) compared with `expected_format`. Errors name the file, what it should be
 /// (`what`, e.g. "dataset sidecar") and the tag found.
@@ -42,15 +49,15 @@ pub fn read_tagged_json<T: serde::de::DeserializeOwned>(
     expected_format: &str,
     format_of: impl Fn(&T) -> &str,
 ) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
-    let value: T = serde_json::from_str(&text)
-        .map_err(|e| Error::new(format!("{}: not a {what}: {e}", path.display())))?;
-    let format = format_of(&value);
-    if format != expected_format {
-        return Err(Error::new(format!(
-            "{}: format: expected \"{expected_format}\", got \"{format}\"",
-            path.display()
-        )));
-    }
-    Ok(value)
+    read_parsed(path, |text| {
+        let value: T =
+            serde_json::from_str(text).map_err(|e| Error::new(format!("not a {what}: {e}")))?;
+        let format = format_of(&value);
+        if format != expected_format {
+            return Err(Error::new(format!(
+                "format: expected \"{expected_format}\", got \"{format}\""
+            )));
+        }
+        Ok(value)
+    })
 }

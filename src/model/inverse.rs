@@ -146,8 +146,7 @@ impl InverseModel {
 
     /// Reads and checks an inverse model file.
     pub fn load(path: &Path) -> Result<InverseModel> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
-        InverseModel::from_json(&text).map_err(|e| Error::new(format!("{}: {e}", path.display())))
+        crate::files::read_parsed(path, InverseModel::from_json)
     }
 
     /// The file's text: `elastoss-mlp/1` with `"direction": "inverse"`, 2 inputs, 6 outputs,

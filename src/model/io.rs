@@ -27,8 +27,7 @@ impl Model {
 
     /// Reads and checks a model file; errors name the file, the field and the reason.
     pub fn load(path: &Path) -> Result<Model> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
-        Model::from_json(&text).map_err(|e| Error::new(format!("{}: {e}", path.display())))
+        crate::files::read_parsed(path, Model::from_json)
     }
 
     /// The model file's text (one line of JSON and a newline).
