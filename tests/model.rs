@@ -135,6 +135,24 @@ fn input_for_tau_is_minus_tau_then_tau() {
 
 // ---------- training ----------
 
+/// Trains `config` and returns the model with its validation loss after every epoch.
+fn train_recording_losses(
+    x: &[[f64; INPUTS]],
+    y: &[[f64; 3]],
+    config: &TrainConfig,
+) -> (Model, Vec<f64>) {
+    let mut losses = Vec::new();
+    let model = train(
+        x,
+        y,
+        config,
+        &mut |p: &EpochProgress| losses.push(p.validation_loss),
+        &no_stop(),
+    )
+    .unwrap();
+    (model, losses)
+}
+
 #[test]
 fn learns_a_tiny_problem_to_near_zero_loss() {
     let (x, y) = tiny_problem(3000, 1);
@@ -143,15 +161,7 @@ fn learns_a_tiny_problem_to_near_zero_loss() {
         patience: 400,
         ..TrainConfig::default()
     };
-    let mut losses = Vec::new();
-    let model = train(
-        &x,
-        &y,
-        &config,
-        &mut |p: &EpochProgress| losses.push(p.validation_loss),
-        &no_stop(),
-    )
-    .unwrap();
+    let (model, losses) = train_recording_losses(&x, &y, &config);
     let info = model.training.as_ref().unwrap();
     assert_eq!(info.epochs, 400);
     assert_eq!(info.stop_reason, StopReason::MaxEpochs);
@@ -367,15 +377,7 @@ fn weight_averaging_smooths_the_validation_loss() {
             weight_average_decay: decay,
             ..TrainConfig::default()
         };
-        let mut losses = Vec::new();
-        let model = train(
-            &x,
-            &y,
-            &config,
-            &mut |p: &EpochProgress| losses.push(p.validation_loss),
-            &no_stop(),
-        )
-        .unwrap();
+        let (model, losses) = train_recording_losses(&x, &y, &config);
         // Noise, not trend: the share of epochs in the second half whose validation loss
         // is higher than the epoch before (a smooth descent has none).
         let rises = losses[60..].windows(2).filter(|w| w[1] > w[0]).count();
