@@ -31,4 +31,4 @@ pub mod solve;
 pub mod throw;
 pub mod video;
 
-pub use error::{Error, Result};
+pub use error::{Error, ErrorKind, Result};

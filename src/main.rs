@@ -457,30 +457,6 @@ fn load_model(
     Ok(model)
 }
 
-/// `target` if it is reachable; else the nearest reachable point when `nearest` is allowed,
-/// or a refusal that names it.
-fn reachable_goal(
-    region: &workspace::ReachableRegion,
-    target: [f64; 2],
-    nearest: bool,
-) -> Result<[f64; 2]> {
-    if region.contains(target) {
-        return Ok(target);
-    }
-    let (point, distance) = region.nearest_reachable(target);
-    if !nearest {
-        return Err(Error::new(format!(
-            "--target: ({}, {}) is outside the reachable workspace; the nearest reachable point is ({:.3}, {:.3}), {:.3} m away (add --throw-nearest to throw there)",
-            target[0], target[1], point[0], point[1], distance
-        )));
-    }
-    eprintln!(
-        "elastoss: ({}, {}) is unreachable; throwing at the nearest reachable point ({:.3}, {:.3}), {:.3} m away",
-        target[0], target[1], point[0], point[1], distance
-    );
-    Ok(point)
-}
-
 /// The region goals must lie in: the dataset's when given, else the one the model records.
 fn reachable_region(
     data: Option<&Dataset>,
@@ -505,7 +481,7 @@ fn solve_options(flags: &Flags) -> Result<elastoss::solve::goal::SolveOptions> {
 }
 
 fn solve_command(args: &[String]) -> Result<()> {
-    use elastoss::solve::goal::{miss_m, refine, GoalSolver};
+    use elastoss::solve::aim::{AimOptions, Outside, Thrower};
     let flags = Flags::parse(
         "solve",
         args,
@@ -528,66 +504,56 @@ fn solve_command(args: &[String]) -> Result<()> {
         .transpose()?;
     let model = load_model(&flags, &scenario, data.as_ref())?;
     let region = reachable_region(data.as_ref(), &model)?;
-    let goal = reachable_goal(&region, target, flags.switch("--throw-nearest"))?;
-    let predictor = elastoss::model::Predictor::new(&model);
     let inverse = load_inverse(&flags)?;
-    let mut solver = GoalSolver::new(
-        &predictor,
-        scenario.actuation.tau_bound,
-        &solve_options(&flags)?,
-    )?;
-    if let Some(inverse) = &inverse {
-        solver = solver.with_inverse(inverse);
+    let options = AimOptions {
+        solve: solve_options(&flags)?,
+        refine: flags.switch("--refine"),
+        outside: if flags.switch("--throw-nearest") {
+            Outside::ThrowNearest
+        } else {
+            Outside::Refuse
+        },
+        throw_inverse_alone: inverse.is_some(),
+        ..AimOptions::default()
+    };
+    let thrower = Thrower::new(scenario, model, inverse, Some(region))?;
+    let aim = thrower.aim(target, &options).map_err(|e| match e.kind() {
+        elastoss::ErrorKind::Invalid if e.message().starts_with("target ") => Error::new(format!(
+            "--{} (add --throw-nearest to throw there)",
+            e.message()
+        )),
+        _ => e,
+    })?;
+    if let Some(moved) = aim.moved_m {
+        eprintln!(
+            "elastoss: ({}, {}) is unreachable; throwing at the nearest reachable point ({:.3}, {:.3}), {moved:.3} m away",
+            target[0], target[1], aim.goal[0], aim.goal[1]
+        );
     }
-    // The inverse's answer alone, thrown as it is.
-    let inverse_alone = inverse
-        .as_ref()
-        .map(|inverse| elastoss::solve::goal::throw_inverse(&scenario, inverse, goal))
-        .transpose()?;
-    let solution = solver.solve(goal, &[])?;
-    let outcome = throw(
-        &scenario,
-        &Actuation::mirrored(solution.tau),
-        Extent::ToRelease,
-    )?;
-    let open_error_mm = 1e3 * miss_m(&outcome, goal);
-    let refined = if flags.switch("--refine") {
-        Some(refine(
-            &scenario,
-            &mut solver,
-            goal,
-            solution.tau,
-            &outcome,
-            elastoss::solve::goal::REFINE_TOLERANCE_OF_D * region.d_m,
-            elastoss::solve::goal::REFINE_MAX_THROWS,
-        )?)
-    } else {
-        None
-    };
-    let (tau, landing, error_mm) = match &refined {
-        Some(r) => (r.tau, r.landing, 1e3 * r.miss_m),
-        None => (solution.tau, outcome.landing_point_m, open_error_mm),
-    };
+    let solution = &aim.solution;
+    let open = &aim.open_loop;
+    let d_m = aim.d_m;
     if flags.switch("--json") {
         let mut json = serde_json::json!({
-            "tau": tau,
+            "tau": aim.tau(),
+            "tau_ru": aim.tau().map(|v| -v),
             "predicted": solution.predicted,
-            "landing": landing,
-            "error_mm": error_mm,
+            "landing": aim.landing(),
+            "error_mm": aim.error_mm(),
             "solve_ms": solution.solve_ms,
-            "goal": goal,
-            "category": workspace::category(goal, region.d_m).to_string(),
+            "goal": aim.goal,
+            "category": aim.category.to_string(),
             "predicted_miss_mm": 1e3 * solution.predicted_miss_m,
         });
-        if let Some(r) = &refined {
+        if let Some(r) = &aim.refined {
             json["open_loop"] = serde_json::json!({
-                "tau": solution.tau,
-                "landing": outcome.landing_point_m,
-                "error_mm": open_error_mm,
+                "tau": open.tau,
+                "landing": open.outcome.landing_point_m,
+                "error_mm": open.error_mm,
             });
             json["refine_throws"] = serde_json::json!(r.throws);
         }
-        if let Some(alone) = &inverse_alone {
+        if let Some(alone) = &aim.inverse_alone {
             json["inverse"] = serde_json::to_value(alone).expect("an inverse throw serialises");
             json["evaluations"] = serde_json::json!(solution.evaluations);
         }
@@ -601,11 +567,9 @@ fn solve_command(args: &[String]) -> Result<()> {
         };
         println!(
             "goal              ({:.4}, {:.4}) m, category {}",
-            goal[0],
-            goal[1],
-            workspace::category(goal, region.d_m)
+            aim.goal[0], aim.goal[1], aim.category
         );
-        if let Some(alone) = &inverse_alone {
+        if let Some(alone) = &aim.inverse_alone {
             println!(
                 "inverse tau       ({})  in {:.4} ms",
                 fmt(&alone.tau),
@@ -626,12 +590,14 @@ fn solve_command(args: &[String]) -> Result<()> {
             solution.predicted[0], solution.predicted[1]
         );
         println!(
-            "simulated landing ({:.4}, {:.4}) m, error {open_error_mm:.3} mm ({:.4} % of d)",
-            outcome.landing_point_m[0],
-            outcome.landing_point_m[1],
-            0.1 * open_error_mm / region.d_m
+            "simulated landing ({:.4}, {:.4}) m, error {:.3} mm ({:.4} % of d)",
+            open.outcome.landing_point_m[0],
+            open.outcome.landing_point_m[1],
+            open.error_mm,
+            0.1 * open.error_mm / d_m
         );
-        if let Some(r) = &refined {
+        if let Some(r) = &aim.refined {
+            let error_mm = 1e3 * r.miss_m;
             println!(
                 "refined tau       ({}) after {} throws",
                 fmt(&r.tau),
@@ -641,7 +607,7 @@ fn solve_command(args: &[String]) -> Result<()> {
                 "refined landing   ({:.4}, {:.4}) m, error {error_mm:.4} mm ({:.5} % of d)",
                 r.landing[0],
                 r.landing[1],
-                0.1 * error_mm / region.d_m
+                0.1 * error_mm / d_m
             );
         }
     }
@@ -649,9 +615,7 @@ fn solve_command(args: &[String]) -> Result<()> {
 }
 
 fn evaluate_command(args: &[String]) -> Result<()> {
-    use elastoss::solve::evaluate::{
-        evaluate_with_inverse, table_2, write_figures, EvaluateOptions,
-    };
+    use elastoss::solve::evaluate::{table_2, write_figures, EvaluateOptions};
     let flags = Flags::parse(
         "evaluate",
         args,
@@ -684,16 +648,10 @@ fn evaluate_command(args: &[String]) -> Result<()> {
         ..EvaluateOptions::default()
     };
     elastoss::interrupt::install_ctrl_c_handler();
-    let predictor = elastoss::model::Predictor::new(&model);
-    let inverse = load_inverse(&flags)?;
-    let evaluation = evaluate_with_inverse(
-        &scenario,
-        &predictor,
-        &region,
-        inverse.as_ref(),
-        &options,
-        elastoss::interrupt::stop_flag(),
-    )?;
+    let thrower =
+        elastoss::solve::aim::Thrower::new(scenario, model, load_inverse(&flags)?, Some(region))?;
+    let evaluation =
+        elastoss::solve::evaluate::evaluate(&thrower, &options, elastoss::interrupt::stop_flag())?;
     if let Some(dir) = flags.path("--report") {
         let json = serde_json::to_string_pretty(&evaluation).expect("an evaluation serialises");
         std::fs::create_dir_all(&dir).map_err(|e| Error::io("create", &dir, e))?;
@@ -810,23 +768,14 @@ fn record_command(args: &[String]) -> Result<()> {
         // A target alone: the solver picks the actuation on the model.
         (Some(target), None) => {
             let model = load_model(&flags, &scenario, None)?;
-            let region = reachable_region(None, &model)?;
-            let goal = reachable_goal(&region, target, false)?;
-            let predictor = elastoss::model::Predictor::new(&model);
-            let mut solver = elastoss::solve::goal::GoalSolver::new(
-                &predictor,
-                scenario.actuation.tau_bound,
-                &solve_options(&flags)?,
-            )?;
-            let solution = solver.solve(goal, &[])?;
-            notes.push(format!(
-                "solver: Basin-Hopping on the model, {:.3} ms, {} local minimisations, predicted landing ({:.4}, {:.4}) m, predicted miss {:.2e} m",
-                solution.solve_ms,
-                solution.local_minimizations,
-                solution.predicted[0],
-                solution.predicted[1],
-                solution.predicted_miss_m
-            ));
+            let thrower = elastoss::solve::aim::Thrower::new(scenario.clone(), model, None, None)?;
+            let options = elastoss::solve::aim::AimOptions {
+                solve: solve_options(&flags)?,
+                ..Default::default()
+            };
+            let aim = thrower.aim(target, &options)?;
+            notes.extend(aim.notes());
+            let solution = aim.solution;
             Actuation::mirrored(solution.tau)
         }
         _ => actuation_flags(&flags, &scenario)?,
@@ -1131,7 +1080,7 @@ fn video_command(args: &[String]) -> Result<()> {
     if let Some(camera) = flags.value("--camera") {
         options.camera = CameraPreset::parse("--camera", camera)?;
     }
-    options.solve = solve_options(&flags)?;
+    options.aim.solve = solve_options(&flags)?;
     elastoss::interrupt::install_ctrl_c_handler();
     let report = video::render_video(&options)?;
     if flags.switch("--json") {

@@ -65,6 +65,37 @@ pub fn flight_position(release: &ReleaseState, gravity_m_s2: f64, t_s: f64) -> [
     ]
 }
 
+/// An arm that throws an actuation set and reports where the object landed: the simulator
+/// of a scenario ([`SimulatedArm`]), or an arm observed from outside. The goal pipeline and
+/// the refinement throw through it, so they never care which.
+pub trait Arm {
+    /// Throws `actuation` and returns what was observed.
+    fn throw(&mut self, actuation: &Actuation) -> Result<ThrowOutcome>;
+}
+
+/// The simulator of a scenario as an [`Arm`], simulated to `extent`.
+#[derive(Debug, Clone, Copy)]
+pub struct SimulatedArm<'a> {
+    pub scenario: &'a Scenario,
+    pub extent: Extent,
+}
+
+impl<'a> SimulatedArm<'a> {
+    /// The scenario's simulator, stopped at the release (enough for the landing).
+    pub fn new(scenario: &'a Scenario) -> SimulatedArm<'a> {
+        SimulatedArm {
+            scenario,
+            extent: Extent::ToRelease,
+        }
+    }
+}
+
+impl Arm for SimulatedArm<'_> {
+    fn throw(&mut self, actuation: &Actuation) -> Result<ThrowOutcome> {
+        throw(self.scenario, actuation, self.extent)
+    }
+}
+
 /// Simulates one throw. The scenario must be valid ([`Scenario::validate`]).
 pub fn throw(scenario: &Scenario, actuation: &Actuation, extent: Extent) -> Result<ThrowOutcome> {
     run(scenario, actuation, extent, usize::MAX, |_| {})

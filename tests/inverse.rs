@@ -6,9 +6,10 @@ use elastoss::dataset::workspace::ReachableRegion;
 use elastoss::dataset::{self, Dataset, GenerateOptions, RowParts};
 use elastoss::model::{fit, Predictor, TrainConfig};
 use elastoss::scenario::Scenario;
+use elastoss::solve::aim::Thrower;
 use elastoss::solve::evaluate::{evaluate, EvaluateOptions};
 use elastoss::solve::goal::{miss_m, refine, GoalSolver, SolveOptions};
-use elastoss::throw::{throw, Extent};
+use elastoss::throw::{throw, Extent, SimulatedArm};
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::atomic::AtomicBool;
@@ -83,7 +84,7 @@ fn solve_reaches_a_goal_that_a_known_actuation_lands_on() {
         region.d_m
     );
     let refined = refine(
-        &scenario,
+        &mut SimulatedArm::new(&scenario),
         &mut solver,
         goal,
         solution.tau,
@@ -119,8 +120,8 @@ fn solve_reaches_a_goal_that_a_known_actuation_lands_on() {
 fn evaluation_counts_categories_and_is_deterministic_by_seed() {
     let (data, model_path) = trained();
     let model = elastoss::model::Model::load(model_path).unwrap();
-    let predictor = Predictor::new(&model);
     let region = ReachableRegion::of_dataset(data).unwrap();
+    let thrower = Thrower::new(fast(), model, None, Some(region)).unwrap();
     let options = EvaluateOptions {
         goals: 24,
         seed: 7,
@@ -129,11 +130,9 @@ fn evaluation_counts_categories_and_is_deterministic_by_seed() {
         ..EvaluateOptions::default()
     };
     let stop = AtomicBool::new(false);
-    let a = evaluate(&fast(), &predictor, &region, &options, &stop).unwrap();
+    let a = evaluate(&thrower, &options, &stop).unwrap();
     let b = evaluate(
-        &fast(),
-        &predictor,
-        &region,
+        &thrower,
         &EvaluateOptions {
             threads: 1,
             ..options.clone()
@@ -168,7 +167,7 @@ fn evaluation_counts_categories_and_is_deterministic_by_seed() {
             'C'
         };
         assert_eq!(g.category, expected);
-        assert!(region.contains(g.goal));
+        assert!(thrower.region.contains(g.goal));
         assert!(
             g.refined_error_mm.unwrap() <= g.error_mm + 1e-12,
             "refinement never makes a throw worse"

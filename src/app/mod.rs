@@ -375,25 +375,15 @@ impl Workbench {
 
     /// Aims a throw at the ground point `target` (what a click in the viewport does).
     pub fn throw_at(&mut self, ctx: &egui::Context, target: [f64; 2]) {
-        let goal = match &self.region {
-            Some(region) if !region.contains(target) => {
-                let (goal, distance) = region.nearest_reachable(target);
-                self.status = format!(
-                    "({:.3}, {:.3}) is outside the reachable workspace: throwing at the nearest reachable point ({:.3}, {:.3}), {:.3} m away",
-                    target[0], target[1], goal[0], goal[1], distance
-                );
-                goal
-            }
-            _ => {
-                self.status = format!("throwing at ({:.3}, {:.3})", target[0], target[1]);
-                target
-            }
-        };
+        // The goal pipeline decides where to aim (the nearest reachable point when outside);
+        // until it has, the clicked point is shown.
+        let goal = target;
+        self.status = format!("throwing at ({:.3}, {:.3})", target[0], target[1]);
         let id = self.next_id;
         self.next_id += 1;
         let job = Job::Throw {
             id,
-            goal,
+            target,
             scenario: self.scenario.clone(),
             settings: self.settings,
             repaint: ctx.clone(),
@@ -481,8 +471,16 @@ impl Workbench {
     fn receive(&mut self) {
         while let Ok(update) = self.updates.try_recv() {
             match update {
-                Update::Solved { id, solution } => {
+                Update::Solved { id, goal, solution } => {
                     if let Some(p) = self.pending.iter_mut().find(|p| p.id == id) {
+                        if goal != p.target {
+                            let distance = (goal[0] - p.target[0]).hypot(goal[1] - p.target[1]);
+                            self.status = format!(
+                                "({:.3}, {:.3}) is outside the reachable workspace: throwing at the nearest reachable point ({:.3}, {:.3}), {:.3} m away",
+                                p.target[0], p.target[1], goal[0], goal[1], distance
+                            );
+                        }
+                        p.goal = goal;
                         p.solution = Some(solution);
                     }
                 }

@@ -3,13 +3,14 @@
 //! come (the solve, then the simulated throw, then the refined one), so the UI can start the
 //! playback as soon as the first throw is simulated, and never waits on this thread.
 
-use crate::actuation::{Actuation, Tau};
+use crate::actuation::Actuation;
 use crate::dataset::workspace::ReachableRegion;
-use crate::model::{InverseModel, Model, Predictor};
+use crate::model::{InverseModel, Model};
 use crate::record::{self, Capture, RecordOptions, RodFrame, Session};
 use crate::scenario::Scenario;
-use crate::solve::goal::{refine, GoalSolver, Refinement, Solution, SolveOptions};
-use crate::solve::goal::{REFINE_MAX_THROWS, REFINE_TOLERANCE_OF_D};
+use crate::solve::aim::{AimOptions, Outside, Thrower};
+use crate::solve::goal::{Refinement, Solution, SolveOptions};
+use crate::throw::{Arm, SimulatedArm, ThrowOutcome};
 use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
@@ -45,7 +46,8 @@ impl Default for SolverSettings {
 pub(crate) enum Job {
     Throw {
         id: u64,
-        goal: [f64; 2],
+        /// Where the user clicked; the pipeline moves it into the workspace when outside.
+        target: [f64; 2],
         scenario: Arc<Scenario>,
         settings: SolverSettings,
         /// Woken after each result.
@@ -62,6 +64,8 @@ pub(crate) enum Job {
 pub(crate) enum Update {
     Solved {
         id: u64,
+        /// The goal aimed at (the target, or the nearest reachable point).
+        goal: [f64; 2],
         solution: Solution,
     },
     /// Rod frames of the throw being simulated, in order, before it is complete.
@@ -178,8 +182,13 @@ pub(crate) fn run(
     jobs: Receiver<Job>,
     updates: Sender<Update>,
 ) {
-    let predictor = Predictor::new(&model);
-    let inverse = InverseModel::shipped();
+    // The thrower's scenario is replaced by each job's (the Load button changes it).
+    let mut thrower = Thrower::new(
+        Scenario::paper(),
+        (*model).clone(),
+        Some(InverseModel::shipped()),
+        region.map(|r| (*r).clone()),
+    );
     let mut recording = Recording {
         path: recording_path,
         session: None,
@@ -189,7 +198,7 @@ pub(crate) fn run(
         match job {
             Job::Throw {
                 id,
-                goal,
+                target,
                 scenario,
                 settings,
                 repaint,
@@ -198,13 +207,17 @@ pub(crate) fn run(
                     let _ = updates.send(update);
                     repaint.request_repaint();
                 };
-                let d_m = region.as_ref().map(|r| r.d_m);
-                let solver = Solver {
-                    predictor: &predictor,
-                    inverse: &inverse,
+                let thrown = match &mut thrower {
+                    Ok(thrower) => {
+                        if thrower.scenario != *scenario {
+                            thrower.scenario = (*scenario).clone();
+                        }
+                        throw_at(id, thrower, &scenario, target, settings, &send)
+                    }
+                    Err(e) => Err(e.to_string()),
                 };
-                match throw_at(id, &solver, &scenario, goal, settings, d_m, &send) {
-                    Ok((actuation, notes)) => {
+                match thrown {
+                    Ok((goal, actuation, notes)) => {
                         let result = recording.add(Logged {
                             scenario,
                             actuation,
@@ -232,100 +245,94 @@ pub(crate) fn run(
     recording.finish();
 }
 
-/// The networks a throw is solved with.
-struct Solver<'a> {
-    predictor: &'a Predictor,
-    inverse: &'a InverseModel,
+/// The arm of the workbench: the first throw of a goal (the open loop) is simulated with its
+/// frames streamed to the UI; the refinement's throws are simulated to the release only.
+struct StreamingArm<'a> {
+    id: u64,
+    scenario: &'a Scenario,
+    send: &'a dyn Fn(Update),
+    streamed: bool,
 }
 
-/// Solves, simulates and (when asked) refines one throw, sending each result as it comes.
-/// Returns the actuation finally thrown and the notes for the recording.
+impl Arm for StreamingArm<'_> {
+    fn throw(&mut self, actuation: &Actuation) -> crate::Result<ThrowOutcome> {
+        if self.streamed {
+            return SimulatedArm::new(self.scenario).throw(actuation);
+        }
+        self.streamed = true;
+        let (id, send) = (self.id, self.send);
+        let started = Instant::now();
+        let mut chunk = Vec::with_capacity(STREAM_CHUNK_FRAMES);
+        let capture = record::capture_streamed(
+            self.scenario,
+            actuation,
+            record::DEFAULT_FRAME_RATE_HZ,
+            &mut |frame| {
+                chunk.push(frame.clone());
+                if chunk.len() == STREAM_CHUNK_FRAMES {
+                    let frames =
+                        std::mem::replace(&mut chunk, Vec::with_capacity(STREAM_CHUNK_FRAMES));
+                    send(Update::Frames { id, frames });
+                }
+            },
+        )?;
+        let outcome = capture.outcome;
+        send(Update::Simulated {
+            id,
+            capture,
+            simulate_ms: started.elapsed().as_secs_f64() * 1e3,
+        });
+        Ok(outcome)
+    }
+}
+
+/// Aims at `target` through the goal pipeline (an unreachable target is moved to the nearest
+/// reachable point), sending each result as it comes. Returns the goal aimed at, the actuation
+/// finally thrown and the notes for the recording.
 fn throw_at(
     id: u64,
-    models: &Solver,
+    thrower: &Thrower,
     scenario: &Scenario,
-    goal: [f64; 2],
+    target: [f64; 2],
     settings: SolverSettings,
-    d_m: Option<f64>,
     send: &dyn Fn(Update),
-) -> Result<(Actuation, Vec<String>), String> {
-    let options = SolveOptions {
-        iterations: settings.iterations,
-        ..SolveOptions::default()
+) -> Result<([f64; 2], Actuation, Vec<String>), String> {
+    let options = AimOptions {
+        solve: SolveOptions {
+            iterations: settings.iterations,
+            ..SolveOptions::default()
+        },
+        warm_start: settings.warm_start,
+        refine: settings.refine,
+        outside: Outside::ThrowNearest,
+        ..AimOptions::default()
     };
-    let mut solver = GoalSolver::new(models.predictor, scenario.actuation.tau_bound, &options)
+    let mut arm = StreamingArm {
+        id,
+        scenario,
+        send,
+        streamed: false,
+    };
+    let aim = thrower
+        .aim_on(target, &options, &mut arm, &mut |goal, solution| {
+            send(Update::Solved {
+                id,
+                goal,
+                solution: solution.clone(),
+            })
+        })
         .map_err(|e| e.to_string())?;
-    if settings.warm_start {
-        solver = solver.with_inverse(models.inverse);
-    }
-    let solution = solver.solve(goal, &[]).map_err(|e| e.to_string())?;
-    let tau: Tau = solution.tau;
-    let mut notes = vec![format!(
-        "solver: Basin-Hopping on the model ({} iterations at most, {}), {:.3} ms, {} local minimisations, predicted landing ({:.4}, {:.4}) m",
-        settings.iterations,
-        if settings.warm_start {
-            "warm-started by the amortised inverse"
-        } else {
-            "cold start"
-        },
-        solution.solve_ms,
-        solution.local_minimizations,
-        solution.predicted[0],
-        solution.predicted[1]
-    )];
-    send(Update::Solved {
-        id,
-        solution: solution.clone(),
-    });
-    let started = Instant::now();
-    let actuation = Actuation::mirrored(tau);
-    let mut chunk = Vec::with_capacity(STREAM_CHUNK_FRAMES);
-    let capture = record::capture_streamed(
-        scenario,
-        &actuation,
-        record::DEFAULT_FRAME_RATE_HZ,
-        &mut |frame| {
-            chunk.push(frame.clone());
-            if chunk.len() == STREAM_CHUNK_FRAMES {
-                let frames = std::mem::replace(&mut chunk, Vec::with_capacity(STREAM_CHUNK_FRAMES));
-                send(Update::Frames { id, frames });
-            }
-        },
-    )
-    .map_err(|e| e.to_string())?;
-    let simulate_ms = started.elapsed().as_secs_f64() * 1e3;
-    let outcome = capture.outcome;
-    send(Update::Simulated {
-        id,
-        capture,
-        simulate_ms,
-    });
-    if !settings.refine {
-        return Ok((actuation, notes));
-    }
-    let tolerance_m = REFINE_TOLERANCE_OF_D * d_m.unwrap_or(1.0);
-    let refinement = refine(
-        scenario,
-        &mut solver,
-        goal,
-        tau,
-        &outcome,
-        tolerance_m,
-        REFINE_MAX_THROWS,
-    )
-    .map_err(|e| e.to_string())?;
+    let notes = aim.notes();
+    let Some(refinement) = aim.refined else {
+        return Ok((aim.goal, Actuation::mirrored(aim.open_loop.tau), notes));
+    };
     let refined = Actuation::mirrored(refinement.tau);
     let capture = record::capture(scenario, &refined, record::DEFAULT_FRAME_RATE_HZ)
         .map_err(|e| e.to_string())?;
-    notes.push(format!(
-        "refined on the simulator: {} throws, miss {:.3} mm",
-        refinement.throws,
-        1e3 * refinement.miss_m
-    ));
     send(Update::Refined {
         id,
         refinement,
         capture,
     });
-    Ok((refined, notes))
+    Ok((aim.goal, refined, notes))
 }

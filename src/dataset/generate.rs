@@ -137,7 +137,7 @@ pub fn generate(
     let total_done = done + written;
     if total_done < range.len() {
         progress.finish(total_done as u64);
-        return Err(Error::new(format!(
+        return Err(Error::interrupted(format!(
             "interrupted after {total_done} of {} rows, kept in {}; run the same command with --resume to continue",
             range.len(),
             partial.display()

@@ -100,7 +100,7 @@ pub fn run_sweep(
         let model = fit(data, config, &mut |p| bar.update(p), stop)?;
         bar.finish();
         if stop.load(Ordering::Relaxed) {
-            return Err(Error::new(format!(
+            return Err(Error::interrupted(format!(
                 "sweep: interrupted while training {name}; {} of {} configurations done",
                 k,
                 configs.len()

@@ -13,9 +13,10 @@ mod report;
 
 use crate::dataset::workspace::{self, ReachableRegion, WorkspaceStats};
 use crate::dataset::{self, Checksum, Dataset, GenerateOptions};
-use crate::model::{self, InverseModel, InverseRows, Model, Predictor, SweepResult, TrainConfig};
+use crate::model::{self, InverseModel, InverseRows, Model, SweepResult, TrainConfig};
 use crate::scenario::Scenario;
-use crate::solve::evaluate::{evaluate_with_inverse, write_figures, EvaluateOptions, Evaluation};
+use crate::solve::aim::Thrower;
+use crate::solve::evaluate::{evaluate, write_figures, EvaluateOptions, Evaluation};
 use crate::solve::goal::SolveOptions;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -122,7 +123,7 @@ pub fn reproduce(
     let scenario_json = serde_json::to_string(scenario).expect("a scenario serialises");
     let scenario_digest = digest(scenario_json.as_bytes());
     let interrupted = |stage: &str| {
-        Error::new(format!(
+        Error::interrupted(format!(
             "reproduce: interrupted during {stage}; run the same command again to resume"
         ))
     };
@@ -342,17 +343,13 @@ pub fn reproduce(
                 .then(|| serde_json::from_slice::<Evaluation>(&text).ok())?
         },
         || {
-            let region = ReachableRegion::of_dataset(&data)?;
-            let predictor = Predictor::new(&best_model);
-            let evaluation = evaluate_with_inverse(
-                scenario,
-                &predictor,
-                &region,
-                Some(&inverse),
-                &evaluate_options,
-                stop,
-            )
-            .map_err(|e| {
+            let thrower = Thrower::new(
+                scenario.clone(),
+                best_model.clone(),
+                Some(inverse.clone()),
+                Some(ReachableRegion::of_dataset(&data)?),
+            )?;
+            let evaluation = evaluate(&thrower, &evaluate_options, stop).map_err(|e| {
                 if stop.load(Ordering::Relaxed) {
                     interrupted("the evaluation")
                 } else {

@@ -379,7 +379,7 @@ impl Rod {
         if finite {
             Ok(())
         } else {
-            Err(Error::new(format!(
+            Err(Error::diverged(format!(
                 "the simulation diverged at step {} (t = {:.6} s): the rod's state is no longer finite",
                 self.steps_done,
                 self.time_s()

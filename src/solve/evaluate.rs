@@ -1,13 +1,9 @@
 //! The paper's Table 2: many goals drawn over the reachable workspace, each solved on the
 //! model, thrown in the simulator and measured; errors by category of distance.
 
-use super::goal::{miss_m, refine, throw_inverse, GoalSolver, SolveOptions};
-use crate::actuation::Actuation;
-use crate::dataset::workspace::{category, ReachableRegion};
-use crate::model::{InverseModel, Predictor};
+use super::aim::{AimOptions, Outside, Thrower};
+use super::goal::SolveOptions;
 use crate::progress::Progress;
-use crate::scenario::Scenario;
-use crate::throw::{throw, Extent};
 use crate::{Error, Result};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -165,29 +161,20 @@ pub fn median(values: &[f64]) -> f64 {
     }
 }
 
-/// Draws the goals, then solves, throws (and refines) each, on `options.threads` threads.
+/// Draws the goals over the thrower's workspace, then aims at each through the goal pipeline
+/// ([`Thrower::aim`]: cold-started Basin-Hopping, the paper's method, thrown and optionally
+/// refined), on `options.threads` threads. With an inverse in the thrower, also, per goal,
+/// its tau thrown as it is and Basin-Hopping warm-started from it (same seed): the extra rows
+/// of Table 2.
 pub fn evaluate(
-    scenario: &Scenario,
-    predictor: &Predictor,
-    region: &ReachableRegion,
+    thrower: &Thrower,
     options: &EvaluateOptions,
     stop: &AtomicBool,
 ) -> Result<Evaluation> {
-    evaluate_with_inverse(scenario, predictor, region, None, options, stop)
-}
-
-/// [`evaluate`], and with an `inverse` model also, per goal, its tau thrown as it is and
-/// Basin-Hopping warm-started from it (same seed), thrown: the extra rows of Table 2.
-pub fn evaluate_with_inverse(
-    scenario: &Scenario,
-    predictor: &Predictor,
-    region: &ReachableRegion,
-    inverse: Option<&InverseModel>,
-    options: &EvaluateOptions,
-    stop: &AtomicBool,
-) -> Result<Evaluation> {
+    let region = &thrower.region;
+    let inverse = thrower.inverse.as_ref();
     if options.goals == 0 {
-        return Err(Error::new("--goals: must be at least 1"));
+        return Err(Error::invalid("goals", "must be at least 1"));
     }
     let d_m = region.d_m;
     let mut rng = rand::rngs::StdRng::seed_from_u64(options.seed);
@@ -198,32 +185,18 @@ pub fn evaluate_with_inverse(
     let progress = Mutex::new(Progress::new("evaluate", "goals", goals.len() as u64, 0));
     std::thread::scope(|scope| {
         for _ in 0..options.threads.max(1) {
-            scope.spawn(|| {
-                let mut solver = match GoalSolver::new(
-                    predictor,
-                    scenario.actuation.tau_bound,
-                    &options.solve,
-                ) {
-                    Ok(solver) => solver,
-                    Err(e) => {
-                        results.lock().unwrap()[0] = Some(Err(e));
-                        return;
-                    }
-                };
-                loop {
-                    if stop.load(Ordering::Relaxed) {
-                        return;
-                    }
-                    let index = next.fetch_add(1, Ordering::Relaxed);
-                    if index >= goals.len() {
-                        return;
-                    }
-                    let result =
-                        one_goal(scenario, &mut solver, inverse, goals[index], d_m, options);
-                    results.lock().unwrap()[index] = Some(result);
-                    let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
-                    progress.lock().unwrap().update(done as u64);
+            scope.spawn(|| loop {
+                if stop.load(Ordering::Relaxed) {
+                    return;
                 }
+                let index = next.fetch_add(1, Ordering::Relaxed);
+                if index >= goals.len() {
+                    return;
+                }
+                let result = one_goal(thrower, goals[index], options);
+                results.lock().unwrap()[index] = Some(result);
+                let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
+                progress.lock().unwrap().update(done as u64);
             });
         }
     });
@@ -232,7 +205,7 @@ pub fn evaluate_with_inverse(
         .unwrap()
         .finish(finished.load(Ordering::Relaxed) as u64);
     if stop.load(Ordering::Relaxed) {
-        return Err(Error::new("evaluate: interrupted"));
+        return Err(Error::interrupted("evaluate: interrupted"));
     }
     let goals: Vec<GoalResult> = results
         .into_inner()
@@ -284,69 +257,57 @@ pub fn evaluate_with_inverse(
     })
 }
 
-fn one_goal(
-    scenario: &Scenario,
-    solver: &mut GoalSolver<'_>,
-    inverse: Option<&InverseModel>,
-    goal: [f64; 2],
-    d_m: f64,
-    options: &EvaluateOptions,
-) -> Result<GoalResult> {
-    let thrown = |tau: [f64; 6]| -> Result<([f64; 3], f64)> {
-        let outcome = throw(scenario, &Actuation::mirrored(tau), Extent::ToRelease)?;
-        Ok((outcome.landing_point_m, 1e3 * miss_m(&outcome, goal)))
+/// One goal through the pipeline: the cold-started aim of Table 2, and with an inverse the
+/// inverse alone and the warm-started search.
+fn one_goal(thrower: &Thrower, goal: [f64; 2], options: &EvaluateOptions) -> Result<GoalResult> {
+    let cold = AimOptions {
+        solve: options.solve.clone(),
+        warm_start: false,
+        refine: options.refine,
+        refine_tolerance_of_d: options.refine_tolerance_of_d,
+        refine_max_throws: options.refine_max_throws,
+        outside: Outside::Refuse,
+        throw_inverse_alone: false,
     };
-    let inverse_result = match inverse {
+    let inverse = match &thrower.inverse {
         None => None,
-        Some(inverse) => {
-            let alone = throw_inverse(scenario, inverse, goal)?;
-            let warm = solver.solve(goal, &[alone.tau])?;
-            let (warm_landing, warm_error_mm) = thrown(warm.tau)?;
+        Some(_) => {
+            let warm = thrower.aim(
+                goal,
+                &AimOptions {
+                    warm_start: true,
+                    refine: false,
+                    throw_inverse_alone: true,
+                    ..cold.clone()
+                },
+            )?;
+            let alone = warm.inverse_alone.expect("asked for the inverse alone");
             Some(InverseGoalResult {
                 tau: alone.tau,
                 landing: alone.landing,
                 error_mm: alone.error_mm,
                 inverse_ms: alone.inverse_ms,
-                warm_tau: warm.tau,
-                warm_landing,
-                warm_error_mm,
-                warm_solve_ms: alone.inverse_ms + warm.solve_ms,
-                warm_evaluations: warm.evaluations,
+                warm_tau: warm.open_loop.tau,
+                warm_landing: warm.open_loop.outcome.landing_point_m,
+                warm_error_mm: warm.open_loop.error_mm,
+                warm_solve_ms: warm.solution.solve_ms,
+                warm_evaluations: warm.solution.evaluations,
             })
         }
     };
-    let solution = solver.solve(goal, &[])?;
-    let outcome = throw(
-        scenario,
-        &Actuation::mirrored(solution.tau),
-        Extent::ToRelease,
-    )?;
-    let error_mm = 1e3 * miss_m(&outcome, goal);
-    let refined = if options.refine {
-        Some(refine(
-            scenario,
-            solver,
-            goal,
-            solution.tau,
-            &outcome,
-            options.refine_tolerance_of_d * d_m,
-            options.refine_max_throws,
-        )?)
-    } else {
-        None
-    };
+    let aim = thrower.aim(goal, &cold)?;
     Ok(GoalResult {
         goal,
-        category: category(goal, d_m),
-        tau: solution.tau,
-        predicted: solution.predicted,
-        landing: outcome.landing_point_m,
-        error_mm,
-        solve_ms: solution.solve_ms,
-        refined_error_mm: refined.as_ref().map(|r| 1e3 * r.miss_m),
-        refined_throws: refined.as_ref().map(|r| r.throws),
-        evaluations: solution.evaluations,
-        inverse: inverse_result,
+        category: aim.category,
+        tau: aim.open_loop.tau,
+        predicted: aim.solution.predicted,
+        landing: aim.open_loop.outcome.landing_point_m,
+        error_mm: aim.open_loop.error_mm,
+        solve_ms: aim.solution.solve_ms,
+        refined_error_mm: aim.refined.as_ref().map(|r| 1e3 * r.miss_m),
+        refined_throws: aim.refined.as_ref().map(|r| r.throws),
+        evaluations: aim.solution.evaluations,
+        inverse,
     })
 }
 

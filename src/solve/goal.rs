@@ -17,7 +17,7 @@ use super::{
 use crate::actuation::{Actuation, Tau};
 use crate::model::{InverseModel, Predictor};
 use crate::scenario::Scenario;
-use crate::throw::{throw, Extent, ThrowOutcome};
+use crate::throw::{throw, Arm, Extent, ThrowOutcome};
 use crate::Result;
 use serde::Serialize;
 use std::time::Instant;
@@ -117,6 +117,7 @@ pub struct GoalSolver<'a> {
     predictor: &'a Predictor,
     hopper: BasinHopping<6>,
     bounds: Bounds<6>,
+    tau_bound: f64,
     inverse: Option<&'a InverseModel>,
 }
 
@@ -142,6 +143,7 @@ impl<'a> GoalSolver<'a> {
             predictor,
             hopper: BasinHopping::new(hopping, local)?,
             bounds: Bounds::uniform(-tau_bound, tau_bound)?,
+            tau_bound,
             inverse: None,
         })
     }
@@ -212,12 +214,12 @@ pub struct Refinement {
     pub misses_m: Vec<f64>,
 }
 
-/// Corrects `tau` (which landed `outcome`) from the simulator's landing error until the miss
+/// Corrects `tau` (which landed `outcome` on `arm`) from the arm's landing error until the miss
 /// is below `tolerance_m` or `max_throws` more throws are spent. Never returns a worse throw.
 /// Local Gauss-Newton/Broyden steps first; when they stall, the model is re-solved for an aim
 /// point shifted by the remaining miss (the solver's model is the network the steps start from).
 pub fn refine(
-    scenario: &Scenario,
+    arm: &mut dyn Arm,
     solver: &mut GoalSolver<'_>,
     goal: [f64; 2],
     tau: Tau,
@@ -226,7 +228,7 @@ pub fn refine(
     max_throws: usize,
 ) -> Result<Refinement> {
     let predictor = solver.predictor;
-    let bound = scenario.actuation.tau_bound;
+    let bound = solver.tau_bound;
     let (_, network_jacobian) = predictor.predict_with_jacobian(&tau);
     let mut jacobian = [network_jacobian[0], network_jacobian[1]];
     let mut best_tau = tau;
@@ -255,7 +257,7 @@ pub fn refine(
             };
             std::array::from_fn(|k| (best_tau[k] + step[k]).clamp(-bound, bound))
         };
-        let landed = throw(scenario, &Actuation::mirrored(trial), Extent::ToRelease)?;
+        let landed = arm.throw(&Actuation::mirrored(trial))?;
         throws += 1;
         let delta: [f64; 6] = std::array::from_fn(|k| trial[k] - best_tau[k]);
         let moved = [

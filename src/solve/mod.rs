@@ -32,6 +32,7 @@
 //! # Ok::<(), elastoss::Error>(())
 //! ```
 
+pub mod aim;
 mod basin_hopping;
 mod bounds;
 pub mod evaluate;

@@ -6,13 +6,14 @@
 use super::{VideoFormat, VideoWriter};
 use crate::actuation::Actuation;
 use crate::dataset::workspace::ReachableRegion;
-use crate::model::{Model, Predictor};
+use crate::model::{InverseModel, Model};
 use crate::progress::Progress;
 use crate::record::capture;
 use crate::render::offscreen::Offscreen;
 use crate::render::scene::{draw_scene, Camera, SceneAt, ThrowAnimation};
 use crate::scenario::Scenario;
-use crate::solve::goal::{miss_m, GoalSolver, SolveOptions};
+use crate::solve::aim::{AimOptions, Thrower};
+use crate::solve::goal::miss_m;
 use crate::{interrupt, Error, Result};
 use egui::{Align2, Color32, FontId, Stroke, Vec2};
 use serde::Serialize;
@@ -65,7 +66,10 @@ pub struct VideoOptions {
     /// Playback speed: 0.25 shows one simulated second in four seconds of video.
     pub slowmo: f64,
     pub camera: CameraPreset,
-    pub solve: SolveOptions,
+    /// The amortised inverse that warm-starts the search (`aim.warm_start`), if any.
+    pub inverse: Option<InverseModel>,
+    /// How each target is aimed at (the goal pipeline's options).
+    pub aim: AimOptions,
     /// Video seconds the landing of each throw stays on screen.
     pub pause_s: f64,
     /// Video seconds of the last frame (all landings).
@@ -85,7 +89,8 @@ impl VideoOptions {
             size_px: [1920, 1080],
             slowmo: 0.25,
             camera: CameraPreset::Orbit,
-            solve: SolveOptions::default(),
+            inverse: None,
+            aim: AimOptions::default(),
             pause_s: 0.75,
             hold_s: 2.0,
         }
@@ -166,7 +171,7 @@ pub fn render_video(options: &VideoOptions) -> Result<VideoReport> {
     let stop = interrupt::stop_flag();
     let mut push = |writer: &mut VideoWriter, overlay: &Overlay, scene: &SceneAt| -> Result<()> {
         if stop.load(Ordering::SeqCst) {
-            return Err(Error::new(format!(
+            return Err(Error::interrupted(format!(
                 "interrupted: no video written to {}",
                 options.out.display()
             )));
@@ -251,41 +256,33 @@ fn throw_all(
     options: &VideoOptions,
     region: Option<&Arc<ReachableRegion>>,
 ) -> Result<Vec<(ThrowAnimation, VideoThrow)>> {
-    let predictor = Predictor::new(&options.model);
-    let mut solver = GoalSolver::new(
-        &predictor,
-        options.scenario.actuation.tau_bound,
-        &options.solve,
+    let thrower = Thrower::new(
+        options.scenario.clone(),
+        options.model.clone(),
+        options.inverse.clone(),
+        None,
     )?;
     let sim_rate_hz = options.fps as f64 / options.slowmo;
     let mut throws = Vec::new();
-    for &goal in &options.targets {
-        if let Some(region) = region {
-            if !region.contains(goal) {
-                let (point, distance) = region.nearest_reachable(goal);
-                return Err(Error::new(format!(
-                    "--targets: ({}, {}) is outside the reachable workspace; the nearest reachable point is ({:.3}, {:.3}), {:.3} m away",
-                    goal[0], goal[1], point[0], point[1], distance
-                )));
-            }
-        }
-        let solution = solver.solve(goal, &[])?;
+    for &target in &options.targets {
+        let aim = thrower.aim(target, &options.aim)?;
+        // The throw again at the video's rate, for its frames (the same landing).
         let captured = capture(
             &options.scenario,
-            &Actuation::mirrored(solution.tau),
+            &Actuation::mirrored(aim.tau()),
             sim_rate_hz,
         )?;
         let thrown = VideoThrow {
-            goal,
-            tau: solution.tau,
+            goal: aim.goal,
+            tau: aim.tau(),
             landing: captured.outcome.landing_point_m,
-            error_mm: 1e3 * miss_m(&captured.outcome, goal),
+            error_mm: 1e3 * miss_m(&captured.outcome, aim.goal),
         };
-        let predicted = [solution.predicted[0], solution.predicted[1]];
+        let predicted = [aim.solution.predicted[0], aim.solution.predicted[1]];
         let animation = ThrowAnimation::new(
             captured,
             &options.scenario,
-            Some(goal),
+            Some(aim.goal),
             Some(predicted),
             region.cloned(),
         );
