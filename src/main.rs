@@ -518,7 +518,7 @@ fn solve_command(args: &[String]) -> Result<()> {
     };
     let thrower = Thrower::new(scenario, model, inverse, Some(region))?;
     let aim = thrower.aim(target, &options).map_err(|e| match e.kind() {
-        elastoss::ErrorKind::Invalid if e.message().starts_with("target ") => Error::new(format!(
+        elastoss::ErrorKind::Invalid if e.message().starts_with("target: ") => Error::new(format!(
             "--{} (add --throw-nearest to throw there)",
             e.message()
         )),

@@ -21,7 +21,7 @@ use crate::dataset::workspace::{category, ReachableRegion};
 use crate::model::{InverseModel, Model, Predictor};
 use crate::scenario::Scenario;
 use crate::throw::{Arm, SimulatedArm, ThrowOutcome};
-use crate::{Error, ErrorKind, Result};
+use crate::{Error, Result};
 use serde::Serialize;
 
 /// What to do with a target outside the reachable workspace.
@@ -272,9 +272,9 @@ impl Thrower {
                 },
                 Outside::Refuse,
             ) => {
-                return Err(Error::of_kind(
-                    ErrorKind::Invalid,
-                    unreachable_message(target, nearest, distance_m),
+                return Err(Error::invalid(
+                    "target",
+                    unreachable_reason(target, nearest, distance_m),
                 ))
             }
         };
@@ -327,10 +327,11 @@ impl Thrower {
     }
 }
 
-/// "target (x, y) is outside the reachable workspace; the nearest reachable point is ...".
-pub fn unreachable_message(target: [f64; 2], nearest: [f64; 2], distance_m: f64) -> String {
+/// Why a target is refused: "(x, y) is outside the reachable workspace; the nearest reachable
+/// point is ..." (the error is about the field `target`).
+pub fn unreachable_reason(target: [f64; 2], nearest: [f64; 2], distance_m: f64) -> String {
     format!(
-        "target ({}, {}) is outside the reachable workspace; the nearest reachable point is ({:.3}, {:.3}), {:.3} m away",
+        "({}, {}) is outside the reachable workspace; the nearest reachable point is ({:.3}, {:.3}), {:.3} m away",
         target[0], target[1], nearest[0], nearest[1], distance_m
     )
 }
