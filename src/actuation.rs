@@ -40,42 +40,26 @@ impl Actuation {
         out
     }
 
-    /// Refuses values outside [-bound, bound]; `flag` names the source in the message.
+    /// Refuses values outside [-bound, bound], naming the set (`forward` or `run_up`).
     pub fn check_bounds(&self, bound: f64) -> Result<()> {
-        check_tau("--tau", &self.forward, bound)?;
-        check_tau("--tau-ru", &self.run_up, bound)
+        check_tau("forward", &self.forward, bound)?;
+        check_tau("run_up", &self.run_up, bound)
     }
 }
 
-/// Refuses a tau with a value outside [-bound, bound] or non-finite.
-pub fn check_tau(flag: &str, tau: &Tau, bound: f64) -> Result<()> {
+/// Refuses a tau with a value outside [-bound, bound] or non-finite; `field` names it in the
+/// message ("forward: b3 = 0.6 is outside the bound [-0.5, 0.5]").
+pub fn check_tau(field: &str, tau: &Tau, bound: f64) -> Result<()> {
     const NAMES: [&str; 6] = ["a1", "a2", "a3", "b1", "b2", "b3"];
     for (value, name) in tau.iter().zip(NAMES) {
         if !value.is_finite() || value.abs() > bound {
-            return Err(Error::new(format!(
-                "{flag}: {name} = {value} is outside the bound [-{bound}, {bound}]"
-            )));
+            return Err(Error::invalid(
+                field,
+                format!("{name} = {value} is outside the bound [-{bound}, {bound}]"),
+            ));
         }
     }
     Ok(())
-}
-
-/// Parses "a1,a2,a3,b1,b2,b3" for `flag`.
-pub fn parse_tau(flag: &str, text: &str) -> Result<Tau> {
-    let values: Vec<&str> = text.split(',').map(str::trim).collect();
-    if values.len() != 6 {
-        return Err(Error::new(format!(
-            "{flag}: expected 6 comma-separated values a1,a2,a3,b1,b2,b3, got {}",
-            values.len()
-        )));
-    }
-    let mut tau = [0.0; 6];
-    for (slot, value) in tau.iter_mut().zip(values) {
-        *slot = value
-            .parse::<f64>()
-            .map_err(|_| Error::new(format!("{flag}: '{value}' is not a number")))?;
-    }
-    Ok(tau)
 }
 
 /// S(x) = 3x^2 - 2x^3 on [0, 1], 0 below and 1 above.

@@ -9,12 +9,19 @@
 //! - [`throw`]: one throw: wind-up, swing, release, ballistic flight to the ground.
 //! - [`solve`]: bounded L-BFGS and Basin-Hopping, the optimisers of the inverse.
 //! - [`reproduce`]: the paper's whole experiment and its report, resumable stage by stage.
-//! - [`render`]: the 3D scene of a throw drawn with egui (workbench and videos).
-//! - [`app`]: the workbench, its window and its headless runner.
+//! - [`record`]: Rerun recordings of throws (feature `recording`), and the rod's frames along
+//!   a throw (also with `render`).
+//! - [`render`]: the 3D scene of a throw drawn with egui (feature `render`: workbench and
+//!   videos).
+//! - [`app`]: the workbench, its window and its headless runner (feature `workbench`).
+//! - [`video`]: demo videos, H.264 MP4 and GIF (feature `video`).
+//!
+//! Without default features the crate is the core (scenario, actuation, rod, throw, dataset,
+//! model, solve, files, plot, reproduce), free of the UI, recording and video crates.
 
 pub mod actuation;
+#[cfg(feature = "workbench")]
 pub mod app;
-pub mod cli;
 pub mod dataset;
 pub mod error;
 pub mod files;
@@ -22,13 +29,24 @@ pub mod interrupt;
 pub mod model;
 pub mod plot;
 pub mod progress;
+#[cfg(feature = "recording")]
 pub mod record;
+/// Without `recording`, the scene drawing still needs the rod's frames along a throw: the same
+/// capture module as `record`'s, without the Rerun recordings.
+#[cfg(all(feature = "render", not(feature = "recording")))]
+pub mod record {
+    #[path = "capture.rs"]
+    mod capture;
+    pub use capture::{capture, capture_streamed, Capture, RodFrame};
+}
+#[cfg(feature = "render")]
 pub mod render;
 pub mod reproduce;
 pub mod rod;
 pub mod scenario;
 pub mod solve;
 pub mod throw;
+#[cfg(feature = "video")]
 pub mod video;
 
 pub use error::{Error, ErrorKind, Result};

@@ -12,6 +12,9 @@ use elastoss::render::scene::Phase;
 use elastoss::throw::{throw, Extent};
 use std::time::{Duration, Instant};
 
+#[path = "common/kittest.rs"]
+mod kittest;
+
 const SIZE: [f32; 2] = [1440.0, 900.0];
 /// The UI clock's step per frame (the harness moves egui's time by this each step).
 const STEP_S: f32 = 1.0 / 60.0;
@@ -213,12 +216,11 @@ fn history_select_delete_clear() {
 /// a missing shape or a changed text differs in thousands of pixels.
 #[test]
 fn snapshot_of_the_window_mid_throw() {
-    use elastoss::render::offscreen::RasterTestRenderer;
     let size = [1280.0, 900.0];
     let mut harness = Harness::builder()
         .with_size(size)
         .with_step_dt(STEP_S)
-        .renderer(RasterTestRenderer::new())
+        .renderer(kittest::Raster::new())
         .build_ui_state(
             |ui, wb: &mut Workbench| wb.ui(ui),
             Workbench::new(WorkbenchConfig::shipped(None)),

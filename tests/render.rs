@@ -3,8 +3,11 @@
 //! deterministic, and egui_kittest renders through it.
 
 use egui::{pos2, Color32, ColorImage, Rect, TextureOptions};
-use elastoss::render::offscreen::{save_png, Offscreen, RasterTestRenderer};
+use elastoss::render::offscreen::{save_png, Offscreen};
 use elastoss::render::raster::Canvas;
+
+#[path = "common/kittest.rs"]
+mod kittest;
 
 const BLACK: Color32 = Color32::BLACK;
 
@@ -291,7 +294,7 @@ fn png_round_trip() {
 fn kittest_harness_renders_with_the_rasteriser() {
     let mut harness = egui_kittest::Harness::builder()
         .with_size(egui::vec2(240.0, 160.0))
-        .renderer(RasterTestRenderer::new())
+        .renderer(kittest::Raster::new())
         .build_ui(widgets);
     harness.run();
     let image = harness.render().expect("rasteriser renders");
@@ -302,7 +305,7 @@ fn kittest_harness_renders_with_the_rasteriser() {
 
     let mut changed = egui_kittest::Harness::builder()
         .with_size(egui::vec2(240.0, 160.0))
-        .renderer(RasterTestRenderer::new())
+        .renderer(kittest::Raster::new())
         .build_ui(|ui| {
             egui::CentralPanel::default().show(ui, |ui| {
                 ui.heading("something else");

@@ -222,22 +222,22 @@ fn gif_decodes_to_the_frames_it_was_given() {
 }
 
 #[test]
-fn odd_sizes_and_gif_rates_are_refused_naming_the_flag() {
+fn odd_sizes_and_gif_rates_are_refused_naming_the_field() {
     let dir = temp_dir("refused");
     let path = dir.join("odd.mp4");
     let err = VideoWriter::new(&path, VideoFormat::Mp4, [161, 96], 30)
         .err()
         .expect("odd width refused");
-    assert!(err.message().starts_with("--size:"), "{err}");
+    assert!(err.message().starts_with("size_px:"), "{err}");
     assert!(err.message().contains("161x96"), "{err}");
     let err = VideoWriter::new(&path, VideoFormat::Mp4, [160, 95], 30)
         .err()
         .expect("odd height refused");
-    assert!(err.message().starts_with("--size:"), "{err}");
+    assert!(err.message().starts_with("size_px:"), "{err}");
     let err = VideoWriter::new(&dir.join("fast.gif"), VideoFormat::Gif, SIZE, 60)
         .err()
         .expect("60 fps GIF refused");
-    assert!(err.message().starts_with("--fps:"), "{err}");
+    assert!(err.message().starts_with("fps:"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -8,10 +8,9 @@
 //! playback is the same whatever the machine's speed.
 
 use super::{Workbench, WorkbenchConfig};
-use crate::render::offscreen::{save_png, RasterTestRenderer};
+use crate::render::offscreen::{save_png, OutputRenderer};
 use crate::{Error, Result};
 use egui::{Event, Modifiers, PointerButton, Pos2, RawInput, Rect, Vec2};
-use egui_kittest::TestRenderer;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -60,6 +59,10 @@ pub struct HeadlessThrow {
     pub goal: [f64; 2],
     pub category: String,
     pub predicted: [f64; 2],
+    /// The forward actuation of the throw shown (the refined one when refined).
+    pub tau: [f64; 6],
+    /// The run-up actuation: -tau.
+    pub tau_ru: [f64; 6],
     pub landing: [f64; 3],
     pub error_mm: f64,
     pub error_percent_of_d: Option<f64>,
@@ -90,7 +93,7 @@ pub struct Driver {
     /// The last frame's output (its shapes are what [`Driver::render`] draws).
     pub output: Option<egui::FullOutput>,
     /// Takes every frame's texture changes (the font atlas), so that any frame can be drawn.
-    renderer: RasterTestRenderer,
+    renderer: OutputRenderer,
 }
 
 impl Driver {
@@ -106,7 +109,7 @@ impl Driver {
             time_s: 0.0,
             frames: 0,
             output: None,
-            renderer: RasterTestRenderer::new(),
+            renderer: OutputRenderer::new(),
         }
     }
 
@@ -146,9 +149,7 @@ impl Driver {
             .output
             .as_ref()
             .ok_or_else(|| Error::new("no frame has been run yet"))?;
-        self.renderer
-            .render(&self.ctx, output)
-            .map_err(|e| Error::new(format!("cannot render the window: {e}")))
+        Ok(self.renderer.render(&self.ctx, output))
     }
 
     /// Repeats frames without moving the clock until the worker has finished every throw.
@@ -179,21 +180,27 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
     driver.frame(Vec::new(), dt);
     for (k, &target) in options.targets.iter().enumerate() {
         let pos = driver.workbench.screen_point_of(target).ok_or_else(|| {
-            Error::new(format!(
-                "--target: ({}, {}) is not in view of the camera",
-                target[0], target[1]
-            ))
+            Error::invalid(
+                "targets",
+                format!(
+                    "({}, {}) is not in view of the camera",
+                    target[0], target[1]
+                ),
+            )
         })?;
         let throws_before = driver.workbench.history().len();
         driver.click(pos, dt);
         driver.wait_for_worker(options.timeout)?;
         if driver.workbench.history().len() != throws_before + 1 {
-            return Err(Error::new(format!(
-                "--target: ({}, {}): {}",
-                target[0],
-                target[1],
-                driver.workbench.status()
-            )));
+            return Err(Error::invalid(
+                "targets",
+                format!(
+                    "({}, {}): {}",
+                    target[0],
+                    target[1],
+                    driver.workbench.status()
+                ),
+            ));
         }
         let last = k + 1 == options.targets.len();
         let stop_at = options.pause_at_s.filter(|_| last);
@@ -231,6 +238,8 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
             goal: e.goal,
             category: e.category.to_string(),
             predicted: [e.solution.predicted[0], e.solution.predicted[1]],
+            tau: e.tau(),
+            tau_ru: e.tau().map(|v| -v),
             landing: e.landing_m(),
             error_mm: e.error_mm(),
             error_percent_of_d: d_m.map(|d| 0.1 * e.error_mm() / d),

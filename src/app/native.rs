@@ -1,17 +1,14 @@
 //! The workbench in a native window (eframe on OpenGL), or one line saying why not.
 
-use super::{Workbench, WorkbenchConfig};
+use super::{SolverSettings, Workbench, WorkbenchConfig};
 use crate::{Error, Result};
 
 /// The window's size when it opens, in points.
 pub const WINDOW_SIZE: [f32; 2] = [1440.0, 900.0];
 
-/// Why there is no window, in the one line plain `elastoss` prints: names the headless and
-/// command-line ways in.
+/// Why there is no window, in one line (the command line adds the ways in without one).
 pub fn no_window(reason: &str) -> Error {
-    Error::new(format!(
-        "the workbench window cannot open ({reason}): run it headless with `elastoss app --headless --target x,y --screenshot F.png [--json]`, or use the command-line commands (`elastoss help`)"
-    ))
+    Error::new(format!("the workbench window cannot open ({reason})"))
 }
 
 /// Whether a display server is named in the environment.
@@ -45,9 +42,10 @@ fn close_on_ctrl_c(ctx: egui::Context) {
     });
 }
 
-/// Opens the workbench window and returns when it is closed. Without a display, or when the
-/// window cannot be created, the error is [`no_window`]'s line.
-pub fn run_window(config: WorkbenchConfig) -> Result<()> {
+/// Opens the workbench window, its solver settings set to `settings`, and returns when it is
+/// closed. Without a display, or when the window cannot be created, the error is
+/// [`no_window`]'s line.
+pub fn run_window(config: WorkbenchConfig, settings: SolverSettings) -> Result<()> {
     if !display_available() {
         return Err(no_window(
             "no display: neither DISPLAY nor WAYLAND_DISPLAY is set",
@@ -64,9 +62,9 @@ pub fn run_window(config: WorkbenchConfig) -> Result<()> {
         options,
         Box::new(move |cc| {
             close_on_ctrl_c(cc.egui_ctx.clone());
-            Ok(Box::new(WorkbenchApp {
-                workbench: Workbench::new(config),
-            }))
+            let mut workbench = Workbench::new(config);
+            *workbench.settings_mut() = settings;
+            Ok(Box::new(WorkbenchApp { workbench }))
         }),
     )
     .map_err(|e| {

@@ -75,7 +75,7 @@ pub fn generate(
     let done = if partial.exists() {
         if !options.resume {
             return Err(Error::new(format!(
-                "{} is left from an interrupted run: pass --resume to continue it, or delete it",
+                "{} is left from an interrupted run: pass `resume` to continue it, or delete it",
                 partial.display()
             )));
         }
@@ -138,7 +138,7 @@ pub fn generate(
     if total_done < range.len() {
         progress.finish(total_done as u64);
         return Err(Error::interrupted(format!(
-            "interrupted after {total_done} of {} rows, kept in {}; run the same command with --resume to continue",
+            "interrupted after {total_done} of {} rows, kept in {}; run again with `resume` to continue",
             range.len(),
             partial.display()
         )));
@@ -278,7 +278,7 @@ fn check_same_job(partial_job: &Path, job: &PartialJob) -> Result<()> {
     };
     match what {
         Some(what) => Err(Error::new(format!(
-            "--resume: the interrupted run was made with {what}, not this command's; delete {} to start over",
+            "resume: the interrupted run was made with {what}, not these options'; delete {} to start over",
             partial_job.display()
         ))),
         None => Ok(()),

@@ -16,7 +16,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
         let data = Dataset::load(path)?;
         let sidecar = data.sidecar.clone().ok_or_else(|| {
             Error::new(format!(
-                "{}: has no sidecar {} (only files made by `elastoss dataset --shard` merge)",
+                "{}: has no sidecar {} (only shards of a dataset, which have one, merge)",
                 path.display(),
                 sidecar_path(path).display()
             ))

@@ -80,16 +80,17 @@ impl Grid {
     /// A grid over `levels`, which must be finite, distinct and within `tau_bound`.
     pub fn new(levels: Vec<f64>, tau_bound: f64) -> Result<Grid> {
         if levels.is_empty() {
-            return Err(Error::new("--levels: needs at least one value"));
+            return Err(Error::invalid("levels", "needs at least one value"));
         }
         for (i, &value) in levels.iter().enumerate() {
             if !value.is_finite() || value.abs() > tau_bound {
-                return Err(Error::new(format!(
-                    "--levels: {value} is outside the bound [-{tau_bound}, {tau_bound}]"
-                )));
+                return Err(Error::invalid(
+                    "levels",
+                    format!("{value} is outside the bound [-{tau_bound}, {tau_bound}]"),
+                ));
             }
             if levels[..i].contains(&value) {
-                return Err(Error::new(format!("--levels: {value} is given twice")));
+                return Err(Error::invalid("levels", format!("{value} is given twice")));
             }
         }
         Ok(Grid { levels })
@@ -123,17 +124,6 @@ impl Grid {
     }
 }
 
-/// Parses "0.5,0.3,..." for `--levels`.
-pub fn parse_levels(text: &str) -> Result<Vec<f64>> {
-    text.split(',')
-        .map(|part| {
-            part.trim()
-                .parse::<f64>()
-                .map_err(|_| Error::new(format!("--levels: '{}' is not a number", part.trim())))
-        })
-        .collect()
-}
-
 /// One of N contiguous slices of the grid, K in 0..N.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
@@ -142,18 +132,13 @@ pub struct Shard {
 }
 
 impl Shard {
-    /// Parses "K/N" (0 <= K < N).
-    pub fn parse(text: &str) -> Result<Shard> {
-        let bad = || {
-            Error::new(format!(
-                "--shard: '{text}' is not K/N with 0 <= K < N (e.g. 0/8 ... 7/8)"
-            ))
-        };
-        let (k, n) = text.split_once('/').ok_or_else(bad)?;
-        let index: usize = k.trim().parse().map_err(|_| bad())?;
-        let count: usize = n.trim().parse().map_err(|_| bad())?;
-        if count == 0 || index >= count {
-            return Err(bad());
+    /// Slice `index` of `count` (0 <= index < count).
+    pub fn new(index: usize, count: usize) -> Result<Shard> {
+        if index >= count {
+            return Err(Error::invalid(
+                "shard",
+                format!("index {index} is not below the count {count}"),
+            ));
         }
         Ok(Shard { index, count })
     }

@@ -53,19 +53,6 @@ pub enum OpenAt {
     Landing,
 }
 
-impl OpenAt {
-    /// Parses `start` or `landing`.
-    pub fn parse(flag: &str, text: &str) -> Result<OpenAt> {
-        match text {
-            "start" => Ok(OpenAt::Start),
-            "landing" => Ok(OpenAt::Landing),
-            _ => Err(Error::new(format!(
-                "{flag}: expected start or landing, got '{text}'"
-            ))),
-        }
-    }
-}
-
 impl Default for RecordOptions {
     fn default() -> Self {
         RecordOptions {

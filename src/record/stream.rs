@@ -70,7 +70,7 @@ impl Stream {
     pub fn open(name: &str, out: Option<&Path>, live: Option<&Live>) -> Result<Stream> {
         if out.is_none() && live.is_none() {
             return Err(Error::new(
-                "a recording needs a file (--out) or a viewer (--connect, --spawn)",
+                "a recording needs a file (`out`) or a live viewer (`live`)",
             ));
         }
         let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
@@ -89,18 +89,18 @@ impl Stream {
             Some(Live::Spawn) => {
                 if !on_path("rerun") {
                     return Err(Error::new(
-                        "--spawn: no `rerun` viewer on PATH (`pip install rerun-sdk==0.36.*` provides it)",
+                        "live: no `rerun` viewer on PATH (`pip install rerun-sdk==0.36.*` provides it)",
                     ));
                 }
                 let spawned = re_sdk::spawn(&re_sdk::SpawnOptions::default())
-                    .map_err(|e| Error::new(format!("--spawn: {}", one_line(e))))?;
+                    .map_err(|e| Error::new(format!("live: {}", one_line(e))))?;
                 Some(format!("rerun+http://127.0.0.1:{}/proxy", spawned.port))
             }
         };
         if let Some(url) = &live_url {
             let uri = url.parse().map_err(|e| {
                 Error::new(format!(
-                    "--connect: '{url}' is not a viewer address: {}",
+                    "live: '{url}' is not a viewer address: {}",
                     one_line(e)
                 ))
             })?;

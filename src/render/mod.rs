@@ -6,7 +6,8 @@
 //!   orbit camera (the workbench's viewport and the videos' frames).
 //! - [`raster`]: the rasteriser ([`raster::Canvas`]) and the texture store it samples.
 //! - [`offscreen`]: an egui context run for one frame at a given size and scale, rasterised
-//!   ([`offscreen::Offscreen`]), PNG files, and the rasteriser as egui_kittest's renderer.
+//!   ([`offscreen::Offscreen`]), PNG files, and the rasteriser as the renderer of a frame's
+//!   output ([`offscreen::OutputRenderer`], which the snapshot tests give egui_kittest).
 
 pub mod camera;
 pub mod offscreen;

@@ -118,41 +118,44 @@ pub fn encode_png(image: &image::RgbaImage) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
-/// The rasteriser as egui_kittest's renderer, so that snapshot tests
-/// (`Harness::builder().renderer(RasterTestRenderer::new())`) need no GPU.
+/// The rasteriser as the renderer of a frame's output: keeps the textures egui uploads frame
+/// after frame (the font atlas) and draws any frame's shapes. The headless workbench draws
+/// with it; the snapshot tests wrap it as egui_kittest's renderer (tests/common/kittest.rs).
 #[derive(Debug, Clone, Default)]
-pub struct RasterTestRenderer {
+pub struct OutputRenderer {
     textures: TextureStore,
     /// What the canvas holds before the frame is drawn (transparent, as kittest's wgpu
     /// renderer clears to).
     pub background: Color32,
 }
 
-impl RasterTestRenderer {
+impl OutputRenderer {
     /// A renderer with no textures yet and a transparent background.
-    pub fn new() -> RasterTestRenderer {
-        RasterTestRenderer::default()
+    pub fn new() -> OutputRenderer {
+        OutputRenderer::default()
     }
-}
 
-impl egui_kittest::TestRenderer for RasterTestRenderer {
-    fn handle_delta(&mut self, delta: &mut TexturesDelta) {
+    /// Takes a frame's texture changes (and clears them): call it for every frame, so that
+    /// any later frame can be drawn.
+    pub fn handle_delta(&mut self, delta: &mut TexturesDelta) {
         self.textures.apply_set(delta);
         self.textures.apply_free(delta);
         delta.clear();
     }
 
-    fn render(
+    /// Draws `output`, a frame of `context`, at the context's size and scale (straight
+    /// alpha).
+    pub fn render(
         &mut self,
         context: &egui::Context,
         output: &egui::FullOutput,
-    ) -> std::result::Result<image::RgbaImage, String> {
+    ) -> image::RgbaImage {
         let pixels_per_point = context.pixels_per_point();
         let size = context.content_rect().size() * pixels_per_point;
         let size_px = [size.x.round() as u32, size.y.round() as u32];
         let primitives = context.tessellate(output.shapes.clone(), pixels_per_point);
         let mut canvas = Canvas::new(size_px, self.background);
         canvas.draw(&primitives, &self.textures, pixels_per_point);
-        Ok(canvas.to_image())
+        canvas.to_image()
     }
 }

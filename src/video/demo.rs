@@ -30,18 +30,6 @@ pub enum CameraPreset {
 }
 
 impl CameraPreset {
-    /// Parses `orbit`, `side` or `top` for `flag`.
-    pub fn parse(flag: &str, text: &str) -> Result<CameraPreset> {
-        match text {
-            "orbit" => Ok(CameraPreset::Orbit),
-            "side" => Ok(CameraPreset::Side),
-            "top" => Ok(CameraPreset::Top),
-            _ => Err(Error::new(format!(
-                "{flag}: expected orbit, side or top, got '{text}'"
-            ))),
-        }
-    }
-
     fn camera(self) -> Camera {
         match self {
             CameraPreset::Orbit => Camera::orbit(),
@@ -118,33 +106,20 @@ pub struct VideoReport {
     pub wall_s: f64,
 }
 
-/// Parses `--targets "x,y;x,y"`.
-pub fn parse_targets(text: &str) -> Result<Vec<[f64; 2]>> {
-    let targets = text
-        .split(';')
-        .map(str::trim)
-        .filter(|t| !t.is_empty())
-        .map(|t| crate::cli::parse_point("--targets", t))
-        .collect::<Result<Vec<_>>>()?;
-    if targets.is_empty() {
-        return Err(Error::new(
-            "--targets: expected at least one x,y goal (several separated by ';')",
-        ));
-    }
-    Ok(targets)
-}
-
 /// Solves, throws, draws and encodes the video; the file appears only when complete.
 pub fn render_video(options: &VideoOptions) -> Result<VideoReport> {
     let started = std::time::Instant::now();
     if !(options.slowmo.is_finite() && options.slowmo > 0.0 && options.slowmo <= 1.0) {
-        return Err(Error::new(format!(
-            "--slowmo: expected a playback speed in (0, 1], e.g. 0.25, got {}",
-            options.slowmo
-        )));
+        return Err(Error::invalid(
+            "slowmo",
+            format!(
+                "expected a playback speed in (0, 1], e.g. 0.25, got {}",
+                options.slowmo
+            ),
+        ));
     }
     if options.targets.is_empty() {
-        return Err(Error::new("--targets: expected at least one x,y goal"));
+        return Err(Error::invalid("targets", "expected at least one goal"));
     }
     let region = options.model.workspace.clone().map(Arc::new);
     // The writer first: a bad size or rate is refused before any work.

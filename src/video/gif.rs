@@ -27,14 +27,16 @@ impl GifEncoder {
     pub fn new(size_px: [u32; 2], fps: u32) -> Result<GifEncoder> {
         let [width, height] = size_px;
         if width == 0 || height == 0 || width > u16::MAX as u32 || height > u16::MAX as u32 {
-            return Err(Error::new(format!(
-                "--size: {width}x{height} is not a GIF size"
-            )));
+            return Err(Error::invalid(
+                "size_px",
+                format!("{width}x{height} is not a GIF size"),
+            ));
         }
         if fps == 0 || fps > MAX_GIF_FPS {
-            return Err(Error::new(format!(
-                "--fps: {fps} for a GIF; give 1 to {MAX_GIF_FPS} (GIF delays are hundredths of a second), e.g. --fps 25"
-            )));
+            return Err(Error::invalid(
+                "fps",
+                format!("{fps} for a GIF; give 1 to {MAX_GIF_FPS} (GIF delays are hundredths of a second), e.g. 25"),
+            ));
         }
         let mut encoder =
             gif::Encoder::new(Vec::new(), width as u16, height as u16, &[]).map_err(gif_error)?;

@@ -11,9 +11,9 @@ pub mod gif;
 pub mod mp4;
 pub mod yuv;
 
-pub use demo::{parse_targets, render_video, CameraPreset, VideoOptions, VideoReport, VideoThrow};
+pub use demo::{render_video, CameraPreset, VideoOptions, VideoReport, VideoThrow};
 
-use crate::{files, Error, Result};
+use crate::{files, Result};
 use std::path::{Path, PathBuf};
 
 /// The container and codec of a video.
@@ -90,17 +90,4 @@ impl VideoWriter {
         files::write_atomically(&self.path, &bytes)?;
         Ok(self.path)
     }
-}
-
-/// Parses `--size WIDTHxHEIGHT` (pixels).
-pub fn parse_size(text: &str) -> Result<[u32; 2]> {
-    let bad = || {
-        Error::new(format!(
-            "--size: expected WIDTHxHEIGHT in pixels (e.g. 1920x1080), got '{text}'"
-        ))
-    };
-    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
-    let w: u32 = w.trim().parse().map_err(|_| bad())?;
-    let h: u32 = h.trim().parse().map_err(|_| bad())?;
-    Ok([w, h])
 }

@@ -40,7 +40,7 @@ impl Mp4Encoder {
         let [width, height] = size_px;
         check_even_size(size_px)?;
         if fps == 0 {
-            return Err(Error::new("--fps: must be at least 1"));
+            return Err(Error::invalid("fps", "must be at least 1"));
         }
         // ~0.1 bit per pixel per frame: 1080p60 at ~12 Mbit/s, crisp for flat-shaded
         // drawings with text; the rate control keeps it near that.
@@ -188,16 +188,20 @@ impl Mp4Encoder {
     }
 }
 
-/// Refuses sizes H.264 4:2:0 cannot hold, naming the flag.
+/// Refuses sizes H.264 4:2:0 cannot hold (the field `size_px`).
 pub fn check_even_size(size_px: [u32; 2]) -> Result<()> {
     let [width, height] = size_px;
     if width == 0 || height == 0 || !width.is_multiple_of(2) || !height.is_multiple_of(2) {
-        return Err(Error::new(format!(
-            "--size: {width}x{height} cannot be encoded, H.264 with 4:2:0 colour needs an even, non-zero width and height"
-        )));
+        return Err(Error::invalid(
+            "size_px",
+            format!("{width}x{height} cannot be encoded, H.264 with 4:2:0 colour needs an even, non-zero width and height"),
+        ));
     }
     if width > u16::MAX as u32 || height > u16::MAX as u32 {
-        return Err(Error::new(format!("--size: {width}x{height} is too large")));
+        return Err(Error::invalid(
+            "size_px",
+            format!("{width}x{height} is too large"),
+        ));
     }
     Ok(())
 }

@@ -1,0 +1,127 @@
+//! `elastoss app` (and plain `elastoss`): the workbench, in a window or headless.
+
+use super::args::ScenarioArg;
+use super::failure::{Failure, Fields, Outcome};
+use super::{output, parse};
+use elastoss::app::{headless, native, SolverSettings, WorkbenchConfig, SLOWEST_SPEED};
+use elastoss::scenario::Scenario;
+use elastoss::solve::goal::SolveOptions;
+use std::path::PathBuf;
+
+/// The workbench (also plain `elastoss`): click a target on the ground, watch the arm throw
+/// at it
+///
+/// With --headless the same workbench runs without a window on synthetic input: each --target
+/// is clicked where the camera shows it, each throw plays to its end, and the window can be
+/// rendered off-screen (--screenshot). Targets outside the reachable workspace are moved to
+/// the nearest reachable point. The search starts from the shipped inverse's answer unless
+/// --cold-start. Every throw is logged to recordings/session-<time>.rrd unless --no-record.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Run without a window, on the synthetic clicks of --target
+    #[arg(long)]
+    pub headless: bool,
+    /// With --headless: a ground point to click, in metres (repeat for several throws)
+    #[arg(long, value_name = "x,y", allow_hyphen_values = true, value_parser = parse::point,
+          requires = "headless")]
+    pub target: Vec<[f64; 2]>,
+    /// With --headless: write the rendered window, after the last throw, as a PNG
+    #[arg(long, value_name = "F.png", requires = "headless")]
+    pub screenshot: Option<PathBuf>,
+    /// With --headless: the window's size in pixels [default: 1440x900]
+    #[arg(long, value_name = "WxH", value_parser = parse::size, requires = "headless")]
+    pub size: Option<[u32; 2]>,
+    /// With --headless: playback speed, from 0.05 (slow motion) to 1 (real time) [default: 1]
+    #[arg(long, value_name = "S", value_parser = speed, requires = "headless")]
+    pub speed: Option<f64>,
+    /// With --headless: stop the last throw at T seconds into it (a picture mid-throw)
+    #[arg(long, value_name = "T", value_parser = parse::non_negative, requires = "headless")]
+    pub pause_at: Option<f64>,
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    /// Correct each throw on the simulator after the open-loop throw
+    #[arg(long)]
+    pub refine: bool,
+    /// Basin-Hopping iterations at most
+    #[arg(long, value_name = "N", default_value_t = SolveOptions::default().iterations,
+          value_parser = parse::number::<usize>)]
+    pub iterations: usize,
+    /// Start each search at the centre of the actuation box, not from the shipped inverse's
+    /// answer
+    #[arg(long)]
+    pub cold_start: bool,
+    /// Do not write the session recording (recordings/session-<time>.rrd)
+    #[arg(long)]
+    pub no_record: bool,
+    /// With --headless: print the throws, the screenshot and the recording as one JSON object
+    #[arg(long, requires = "headless")]
+    pub json: bool,
+}
+
+pub const FIELDS: Fields = &[("targets", "--target"), ("size", "--size")];
+
+/// A playback speed in [SLOWEST_SPEED, 1].
+fn speed(text: &str) -> Result<f64, String> {
+    let v: f64 = parse::number(text)?;
+    if v.is_finite() && (SLOWEST_SPEED..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "must be between {SLOWEST_SPEED} and 1 (real time), got {v}"
+        ))
+    }
+}
+
+pub fn run(args: Args) -> Outcome {
+    let mut config = WorkbenchConfig::shipped(if args.no_record {
+        None
+    } else {
+        Some("recordings".into())
+    });
+    if !args.scenario.is_paper() {
+        config.scenario = Scenario::load(args.scenario.scenario.as_ref())?;
+        config.scenario_source = args.scenario.scenario.clone();
+    }
+    let settings = SolverSettings {
+        refine: args.refine,
+        iterations: args.iterations,
+        warm_start: !args.cold_start,
+    };
+    if !args.headless {
+        return native::run_window(config, settings).map_err(|e| {
+            Failure::Library(elastoss::Error::of_kind(
+                e.kind(),
+                format!(
+                    "{e}: run it headless with `elastoss app --headless --target x,y --screenshot F.png [--json]`, or use the command-line commands (`elastoss help`)"
+                ),
+            ))
+        });
+    }
+    let defaults = headless::HeadlessOptions::default();
+    let options = headless::HeadlessOptions {
+        targets: args.target,
+        size: args.size.unwrap_or(defaults.size),
+        screenshot: args.screenshot,
+        pause_at_s: args.pause_at,
+        speed: args.speed.unwrap_or(defaults.speed),
+        settings,
+        ..defaults
+    };
+    let report = headless::run_headless(config, &options)?;
+    if args.json {
+        return output::json(&serde_json::to_value(&report).expect("a report serialises"));
+    }
+    for t in &report.throws {
+        outln!(
+            "goal ({:.4}, {:.4}) m  category {}  landing ({:.4}, {:.4}) m  error {:.2} mm  solve {:.2} ms  click to first frame {:.1} ms",
+            t.goal[0], t.goal[1], t.category, t.landing[0], t.landing[1], t.error_mm, t.solve_ms, t.click_to_first_frame_ms
+        );
+    }
+    if let Some(path) = &report.screenshot {
+        outln!("screenshot        {}", path.display());
+    }
+    if let Some(path) = &report.recording {
+        outln!("recording         {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,340 @@
+//! Flag groups shared by several commands, flattened into their `Args`: the scenario, the
+//! direct model, the solver, the network of `train`, the output. A new flag of a group
+//! appears in every command that has the group (and in its help and completions).
+
+use super::failure::Failure;
+use super::parse;
+use elastoss::dataset::Dataset;
+use elastoss::model::{Activation, InverseModel, Model, NormalizationKind, TrainConfig};
+use elastoss::scenario::Scenario;
+use elastoss::solve::aim::{unreachable_reason, AimOptions, Outside, Reachability, Thrower};
+use elastoss::solve::goal::SolveOptions;
+use std::path::PathBuf;
+
+/// `--scenario`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ScenarioArg {
+    /// The scenario: a scenario file, or `paper` for the embedded preset of the paper's arm
+    #[arg(long, value_name = "F", default_value = "paper")]
+    pub scenario: String,
+}
+
+impl ScenarioArg {
+    /// The scenario file, or the preset.
+    pub fn load(&self) -> elastoss::Result<Scenario> {
+        match self.scenario.as_str() {
+            "paper" => Ok(Scenario::paper()),
+            path => Scenario::load(path.as_ref()),
+        }
+    }
+
+    /// Whether this is the preset.
+    pub fn is_paper(&self) -> bool {
+        self.scenario == "paper"
+    }
+}
+
+/// `--model`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ModelArg {
+    /// The direct model (tau -> landing), a model file [default: the shipped model,
+    /// assets/model.json, embedded]
+    #[arg(long, value_name = "M.json")]
+    pub model: Option<PathBuf>,
+}
+
+impl ModelArg {
+    /// The model, with a warning on stderr when it was trained on other data than `data`, or
+    /// `data` was made with another scenario.
+    pub fn load(&self, scenario: &Scenario, data: Option<&Dataset>) -> elastoss::Result<Model> {
+        let (name, model) = match &self.model {
+            Some(path) => (path.display().to_string(), Model::load(path)?),
+            None => ("the shipped model".to_string(), Model::shipped()),
+        };
+        if let (Some(data), Some(trained_on)) = (data, &model.trained_on) {
+            if trained_on.checksum != data.checksum {
+                eprintln!(
+                    "elastoss: warning: {name} was trained on {} ({}), not on {} ({})",
+                    trained_on.data,
+                    trained_on.checksum,
+                    data.path.display(),
+                    data.checksum
+                );
+            }
+        }
+        if let Some(sidecar) = data.and_then(|d| d.sidecar.as_ref()) {
+            if &sidecar.scenario != scenario {
+                eprintln!(
+                    "elastoss: warning: {} was made with scenario '{}', not with the scenario in use ('{}')",
+                    data.map(|d| d.path.display().to_string()).unwrap_or_default(),
+                    sidecar.scenario.name,
+                    scenario.name
+                );
+            }
+        }
+        Ok(model)
+    }
+
+    /// Whether the shipped model is used (it has a shipped inverse).
+    pub fn is_shipped(&self) -> bool {
+        self.model.is_none()
+    }
+}
+
+/// Where an amortised inverse comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InverseSource {
+    /// The embedded one of the shipped model (assets/inverse.json).
+    Shipped,
+    File(PathBuf),
+}
+
+impl InverseSource {
+    /// "shipped" or a path.
+    pub fn parse(text: &str) -> Result<InverseSource, String> {
+        match text {
+            "" => Err("expected a file or `shipped`".to_string()),
+            "shipped" => Ok(InverseSource::Shipped),
+            path => Ok(InverseSource::File(path.into())),
+        }
+    }
+
+    /// The inverse model.
+    pub fn load(&self) -> elastoss::Result<InverseModel> {
+        match self {
+            InverseSource::Shipped => Ok(InverseModel::shipped()),
+            InverseSource::File(path) => InverseModel::load(path),
+        }
+    }
+}
+
+/// Basin-Hopping on the model: `--iterations`, `--seed`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SearchArgs {
+    /// Basin-Hopping iterations (hops) at most; the search stops earlier once the predicted
+    /// miss is below 1 um
+    #[arg(long, value_name = "N", default_value_t = SolveOptions::default().iterations,
+          value_parser = parse::number::<usize>)]
+    pub iterations: usize,
+    /// Seeds Basin-Hopping's random hops
+    #[arg(long, value_name = "S", default_value_t = SolveOptions::default().seed,
+          value_parser = parse::number::<u64>)]
+    pub seed: u64,
+}
+
+impl SearchArgs {
+    /// The search's options.
+    pub fn options(&self) -> SolveOptions {
+        SolveOptions {
+            iterations: self.iterations,
+            seed: self.seed,
+            ..SolveOptions::default()
+        }
+    }
+}
+
+/// How a goal is aimed at (solve, record, video): the search, the warm start, the refinement.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SolverArgs {
+    #[command(flatten)]
+    pub search: SearchArgs,
+    /// After the open-loop throw, correct tau on the simulator from the arm's own landings
+    /// (until the miss is below 0.01 % of d, at most 16 throws)
+    #[arg(long)]
+    pub refine: bool,
+    /// The amortised inverse (goal -> tau) whose answer starts the search: an inverse model
+    /// file, or `shipped` [default: `shipped` with the shipped model; none with another
+    /// --model]
+    #[arg(long, value_name = "PATH|shipped", value_parser = InverseSource::parse)]
+    pub inverse: Option<InverseSource>,
+    /// Start the search at the centre of the actuation box, not from the inverse's answer
+    #[arg(long, conflicts_with = "inverse")]
+    pub cold_start: bool,
+}
+
+impl SolverArgs {
+    /// The inverse to warm-start from: the one given, else the shipped one when the model is
+    /// the shipped one (they go together); none with `--cold-start`.
+    pub fn inverse(&self, model: &ModelArg) -> elastoss::Result<Option<InverseModel>> {
+        match (&self.inverse, self.cold_start, model.is_shipped()) {
+            (Some(source), _, _) => source.load().map(Some),
+            (None, false, true) => Ok(Some(InverseModel::shipped())),
+            _ => Ok(None),
+        }
+    }
+
+    /// The goal pipeline's options; `outside`: what to do with an unreachable target.
+    pub fn aim_options(&self, outside: &OutsideArg) -> AimOptions {
+        AimOptions {
+            solve: self.search.options(),
+            warm_start: !self.cold_start,
+            refine: self.refine,
+            outside: outside.policy(),
+            ..AimOptions::default()
+        }
+    }
+}
+
+/// `--throw-nearest`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct OutsideArg {
+    /// Throw a target outside the reachable workspace at the nearest reachable point instead
+    /// of refusing it
+    #[arg(long)]
+    pub throw_nearest: bool,
+}
+
+impl OutsideArg {
+    /// The goal pipeline's policy.
+    pub fn policy(&self) -> Outside {
+        if self.throw_nearest {
+            Outside::ThrowNearest
+        } else {
+            Outside::Refuse
+        }
+    }
+
+    /// Refuses, as a usage error of `flag`, a target the thrower cannot reach, unless
+    /// `--throw-nearest` is given.
+    pub fn check(&self, thrower: &Thrower, target: [f64; 2], flag: &str) -> Result<(), Failure> {
+        match thrower.reachability(target) {
+            Reachability::Outside {
+                nearest,
+                distance_m,
+            } if !self.throw_nearest => Err(Failure::usage(
+                flag,
+                format!(
+                    "{} (add --throw-nearest to throw there)",
+                    unreachable_reason(target, nearest, distance_m)
+                ),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The hidden activation, as on the command line.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActivationArg {
+    Relu,
+    Tanh,
+    Sigmoid,
+}
+
+impl From<ActivationArg> for Activation {
+    fn from(a: ActivationArg) -> Activation {
+        match a {
+            ActivationArg::Relu => Activation::Relu,
+            ActivationArg::Tanh => Activation::Tanh,
+            ActivationArg::Sigmoid => Activation::Sigmoid,
+        }
+    }
+}
+
+/// The input normalisation, as on the command line.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NormalizationArg {
+    Zscore,
+    Rescaling,
+}
+
+impl From<NormalizationArg> for NormalizationKind {
+    fn from(n: NormalizationArg) -> NormalizationKind {
+        match n {
+            NormalizationArg::Zscore => NormalizationKind::Zscore,
+            NormalizationArg::Rescaling => NormalizationKind::Rescaling,
+        }
+    }
+}
+
+/// A network and its training (`train`, direct and inverse).
+#[derive(clap::Args, Debug, Clone)]
+pub struct NetworkArgs {
+    /// Hidden units (the paper compares 64 and 128)
+    #[arg(long, value_name = "N", default_value_t = TrainConfig::default().units,
+          value_parser = parse::number::<usize>)]
+    pub units: usize,
+    /// Hidden activation
+    #[arg(long, value_enum, default_value_t = ActivationArg::Relu)]
+    pub activation: ActivationArg,
+    /// Input normalisation (outputs are always z-scored)
+    #[arg(long, value_enum, default_value_t = NormalizationArg::Zscore)]
+    pub normalization: NormalizationArg,
+    /// Seeds the train/test split, the initial weights and the shuffles
+    #[arg(long, value_name = "S", default_value_t = TrainConfig::default().seed,
+          value_parser = parse::number::<u64>)]
+    pub seed: u64,
+    /// Epochs at most
+    #[arg(long, value_name = "N", default_value_t = TrainConfig::default().max_epochs,
+          value_parser = parse::number::<usize>)]
+    pub max_epochs: usize,
+    /// Early stopping: epochs without a lower validation loss
+    #[arg(long, value_name = "N", default_value_t = TrainConfig::default().patience,
+          value_parser = parse::number::<usize>)]
+    pub patience: usize,
+    /// Decay per Adam step of the weights' moving average that is validated and kept (0: the
+    /// raw weights)
+    #[arg(long, value_name = "D", default_value_t = TrainConfig::default().weight_average_decay,
+          value_parser = parse::number::<f64>)]
+    pub weight_average_decay: f64,
+    /// Adam's step size
+    #[arg(long, value_name = "LR", default_value_t = TrainConfig::default().learning_rate,
+          value_parser = parse::number::<f64>)]
+    pub learning_rate: f64,
+    /// Anneal the step along a cosine down to this at the last epoch [default: constant]
+    #[arg(long, value_name = "LR", value_parser = parse::number::<f64>)]
+    pub final_learning_rate: Option<f64>,
+}
+
+impl NetworkArgs {
+    /// The training configuration (one member).
+    pub fn config(&self) -> TrainConfig {
+        TrainConfig {
+            units: self.units,
+            activation: self.activation.into(),
+            normalization: self.normalization.into(),
+            seed: self.seed,
+            max_epochs: self.max_epochs,
+            patience: self.patience,
+            weight_average_decay: self.weight_average_decay,
+            learning_rate: self.learning_rate,
+            final_learning_rate: self.final_learning_rate,
+            ..TrainConfig::default()
+        }
+    }
+
+    /// The library's fields of a training configuration and their flags.
+    pub const FIELDS: super::failure::Fields = &[
+        ("units", "--units"),
+        ("learning_rate", "--learning-rate"),
+        ("final_learning_rate", "--final-learning-rate"),
+        ("weight_average_decay", "--weight-average-decay"),
+        ("max_epochs", "--max-epochs"),
+        ("patience", "--patience"),
+        ("members", "--members"),
+    ];
+}
+
+/// `--json`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct JsonArg {
+    /// Print the result as one JSON object on stdout (progress and logs go to stderr)
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--threads`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ThreadsArg {
+    /// Worker threads [default: every core]; the results do not depend on it
+    #[arg(long, value_name = "N", value_parser = parse::at_least_one)]
+    pub threads: Option<usize>,
+}
+
+impl ThreadsArg {
+    /// The threads given, or the machine's cores.
+    pub fn count(&self) -> usize {
+        self.threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+    }
+}

@@ -1,0 +1,149 @@
+//! `elastoss record`: one throw as a Rerun recording, to a file and/or a live viewer.
+
+use super::args::{JsonArg, ModelArg, OutsideArg, ScenarioArg, SolverArgs};
+use super::failure::{Failure, Fields, Outcome};
+use super::throw::actuation;
+use super::{output, parse};
+use elastoss::actuation::Tau;
+use elastoss::record::{self, Live, OpenAt, RecordOptions};
+use elastoss::solve::aim::Thrower;
+use std::path::PathBuf;
+
+/// Where the viewer opens on the `sim_time` timeline.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OpenAtArg {
+    /// The start of the run-up, paused: press play to watch the throw
+    Start,
+    /// The landing: the whole throw at a glance
+    Landing,
+}
+
+impl From<OpenAtArg> for OpenAt {
+    fn from(o: OpenAtArg) -> OpenAt {
+        match o {
+            OpenAtArg::Start => OpenAt::Start,
+            OpenAtArg::Landing => OpenAt::Landing,
+        }
+    }
+}
+
+/// Record one throw as a Rerun recording (.rrd): the rod, the release, the flight, the
+/// landing and its error, with a layout for the viewer
+///
+/// With --tau the given actuation is thrown (--target is then the goal the error is measured
+/// against); with --target alone the solver picks the actuation on the model, with the
+/// solver flags of `elastoss solve`, and its result goes into the recording's log.
+#[derive(clap::Args, Debug)]
+#[command(group(clap::ArgGroup::new("what").args(["tau", "target"]).required(true).multiple(true)))]
+pub struct Args {
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    /// The forward actuation set to throw, six numbers within the scenario's bound
+    #[arg(long, value_name = "a1,a2,a3,b1,b2,b3", allow_hyphen_values = true,
+          value_parser = parse::tau,
+          conflicts_with_all = ["model", "iterations", "seed", "refine", "inverse", "cold_start",
+                                "throw_nearest"])]
+    pub tau: Option<Tau>,
+    /// The run-up actuation set [default: -tau]
+    #[arg(long, value_name = "a1,a2,a3,b1,b2,b3", allow_hyphen_values = true,
+          value_parser = parse::tau, requires = "tau")]
+    pub tau_ru: Option<Tau>,
+    /// The goal on the ground, in metres: solved for when given alone, else the goal the
+    /// error is measured against
+    #[arg(long, value_name = "x,y", allow_hyphen_values = true, value_parser = parse::point)]
+    pub target: Option<[f64; 2]>,
+    #[command(flatten)]
+    pub model: ModelArg,
+    #[command(flatten)]
+    pub solver: SolverArgs,
+    #[command(flatten)]
+    pub outside: OutsideArg,
+    /// The recording to write (complete when the command returns); optional when streaming
+    #[arg(long, value_name = "R.rrd", required_unless_present_any = ["connect", "spawn"])]
+    pub out: Option<PathBuf>,
+    /// Rod frames per second of simulated time shown
+    #[arg(long, value_name = "HZ", default_value_t = record::DEFAULT_FRAME_RATE_HZ,
+          value_parser = parse::number::<f64>)]
+    pub rate: f64,
+    /// Where the viewer opens
+    #[arg(long, value_enum, default_value_t = OpenAtArg::Start)]
+    pub open_at: OpenAtArg,
+    /// Also stream to a running viewer at ADDR (host:port or a rerun+http:// URL) [default
+    /// address: 127.0.0.1:9876]
+    #[arg(long, value_name = "ADDR", num_args = 0..=1,
+          default_missing_value = record::DEFAULT_VIEWER_ADDR, conflicts_with = "spawn")]
+    pub connect: Option<String>,
+    /// Also start a viewer (`rerun` on PATH) and stream to it
+    #[arg(long)]
+    pub spawn: bool,
+    #[command(flatten)]
+    pub output: JsonArg,
+}
+
+pub const FIELDS: Fields = &[
+    ("forward", "--tau"),
+    ("run_up", "--tau-ru"),
+    ("target", "--target"),
+    ("display rate", "--rate"),
+];
+
+pub fn run(args: Args) -> Outcome {
+    let scenario = args.scenario.load()?;
+    let goal = args.target;
+    let mut notes = Vec::new();
+    let actuation = match (args.tau, goal) {
+        (Some(tau), _) => actuation(tau, args.tau_ru, scenario.actuation.tau_bound)?,
+        // A target alone: the solver picks the actuation on the model.
+        (None, Some(target)) => {
+            let model = args.model.load(&scenario, None)?;
+            let inverse = args.solver.inverse(&args.model)?;
+            let thrower = Thrower::new(scenario.clone(), model, inverse, None)?;
+            args.outside.check(&thrower, target, "--target")?;
+            let aim = thrower.aim(target, &args.solver.aim_options(&args.outside))?;
+            notes.extend(aim.notes());
+            elastoss::actuation::Actuation::mirrored(aim.tau())
+        }
+        (None, None) => unreachable!("clap requires --tau or --target"),
+    };
+    let (live, live_flag) = match (&args.connect, args.spawn) {
+        (Some(addr), _) => (Some(Live::Connect(addr.clone())), "--connect"),
+        (None, true) => (Some(Live::Spawn), "--spawn"),
+        (None, false) => (None, "--out"),
+    };
+    let options = RecordOptions {
+        frame_rate_hz: args.rate,
+        live,
+        open_at: args.open_at.into(),
+    };
+    let report = record::record_throw_with(
+        &scenario,
+        &actuation,
+        goal,
+        &notes,
+        args.out.as_deref(),
+        &options,
+    )
+    .map_err(|e| Failure::from(e).reworded(&[("live", live_flag)]))?;
+    let recorded = &report.throws[0];
+    if args.output.json {
+        return output::json(&serde_json::json!({
+            "path": report.path,
+            "landing": recorded.outcome.landing_point_m,
+            "error_mm": recorded.error_mm,
+            "rod_frames": recorded.rod_frames,
+            "tau": output::tau(actuation.forward),
+            "tau_ru": output::tau(actuation.run_up),
+        }));
+    }
+    match &report.path {
+        Some(path) => outln!("recording         {}", path.display()),
+        None => outln!("recording         streamed to the viewer"),
+    }
+    let [x, y, z] = recorded.outcome.landing_point_m;
+    outln!("landing point     ({x:.6}, {y:.6}, {z:.6}) m");
+    if let Some(error) = recorded.error_mm {
+        outln!("error             {error:.1} mm");
+    }
+    outln!("rod frames        {}", recorded.rod_frames);
+    Ok(())
+}

@@ -1,0 +1,162 @@
+//! `elastoss video`: an off-screen demo video of throws at several goals.
+
+use super::args::{JsonArg, ModelArg, OutsideArg, ScenarioArg, SolverArgs};
+use super::failure::{Failure, Fields, Outcome};
+use super::{output, parse};
+use elastoss::solve::aim::Thrower;
+use elastoss::video::{self, CameraPreset, VideoFormat, VideoOptions};
+use std::path::PathBuf;
+
+/// The camera a video is seen through: the workbench's presets.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CameraArg {
+    Orbit,
+    Side,
+    Top,
+}
+
+impl From<CameraArg> for CameraPreset {
+    fn from(c: CameraArg) -> CameraPreset {
+        match c {
+            CameraArg::Orbit => CameraPreset::Orbit,
+            CameraArg::Side => CameraPreset::Side,
+            CameraArg::Top => CameraPreset::Top,
+        }
+    }
+}
+
+/// Make a demo video: each goal solved and thrown, drawn off-screen with the workbench's
+/// scene, slowed down, with each landing's error, ending on all the landings
+///
+/// H.264 in MP4 (plays in browsers and players), or a looping GIF with --gif. The file
+/// appears only when complete; Ctrl-C stops without leaving one. The goals are aimed at with
+/// the solver flags of `elastoss solve`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The goals on the ground, in metres, thrown in order
+    #[arg(long, value_name = "x,y;x,y", allow_hyphen_values = true,
+          value_parser = parse::targets)]
+    pub targets: parse::Targets,
+    /// The video to write (.mp4, or .gif with --gif)
+    #[arg(long, value_name = "V.mp4")]
+    pub out: PathBuf,
+    /// Write a looping GIF instead of an H.264 MP4
+    #[arg(long)]
+    pub gif: bool,
+    /// Frames per second [default: 60; 25 with --gif, whose delays are hundredths of a
+    /// second]
+    #[arg(long, value_name = "N", value_parser = parse::number::<u32>)]
+    pub fps: Option<u32>,
+    /// Frame size in pixels (even width and height for H.264)
+    #[arg(long, value_name = "WxH", default_value = "1920x1080", value_parser = parse::size)]
+    pub size: [u32; 2],
+    /// Playback speed in (0, 1]: 0.25 shows one simulated second in four of video
+    #[arg(long, value_name = "S", default_value_t = 0.25, value_parser = parse::number::<f64>)]
+    pub slowmo: f64,
+    /// The camera
+    #[arg(long, value_enum, default_value_t = CameraArg::Orbit)]
+    pub camera: CameraArg,
+    #[command(flatten)]
+    pub model: ModelArg,
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    #[command(flatten)]
+    pub solver: SolverArgs,
+    #[command(flatten)]
+    pub outside: OutsideArg,
+    #[command(flatten)]
+    pub output: JsonArg,
+}
+
+pub const FIELDS: Fields = &[
+    ("targets", "--targets"),
+    ("target", "--targets"),
+    ("slowmo", "--slowmo"),
+    ("size_px", "--size"),
+    ("fps", "--fps"),
+    ("model", "--model"),
+    ("inverse", "--inverse"),
+];
+
+pub fn run(args: Args) -> Outcome {
+    let format = if args.gif {
+        VideoFormat::Gif
+    } else {
+        VideoFormat::Mp4
+    };
+    let extension = args.out.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if !extension.eq_ignore_ascii_case(format.extension()) {
+        return Err(Failure::usage(
+            "--out",
+            format!(
+                "{} should end in .{} for {} (add --gif for a GIF)",
+                args.out.display(),
+                format.extension(),
+                if format == VideoFormat::Gif {
+                    "a GIF"
+                } else {
+                    "an H.264 MP4"
+                },
+            ),
+        ));
+    }
+    let scenario = args.scenario.load()?;
+    let model = args.model.load(&scenario, None)?;
+    let inverse = args.solver.inverse(&args.model)?;
+    // Unreachable goals are refused before any frame is drawn, naming the flag.
+    let thrower = Thrower::new(scenario.clone(), model.clone(), None, None)?;
+    for &target in &args.targets.0 {
+        args.outside.check(&thrower, target, "--targets")?;
+    }
+    let mut options = VideoOptions::new(args.targets.0, args.out);
+    options.model = model;
+    options.scenario = scenario;
+    options.inverse = inverse;
+    options.aim = args.solver.aim_options(&args.outside);
+    options.format = format;
+    // GIF delays are hundredths of a second: 25 fps is its natural rate.
+    options.fps = args
+        .fps
+        .unwrap_or(if format == VideoFormat::Gif { 25 } else { 60 });
+    options.size_px = args.size;
+    options.slowmo = args.slowmo;
+    options.camera = args.camera.into();
+    elastoss::interrupt::install_ctrl_c_handler();
+    let report = video::render_video(&options)?;
+    if args.output.json {
+        let throws: Vec<serde_json::Value> = report
+            .throws
+            .iter()
+            .map(|t| {
+                let mut json = serde_json::to_value(t).expect("a throw serialises");
+                json["tau_ru"] = serde_json::json!(output::tau(t.tau.map(|v| -v)));
+                json
+            })
+            .collect();
+        return output::json(&serde_json::json!({
+            "path": report.path,
+            "frames": report.frames,
+            "seconds": report.seconds,
+            "throws": throws,
+            "wall_s": report.wall_s,
+        }));
+    }
+    outln!("video             {}", report.path.display());
+    outln!(
+        "frames            {} ({:.2} s at {} fps), made in {:.1} s",
+        report.frames,
+        report.seconds,
+        options.fps,
+        report.wall_s
+    );
+    for (k, t) in report.throws.iter().enumerate() {
+        outln!(
+            "throw {}           goal ({:.3}, {:.3}) m, error {:.1} mm",
+            k + 1,
+            t.goal[0],
+            t.goal[1],
+            t.error_mm
+        );
+    }
+    Ok(())
+}
