@@ -451,6 +451,7 @@ fn no_flag_is_accepted_and_ignored() {
     }
 }
 
+#[cfg(any(feature = "workbench", feature = "video"))]
 #[test]
 fn sizes_follow_one_rule() {
     assert_eq!(cmd::parse::size("1920x1080"), Ok([1920, 1080]));
@@ -688,6 +689,10 @@ fn the_commands_are_those_of_the_build() {
         if !built {
             assert_usage_error(&[name], "is not a command");
         }
+    }
+    // Plain `elastoss` is the workbench; without it, a command must be named.
+    if !cfg!(feature = "workbench") {
+        assert_usage_error(&[], "a command is needed (see `elastoss help`)");
     }
 }
 

@@ -29,6 +29,7 @@ impl ScenarioArg {
     }
 
     /// Whether this is the preset.
+    #[cfg(feature = "workbench")]
     pub fn is_paper(&self) -> bool {
         self.scenario == "paper"
     }

@@ -9,6 +9,7 @@ use std::str::FromStr;
 
 /// The largest width or height of a picture or video, in pixels (a 8192x8192 RGBA frame is
 /// 256 MiB).
+#[cfg(any(feature = "workbench", feature = "video"))]
 pub const MAX_SIDE_PX: u32 = 8192;
 
 /// A number of type `T`.
@@ -41,6 +42,7 @@ pub fn positive(text: &str) -> Result<f64, String> {
 }
 
 /// A finite number >= 0 (a time into a throw, in seconds).
+#[cfg(feature = "workbench")]
 pub fn non_negative(text: &str) -> Result<f64, String> {
     let v: f64 = number(text)?;
     if v.is_finite() && v >= 0.0 {
@@ -70,10 +72,12 @@ pub fn point(text: &str) -> Result<[f64; 2], String> {
 }
 
 /// Several goals, "x,y;x,y" (at least one).
+#[cfg(feature = "video")]
 #[derive(Debug, Clone, PartialEq)]
 pub struct Targets(pub Vec<[f64; 2]>);
 
 /// "x,y;x,y;...": one or more points separated by ';'.
+#[cfg(feature = "video")]
 pub fn targets(text: &str) -> Result<Targets, String> {
     let targets = text
         .split(';')
@@ -107,6 +111,7 @@ pub fn tau(text: &str) -> Result<Tau, String> {
 
 /// "WxH" in pixels, each side 1 to [`MAX_SIDE_PX`]: the one rule for every size (what an
 /// encoder or the workbench further needs, e.g. even sides for H.264, is its own check).
+#[cfg(any(feature = "workbench", feature = "video"))]
 pub fn size(text: &str) -> Result<[u32; 2], String> {
     let bad = || {
         format!("expected WxH in pixels (each 1 to {MAX_SIDE_PX}, e.g. 1920x1080), got '{text}'")
