@@ -773,7 +773,13 @@ fn record_command(args: &[String]) -> Result<()> {
                 solve: solve_options(&flags)?,
                 ..Default::default()
             };
-            let aim = thrower.aim(target, &options)?;
+            let aim = thrower.aim(target, &options).map_err(|e| {
+                if e.message().starts_with("target: ") {
+                    Error::new(format!("--{}", e.message()))
+                } else {
+                    e
+                }
+            })?;
             notes.extend(aim.notes());
             let solution = aim.solution;
             Actuation::mirrored(solution.tau)
