@@ -645,6 +645,12 @@ fn evaluate_command(args: &[String]) -> Result<()> {
         refine: flags.switch("--refine"),
         threads: threads(&flags)?,
         solve: solve_options(&flags)?,
+        // The report times clicks past the rim too.
+        rim_targets: if flags.value("--report").is_some() {
+            200
+        } else {
+            0
+        },
         ..EvaluateOptions::default()
     };
     elastoss::interrupt::install_ctrl_c_handler();
@@ -671,6 +677,9 @@ fn evaluate_command(args: &[String]) -> Result<()> {
         }
         if let Some(inverse) = &evaluation.inverse {
             json["inverse"] = serde_json::to_value(inverse).expect("stats serialise");
+        }
+        if let Some(rim) = &evaluation.rim {
+            json["rim"] = serde_json::to_value(rim).expect("stats serialise");
         }
         print_json(&json);
     } else {
@@ -708,6 +717,18 @@ fn evaluate_command(args: &[String]) -> Result<()> {
                     ),
                     &inverse.warm_categories
                 )
+            );
+        }
+        if let Some(rim) = &evaluation.rim {
+            println!(
+                "{} targets past the rim (square of {:.2} m): solve median {:.2} ms, max {:.2} ms; moved {:.3} m (median) to the nearest reachable point; error mean {:.3} mm, max {:.3} mm",
+                rim.targets,
+                rim.square_m,
+                rim.solve_ms_median,
+                rim.solve_ms_max,
+                rim.moved_m_median,
+                rim.error_mm_mean,
+                rim.error_mm_max
             );
         }
     }

@@ -528,6 +528,64 @@ fn niter_success_stops_after_hops_without_improvement() {
     assert!(in_global_basin(&r.x));
 }
 
+/// A local minimiser whose every call finds a minimum 0.1 % lower than the last: a search
+/// creeping along a boundary it cannot cross.
+struct Creeping {
+    f: f64,
+}
+
+impl<O> LocalMinimizer<O, 2> for Creeping {
+    fn minimize_to(&mut self, _: &mut O, x0: &[f64; 2], _: &Bounds<2>, _: f64) -> LocalMinimum<2> {
+        self.f *= 0.999;
+        LocalMinimum {
+            x: *x0,
+            f: self.f,
+            iterations: 1,
+            evaluations: 1,
+            termination: Termination::ProjectedGradient,
+        }
+    }
+}
+
+#[test]
+fn gains_below_the_relative_threshold_do_not_restart_the_stall_count() {
+    let bounds = planted_bounds();
+    let run = |min_relative_improvement: f64| {
+        let options = BasinHoppingOptions {
+            niter_success: Some(5),
+            min_relative_improvement,
+            niter: 100,
+            ..BasinHoppingOptions::default()
+        };
+        BasinHopping::with_local(options, Creeping { f: 1.0 })
+            .unwrap()
+            .minimize(&mut planted, &[[0.0, 0.0]], &bounds)
+            .unwrap()
+    };
+    // SciPy's rule: every 0.1 % gain is a new best, so all hops run.
+    let every_gain = run(0.0);
+    assert_eq!(
+        (every_gain.stop, every_gain.iterations),
+        (HoppingStop::Iterations, 100)
+    );
+    // With a 1 % threshold the gains do not count: 5 hops without progress, then the 6th stops.
+    let threshold = run(0.01);
+    assert_eq!(
+        (threshold.stop, threshold.iterations),
+        (HoppingStop::NoImprovement, 6)
+    );
+    // The small gains are still kept as the best.
+    assert_eq!(threshold.f, 0.999f64.powi(7));
+    assert!(BasinHopping::<2, Creeping>::with_local(
+        BasinHoppingOptions {
+            min_relative_improvement: 1.0,
+            ..BasinHoppingOptions::default()
+        },
+        Creeping { f: 1.0 }
+    )
+    .is_err());
+}
+
 #[test]
 fn the_best_of_several_starts_seeds_the_walk() {
     let bounds = planted_bounds();

@@ -36,6 +36,8 @@ pub struct HeadlessOptions {
     pub settings: super::SolverSettings,
     /// Give up on a throw that takes longer than this in wall time.
     pub timeout: Duration,
+    /// The camera the targets are clicked through; `None`: the workbench's own.
+    pub camera: Option<crate::render::camera::Camera>,
 }
 
 impl Default for HeadlessOptions {
@@ -49,6 +51,7 @@ impl Default for HeadlessOptions {
             frame_dt_s: 1.0 / 60.0,
             settings: super::SolverSettings::default(),
             timeout: Duration::from_secs(60),
+            camera: None,
         }
     }
 }
@@ -174,6 +177,9 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
     let mut driver = Driver::new(config, options.size);
     driver.workbench.playback_mut().speed = options.speed;
     *driver.workbench.settings_mut() = options.settings;
+    if let Some(camera) = options.camera {
+        *driver.workbench.camera_mut() = camera;
+    }
     // Two frames lay the window out: the viewport's rectangle is known after them.
     driver.frame(Vec::new(), dt);
     driver.frame(Vec::new(), dt);

@@ -41,6 +41,10 @@ pub struct BasinHoppingOptions {
     pub stepwise_factor: f64,
     /// Stop after more than this many hops in a row without a new best (SciPy `niter_success`).
     pub niter_success: Option<usize>,
+    /// For `niter_success`: a new best counts as one only if it lowers the best f by more than
+    /// this fraction (0, SciPy's rule: any decrease). Smaller gains are kept but do not
+    /// restart the count, so a search creeping along a boundary stops.
+    pub min_relative_improvement: f64,
     /// Stop as soon as the best value is at most this (default -inf: never). Local
     /// minimisations also stop once they reach it.
     pub f_tol: f64,
@@ -58,6 +62,7 @@ impl Default for BasinHoppingOptions {
             target_accept_rate: 0.5,
             stepwise_factor: 0.9,
             niter_success: None,
+            min_relative_improvement: 0.0,
             f_tol: f64::NEG_INFINITY,
             seed: 0,
         }
@@ -131,6 +136,12 @@ impl<const N: usize, L> BasinHopping<N, L> {
         }
         if o.interval == 0 {
             return Err(Error::new("basin hopping: interval must be at least 1"));
+        }
+        if !(0.0..1.0).contains(&o.min_relative_improvement) {
+            return Err(Error::invalid(
+                "basin hopping: min_relative_improvement",
+                format!("must be in [0, 1), got {}", o.min_relative_improvement),
+            ));
         }
         if !(o.stepwise_factor > 0.0 && o.stepwise_factor <= 1.0) {
             return Err(Error::new(format!(
@@ -236,9 +247,12 @@ impl<const N: usize, L> BasinHopping<N, L> {
             }
             since_best += 1;
             if candidate.f < best.f {
+                if candidate.f < (1.0 - o.min_relative_improvement) * best.f {
+                    since_best = 0;
+                }
                 best = candidate;
-                since_best = 0;
-            } else if o.niter_success.is_some_and(|n| since_best > n) {
+            }
+            if since_best > 0 && o.niter_success.is_some_and(|n| since_best > n) {
                 stop = HoppingStop::NoImprovement;
                 break;
             }

@@ -25,6 +25,8 @@ pub struct EvaluateOptions {
     pub refine_max_throws: usize,
     pub threads: usize,
     pub solve: SolveOptions,
+    /// Targets past the workspace's rim to time (aimed at the nearest reachable point); 0: none.
+    pub rim_targets: usize,
 }
 
 impl Default for EvaluateOptions {
@@ -37,6 +39,7 @@ impl Default for EvaluateOptions {
             refine_max_throws: super::goal::REFINE_MAX_THROWS,
             threads: 1,
             solve: SolveOptions::default(),
+            rim_targets: 0,
         }
     }
 }
@@ -116,7 +119,25 @@ pub struct Evaluation {
     pub solve_ms_max: f64,
     /// With an inverse model (`--inverse`).
     pub inverse: Option<InverseEvaluation>,
+    /// Targets past the rim, when asked for.
+    #[serde(default)]
+    pub rim: Option<RimTiming>,
     pub goals: Vec<GoalResult>,
+}
+
+/// Targets outside the reachable workspace, each moved to the nearest reachable point and
+/// aimed at as the workbench does for a click there: how long the solve takes, how far the
+/// goal moved and how close the throw lands.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RimTiming {
+    pub targets: usize,
+    /// Side of the square around the base the targets were drawn from (4 d).
+    pub square_m: f64,
+    pub solve_ms_median: f64,
+    pub solve_ms_max: f64,
+    pub moved_m_median: f64,
+    pub error_mm_mean: f64,
+    pub error_mm_max: f64,
 }
 
 /// Table-2 statistics of (category, error in mm) pairs.
@@ -246,7 +267,12 @@ pub fn evaluate(
             cold_evaluations_median: median(&cold_evaluations),
         }
     });
+    let rim = match options.rim_targets {
+        0 => None,
+        n => Some(rim_timing(thrower, n, options, &mut rng)?),
+    };
     Ok(Evaluation {
+        rim,
         d_m,
         categories: category_stats(&open, d_m),
         refined_categories,
@@ -254,6 +280,45 @@ pub fn evaluate(
         solve_ms_max: times.iter().fold(0.0f64, |m, &t| m.max(t)),
         inverse,
         goals,
+    })
+}
+
+/// Draws `n` targets outside the workspace, uniformly in the square of side 4 d around the
+/// base, and aims at each (warm-started as the workbench does), one at a time so the times
+/// are not shared with other work.
+fn rim_timing(
+    thrower: &Thrower,
+    n: usize,
+    options: &EvaluateOptions,
+    rng: &mut rand::rngs::StdRng,
+) -> Result<RimTiming> {
+    use rand::Rng;
+    let half = 2.0 * thrower.region.d_m;
+    let aim_options = AimOptions {
+        solve: options.solve.clone(),
+        outside: Outside::ThrowNearest,
+        ..AimOptions::default()
+    };
+    let (mut times, mut moved, mut errors) = (Vec::new(), Vec::new(), Vec::new());
+    while times.len() < n {
+        let target = [rng.random_range(-half..half), rng.random_range(-half..half)];
+        if thrower.region.contains(target) {
+            continue;
+        }
+        let aim = thrower.aim(target, &aim_options)?;
+        times.push(aim.solution.solve_ms);
+        moved.push(aim.moved_m.unwrap_or(0.0));
+        errors.push(aim.error_mm());
+    }
+    let max = |v: &[f64]| v.iter().fold(0.0f64, |m, &x| m.max(x));
+    Ok(RimTiming {
+        targets: n,
+        square_m: 2.0 * half,
+        solve_ms_median: median(&times),
+        solve_ms_max: max(&times),
+        moved_m_median: median(&moved),
+        error_mm_mean: errors.iter().sum::<f64>() / n as f64,
+        error_mm_max: max(&errors),
     })
 }
 

@@ -52,6 +52,12 @@ pub struct SolveOptions {
     pub predicted_miss_tolerance_m: f64,
     /// Seeds the random hops.
     pub seed: u64,
+    /// Stop after this many hops in a row that lower the predicted miss by less than
+    /// `stall_improvement` (relative): where the model cannot reach the goal exactly (at the
+    /// workspace's rim), the hops would otherwise all run. `None`: all `iterations` run.
+    pub stall_hops: Option<usize>,
+    /// The relative drop of the predicted miss that counts as progress for `stall_hops`.
+    pub stall_improvement: f64,
 }
 
 impl Default for SolveOptions {
@@ -60,6 +66,10 @@ impl Default for SolveOptions {
             iterations: 100,
             predicted_miss_tolerance_m: 1e-6,
             seed: 0,
+            // Measured on the shipped model: 1502 Table-2 goals give the same tau as with all
+            // hops, and goals past the rim take 7-13 ms instead of 130-180 ms.
+            stall_hops: Some(5),
+            stall_improvement: 0.01,
         }
     }
 }
@@ -132,6 +142,9 @@ impl<'a> GoalSolver<'a> {
             niter: options.iterations,
             f_tol: half_squared_from_distance(options.predicted_miss_tolerance_m),
             seed: options.seed,
+            niter_success: options.stall_hops,
+            // f = miss^2 / 2: a relative drop q of the miss is 1 - (1 - q)^2 of f.
+            min_relative_improvement: 1.0 - (1.0 - options.stall_improvement).powi(2),
             ..BasinHoppingOptions::default()
         };
         let local = LbfgsbOptions {
