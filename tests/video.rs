@@ -89,6 +89,20 @@ fn mp4_decodes_to_the_frames_it_was_given() {
             (seconds - FRAMES as f64 / FPS as f64).abs() < 1e-3,
             "duration {seconds} s"
         );
+        // The movie header and the track header give the same length, frames / fps exactly
+        // (in their own time scales), not a sum of per-frame durations rounded to 1 ms.
+        let movie_timescale = reader.moov.mvhd.timescale as u64;
+        assert_eq!(
+            reader.moov.mvhd.duration * FPS as u64,
+            FRAMES as u64 * movie_timescale,
+            "movie header: {} ticks of 1/{movie_timescale} s",
+            reader.moov.mvhd.duration
+        );
+        assert_eq!(
+            track.trak.tkhd.duration * FPS as u64,
+            FRAMES as u64 * movie_timescale,
+            "track header"
+        );
         assert!(
             (track.frame_rate() - FPS as f64).abs() < 1e-6,
             "frame rate {}",

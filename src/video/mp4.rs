@@ -158,7 +158,10 @@ impl Mp4Encoder {
                 brand(b"avc1"),
                 brand(b"mp41"),
             ],
-            timescale: 1000,
+            // The track's own clock: the mp4 crate converts every frame's duration to the
+            // movie's time scale and adds them up, so a coarser scale would round each frame
+            // (1000/60 ms) and shorten the header's length.
+            timescale: self.fps * TICKS_PER_FRAME,
         };
         let mut muxer =
             mp4::Mp4Writer::write_start(Cursor::new(Vec::new()), &config).map_err(mp4_error)?;
