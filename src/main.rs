@@ -917,7 +917,10 @@ fn app_command(args: &[String]) -> Result<()> {
                 return Err(Error::new(format!("{flag}: only with --headless")));
             }
         }
-        return native::run_window(config);
+        if let Some(path) = native::run_window(config)? {
+            eprintln!("elastoss: session recording written to {}", path.display());
+        }
+        return Ok(());
     }
     let targets = flags
         .values("--target")

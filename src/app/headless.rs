@@ -207,7 +207,10 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
             let playback = *driver.workbench.playback();
             if let Some(at) = stop_at {
                 if playback.time_s >= at {
-                    driver.workbench.playback_mut().playing = false;
+                    // Frames step by dt: go back to the asked time exactly.
+                    let playback = driver.workbench.playback_mut();
+                    playback.playing = false;
+                    playback.time_s = at;
                     driver.frame(Vec::new(), dt);
                     break;
                 }

@@ -22,12 +22,32 @@ pub fn display_available() -> bool {
 }
 
 struct WorkbenchApp {
-    workbench: Workbench,
+    /// `None` once dropped.
+    workbench: Option<Workbench>,
+    /// Where the session's recording was completed, for the caller once the window is closed.
+    recorded: std::sync::Arc<std::sync::Mutex<Option<std::path::PathBuf>>>,
+}
+
+impl Drop for WorkbenchApp {
+    /// Completes the session's recording (the workbench's worker finishes the file) and says
+    /// where it is, when anything was thrown.
+    fn drop(&mut self) {
+        let Some(workbench) = self.workbench.take() else {
+            return;
+        };
+        let path = workbench.recording_path().map(std::path::PathBuf::from);
+        drop(workbench);
+        if let Some(path) = path.filter(|p| p.is_file()) {
+            *self.recorded.lock().unwrap_or_else(|e| e.into_inner()) = Some(path);
+        }
+    }
 }
 
 impl eframe::App for WorkbenchApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        self.workbench.ui(ui);
+        if let Some(workbench) = &mut self.workbench {
+            workbench.ui(ui);
+        }
     }
 }
 
@@ -45,9 +65,10 @@ fn close_on_ctrl_c(ctx: egui::Context) {
     });
 }
 
-/// Opens the workbench window and returns when it is closed. Without a display, or when the
-/// window cannot be created, the error is [`no_window`]'s line.
-pub fn run_window(config: WorkbenchConfig) -> Result<()> {
+/// Opens the workbench window and returns when it is closed, with the path of the session's
+/// recording when one was written. Without a display, or when the window cannot be created,
+/// the error is [`no_window`]'s line.
+pub fn run_window(config: WorkbenchConfig) -> Result<Option<std::path::PathBuf>> {
     if !display_available() {
         return Err(no_window(
             "no display: neither DISPLAY nor WAYLAND_DISPLAY is set",
@@ -59,13 +80,16 @@ pub fn run_window(config: WorkbenchConfig) -> Result<()> {
             .with_inner_size(WINDOW_SIZE),
         ..eframe::NativeOptions::default()
     };
+    let recorded = std::sync::Arc::new(std::sync::Mutex::new(None));
+    let app_recorded = recorded.clone();
     eframe::run_native(
         "elastoss",
         options,
         Box::new(move |cc| {
             close_on_ctrl_c(cc.egui_ctx.clone());
             Ok(Box::new(WorkbenchApp {
-                workbench: Workbench::new(config),
+                workbench: Some(Workbench::new(config)),
+                recorded: app_recorded,
             }))
         }),
     )
@@ -76,5 +100,7 @@ pub fn run_window(config: WorkbenchConfig) -> Result<()> {
             .collect::<Vec<_>>()
             .join(" ");
         no_window(&format!("no usable display: {reason}"))
-    })
+    })?;
+    let path = recorded.lock().unwrap_or_else(|e| e.into_inner()).take();
+    Ok(path)
 }

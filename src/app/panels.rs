@@ -131,15 +131,21 @@ fn scenario_section(wb: &mut Workbench, ui: &mut egui::Ui) {
         wb.scenario.name, wb.scenario_source
     ));
     ui.horizontal(|ui| {
-        ui.add(
+        let field = ui.add(
             egui::TextEdit::singleline(&mut wb.scenario_path_text)
                 .hint_text("scenario file path")
                 .desired_width(170.0),
         );
-        if ui.button("Load").clicked() {
-            let path = std::path::PathBuf::from(wb.scenario_path_text.trim());
-            if let Err(err) = wb.load_scenario(&path) {
-                wb.status = err.to_string();
+        let entered = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        if ui.button("Load").clicked() || entered {
+            let text = wb.scenario_path_text.trim();
+            if text.is_empty() {
+                wb.status = "type the path of a scenario file first".to_string();
+            } else {
+                let path = std::path::PathBuf::from(text);
+                if let Err(err) = wb.load_scenario(&path) {
+                    wb.status = err.to_string();
+                }
             }
         }
         if ui.button("Paper").clicked() {
@@ -151,35 +157,31 @@ fn scenario_section(wb: &mut Workbench, ui: &mut egui::Ui) {
         .id_salt("scenario values")
         .show(ui, |ui| {
             egui::Grid::new("scenario").num_columns(2).show(ui, |ui| {
-                grid_row(ui, "rod length", format!("{} m", s.rod.length_m));
+                grid_row(ui, "rod length", quantity(s.rod.length_m, "m"));
                 grid_row(ui, "elements", s.rod.elements.to_string());
-                grid_row(ui, "radius", format!("{} m", s.rod.radius_m));
-                grid_row(ui, "density", format!("{} kg/m^3", s.rod.density_kg_m3));
+                grid_row(ui, "radius", quantity(s.rod.radius_m, "m"));
+                grid_row(ui, "density", quantity(s.rod.density_kg_m3, "kg/m^3"));
                 grid_row(
                     ui,
                     "Young's modulus",
-                    format!("{:e} Pa", s.rod.youngs_modulus_pa),
+                    quantity(s.rod.youngs_modulus_pa, "Pa"),
                 );
-                grid_row(
-                    ui,
-                    "shear modulus",
-                    format!("{:e} Pa", s.rod.shear_modulus_pa),
-                );
-                grid_row(ui, "damping", format!("{} 1/s", s.rod.damping_per_s));
-                grid_row(ui, "gravity", format!("{} m/s^2", s.gravity_m_s2));
-                grid_row(ui, "ground z", format!("{} m", s.ground_z_m));
+                grid_row(ui, "shear modulus", quantity(s.rod.shear_modulus_pa, "Pa"));
+                grid_row(ui, "damping", quantity(s.rod.damping_per_s, "1/s"));
+                grid_row(ui, "gravity", quantity(s.gravity_m_s2, "m/s^2"));
+                grid_row(ui, "ground z", quantity(s.ground_z_m, "m"));
                 let a = &s.actuation;
                 grid_row(
                     ui,
                     "torque density k",
-                    format!("{} N m/m", a.torque_density_scale_nm_per_m),
+                    quantity(a.torque_density_scale_nm_per_m, "N m/m"),
                 );
-                grid_row(ui, "tau bound", format!("{}", a.tau_bound));
-                grid_row(ui, "run-up", format!("{} s", a.run_up_s));
-                grid_row(ui, "forward", format!("{} s", a.forward_s));
-                grid_row(ui, "ramp", format!("{} s", a.ramp_s));
-                grid_row(ui, "release", format!("{} s", s.release_s));
-                grid_row(ui, "time step", format!("{:e} s", s.time_step_s));
+                grid_row(ui, "tau bound", significant(a.tau_bound));
+                grid_row(ui, "run-up", quantity(a.run_up_s, "s"));
+                grid_row(ui, "forward", quantity(a.forward_s, "s"));
+                grid_row(ui, "ramp", quantity(a.ramp_s, "s"));
+                grid_row(ui, "release", quantity(s.release_s, "s"));
+                grid_row(ui, "time step", quantity(s.time_step_s, "s"));
             });
         });
 }
@@ -198,7 +200,13 @@ fn model_section(wb: &mut Workbench, ui: &mut egui::Ui) {
             },
         );
         if let Some(t) = &m.trained_on {
-            grid_row(ui, "trained on", t.data.clone());
+            // The file name and the rows' checksum: the path was the trainer's, elsewhere.
+            let name = std::path::Path::new(&t.data)
+                .file_name()
+                .map_or_else(|| t.data.clone(), |n| n.to_string_lossy().into_owned());
+            let digest = t.checksum.rsplit(':').next().unwrap_or(&t.checksum);
+            let short: String = digest.chars().take(8).collect();
+            grid_row(ui, "trained on", format!("{name} (rows {short})"));
         }
         if let Some(metrics) = &m.metrics {
             grid_row(
@@ -280,9 +288,13 @@ fn right_panel(wb: &mut Workbench, ui: &mut egui::Ui) {
     ui.separator();
     ui.strong("Tip speed");
     let time = wb.playback.time_s;
-    let series = wb
-        .selected()
-        .map(|e| (e.animation.tip_speed_m_s(), e.animation.release_s()));
+    let series = wb.selected().map(|e| {
+        let speeds = e.animation.tip_speed_m_s();
+        let span_s = speeds.last().map_or(0.0, |p| p[0]);
+        (speeds, e.animation.release_s(), span_s)
+    });
+    // The x axis spans the arm's motion; the playback's marker stays on it during the flight.
+    let span_s = series.as_ref().map_or(0.0, |(_, _, span)| *span);
     Plot::new("tip speed")
         .height(170.0)
         .x_axis_label("t (s)")
@@ -291,15 +303,16 @@ fn right_panel(wb: &mut Workbench, ui: &mut egui::Ui) {
         .allow_zoom(false)
         .allow_scroll(false)
         .include_x(0.0)
+        .include_x(span_s)
         .include_y(0.0)
         .show(ui, |plot| {
-            if let Some((speeds, release_s)) = series {
+            if let Some((speeds, release_s, span_s)) = series {
                 plot.line(
                     Line::new("tip speed", PlotPoints::from(speeds))
                         .color(Color32::from_rgb(230, 140, 60)),
                 );
                 plot.vline(VLine::new("release", release_s).color(Color32::from_rgb(250, 220, 80)));
-                plot.vline(VLine::new("now", time).color(Color32::GRAY));
+                plot.vline(VLine::new("now", time.clamp(0.0, span_s)).color(Color32::GRAY));
             }
         });
     ui.strong("Error history");
@@ -371,4 +384,64 @@ fn playback_bar(wb: &mut Workbench, ui: &mut egui::Ui) {
             }
         }
     });
+}
+
+/// `value` with 4 significant digits and an SI prefix for large or small magnitudes, e.g.
+/// 6.667e6 Pa as "6.667 MPa" and 5e-5 s as "50 us"; units with a slash or a power keep the
+/// plain number.
+pub fn quantity(value: f64, unit: &str) -> String {
+    let compound = unit.contains('/') || unit.contains('^') || unit.contains(' ');
+    let magnitude = value.abs();
+    if compound || value == 0.0 || (1e-3..1e3).contains(&magnitude) {
+        return format!("{} {unit}", significant(value));
+    }
+    let prefixes = [
+        (1e9, "G"),
+        (1e6, "M"),
+        (1e3, "k"),
+        (1e-3, "m"),
+        (1e-6, "u"),
+        (1e-9, "n"),
+    ];
+    match prefixes.iter().find(|(scale, _)| magnitude >= *scale) {
+        Some((scale, prefix)) => format!("{} {prefix}{unit}", significant(value / scale)),
+        None => format!("{value:.3e} {unit}"),
+    }
+}
+
+/// `value` with 4 significant digits, without trailing zeros (0.05, 1.2, 6.667, 1500).
+pub fn significant(value: f64) -> String {
+    if value == 0.0 || !value.is_finite() {
+        return format!("{value}");
+    }
+    let digits = 4 - 1 - value.abs().log10().floor() as i32;
+    if !(-3..=12).contains(&digits) {
+        return format!("{value:.3e}");
+    }
+    let text = format!("{value:.*}", digits.max(0) as usize);
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{quantity, significant};
+
+    #[test]
+    fn numbers_are_rounded_for_reading_with_their_units() {
+        assert_eq!(quantity(6.666666666666667e6, "Pa"), "6.667 MPa");
+        assert_eq!(quantity(2e7, "Pa"), "20 MPa");
+        assert_eq!(quantity(5e-5, "s"), "50 us");
+        assert_eq!(quantity(0.105, "s"), "0.105 s");
+        assert_eq!(quantity(1.0, "m"), "1 m");
+        assert_eq!(quantity(-1.5, "m"), "-1.5 m");
+        assert_eq!(quantity(1000.0, "kg/m^3"), "1000 kg/m^3");
+        assert_eq!(quantity(9.81, "m/s^2"), "9.81 m/s^2");
+        assert_eq!(significant(0.5), "0.5");
+        assert_eq!(significant(0.0125), "0.0125");
+        assert_eq!(significant(1234.6), "1235");
+    }
 }
