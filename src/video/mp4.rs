@@ -48,10 +48,13 @@ impl Mp4Encoder {
         let config = EncoderConfig::new()
             .bitrate(BitRate::from_bps(bits_per_second.max(100_000)))
             .max_frame_rate(FrameRate::from_hz(fps as f32))
-            .rate_control_mode(RateControlMode::Bitrate)
+            .rate_control_mode(RateControlMode::Bufferbased)
             // Every frame is kept: the video's timing is one sample per frame.
             .skip_frames(false)
             .usage_type(UsageType::ScreenContentRealTime)
+            // Not available for screen content: OpenH264 turns them off with a warning on stderr.
+            .adaptive_quantization(false)
+            .background_detection(false)
             .intra_frame_period(IntraFramePeriod::from_num_frames(2 * fps))
             .vui(VuiConfig::bt709());
         let encoder = Encoder::with_api_config(OpenH264API::from_source(), config)
