@@ -20,6 +20,8 @@ pub enum ErrorKind {
     Interrupted,
     /// A simulation or a training diverged (non-finite state, a rod torn apart).
     Diverged,
+    /// An output exists and replacing it would lose it (the command line's `--force` allows it).
+    Exists,
     /// Anything else.
     Failed,
 }

@@ -19,6 +19,7 @@ pub mod dataset;
 pub mod error;
 pub mod files;
 pub mod interrupt;
+pub mod learn;
 pub mod model;
 pub mod plot;
 pub mod progress;
@@ -28,6 +29,7 @@ pub mod reproduce;
 pub mod rod;
 pub mod scenario;
 pub mod solve;
+pub mod stages;
 pub mod throw;
 pub mod video;
 

@@ -70,6 +70,7 @@ fn run(args: &[String]) -> Result<()> {
         "evaluate" => evaluate_command(rest),
         "record" => record_command(rest),
         "reproduce" => reproduce_command(rest),
+        "learn" => learn_command(rest),
         "app" => app_command(rest),
         "video" => video_command(rest),
         "help" | "--help" | "-h" => {
@@ -1049,6 +1050,98 @@ fn reproduce_command(args: &[String]) -> Result<()> {
             "report written to {} ({:.1} s)",
             path.display(),
             report.total_seconds
+        );
+    }
+    Ok(())
+}
+
+fn learn_command(args: &[String]) -> Result<()> {
+    use elastoss::learn::{learn, LearnOptions};
+    let flags = Flags::parse(
+        "learn",
+        args,
+        &[
+            "--scenario",
+            "--out",
+            "--threads",
+            "--levels",
+            "--goals",
+            "--seed",
+            "--members",
+        ],
+        &["--sweep", "--resume", "--force", "--json"],
+    )?;
+    let scenario = load_scenario(&flags)?;
+    let out = flags
+        .path("--out")
+        .ok_or_else(|| Error::new("--out: required by `elastoss learn`"))?;
+    let mut options = LearnOptions::new(&scenario, out, threads(&flags)?);
+    if let Some(text) = flags.value("--levels") {
+        options.levels = dataset::parse_levels(text)?;
+    }
+    options.check_goals = flags.number("--goals", options.check_goals)?;
+    options.seed = flags.number("--seed", options.seed)?;
+    options.config.members = flags.number("--members", options.config.members)?;
+    options.sweep = flags.switch("--sweep");
+    options.resume = flags.switch("--resume");
+    options.force = flags.switch("--force");
+    elastoss::interrupt::install_ctrl_c_handler();
+    let report = learn(&scenario, &options, elastoss::interrupt::stop_flag()).map_err(|e| {
+        if e.kind() == elastoss::ErrorKind::Exists {
+            Error::new(format!("{e} (pass --force to replace it)"))
+        } else {
+            e
+        }
+    })?;
+    if flags.switch("--json") {
+        let stages: serde_json::Map<String, serde_json::Value> = report
+            .stages
+            .iter()
+            .map(|s| {
+                (
+                    s.name.clone(),
+                    serde_json::json!({"seconds": s.seconds, "reused": s.reused, "what": s.what}),
+                )
+            })
+            .collect();
+        print_json(&serde_json::json!({
+            "dir": report.dir,
+            "model": report.model,
+            "inverse": report.inverse,
+            "seconds": report.seconds,
+            "stages": stages,
+            "d_m": report.d_m,
+            "open_loop_categories": report.open_loop_categories,
+            "categories": report.refined_categories,
+        }));
+    } else {
+        for s in &report.stages {
+            let how = if s.reused { "reused" } else { "computed" };
+            println!("{:<10} {:>9.1} s  {how:<8}  {}", s.name, s.seconds, s.what);
+        }
+        let all = |c: &std::collections::BTreeMap<
+            String,
+            elastoss::solve::evaluate::CategoryStats,
+        >| c["all"];
+        let (open, refined) = (
+            all(&report.open_loop_categories),
+            all(&report.refined_categories),
+        );
+        println!(
+            "check on {} goals: open loop mean {:.3} mm ({:.4} % of d), max {:.3} mm ({:.4} %); refined max {:.4} mm ({:.5} %)",
+            report.check_goals,
+            open.mean_mm,
+            open.mean_percent,
+            open.max_mm,
+            open.max_percent,
+            refined.max_mm,
+            refined.max_percent
+        );
+        println!(
+            "thrower written to {} ({:.1} s); report {}",
+            report.model.display(),
+            report.seconds,
+            report.dir.join("report.md").display()
         );
     }
     Ok(())

@@ -306,7 +306,10 @@ fn video_command_writes_the_frames_it_reports() {
     ]);
     assert!(ok, "video failed: {stderr}");
     // Progress only: the encoder's own messages stay out of the user's terminal.
-    assert!(!stderr.contains("OpenH264"), "encoder noise on stderr: {stderr}");
+    assert!(
+        !stderr.contains("OpenH264"),
+        "encoder noise on stderr: {stderr}"
+    );
     let json: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
     assert_eq!(json["path"].as_str(), out.to_str());
     let frames = json["frames"].as_u64().unwrap();

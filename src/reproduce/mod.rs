@@ -12,20 +12,21 @@
 mod report;
 
 use crate::dataset::workspace::{self, ReachableRegion, WorkspaceStats};
-use crate::dataset::{self, Checksum, Dataset, GenerateOptions};
+use crate::dataset::{self, Dataset, GenerateOptions};
 use crate::model::{self, InverseModel, InverseRows, Model, SweepResult, TrainConfig};
 use crate::scenario::Scenario;
+
 use crate::solve::aim::Thrower;
 use crate::solve::evaluate::{evaluate, write_figures, EvaluateOptions, Evaluation};
 use crate::solve::goal::SolveOptions;
+use crate::stages::{digest, Run};
 use crate::{Error, Result};
-use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-pub use report::{FinalModel, Report, StageSummary};
+pub use crate::stages::StageSummary;
+pub use report::{FinalModel, Report};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -86,22 +87,6 @@ impl ReproduceOptions {
     }
 }
 
-/// One stage's entry in `manifest.json`.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-struct StageRecord {
-    key: String,
-    /// Wall time of the run that computed it.
-    seconds: f64,
-    /// Checksum of the stage's main output.
-    digest: String,
-}
-
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-struct Manifest {
-    format: String,
-    stages: BTreeMap<String, StageRecord>,
-}
-
 /// `manifest.json`'s format tag.
 pub const MANIFEST_FORMAT: &str = "elastoss-reproduce/1";
 
@@ -114,12 +99,7 @@ pub fn reproduce(
 ) -> Result<Report> {
     let run_start = Instant::now();
     let dir = &options.out;
-    std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
-    let mut run = Run {
-        dir,
-        manifest: load_manifest(&dir.join("manifest.json"))?,
-        summaries: Vec::new(),
-    };
+    let mut run = Run::open(dir, "reproduce", MANIFEST_FORMAT)?;
     let scenario_json = serde_json::to_string(scenario).expect("a scenario serialises");
     let scenario_digest = digest(scenario_json.as_bytes());
     let interrupted = |stage: &str| {
@@ -407,80 +387,4 @@ pub fn reproduce(
 /// Rows of the run's grid.
 fn grid_rows(options: &ReproduceOptions) -> usize {
     options.levels.len().pow(model::TAU as u32)
-}
-
-/// `fnv1a64:...` of some bytes.
-fn digest(bytes: &[u8]) -> String {
-    let mut checksum = Checksum::default();
-    checksum.update(bytes);
-    checksum.label()
-}
-
-fn load_manifest(path: &Path) -> Result<Manifest> {
-    if !path.exists() {
-        return Ok(Manifest {
-            format: MANIFEST_FORMAT.to_string(),
-            ..Manifest::default()
-        });
-    }
-    crate::files::read_tagged_json(
-        path,
-        "reproduce manifest",
-        MANIFEST_FORMAT,
-        |m: &Manifest| &m.format,
-    )
-}
-
-/// The stages' bookkeeping during one run.
-struct Run<'a> {
-    dir: &'a Path,
-    manifest: Manifest,
-    summaries: Vec<StageSummary>,
-}
-
-impl Run<'_> {
-    /// Reuses the stage when the manifest has it with this key and `reuse` finds its outputs
-    /// matching; otherwise computes it (`compute` returns the value and its output's digest)
-    /// and enters it in the manifest. Returns the value and its output's digest.
-    fn stage<T>(
-        &mut self,
-        name: &str,
-        what: &str,
-        key: &str,
-        reuse: impl FnOnce(&StageRecord) -> Option<T>,
-        compute: impl FnOnce() -> Result<(T, String)>,
-    ) -> Result<(T, String)> {
-        let known = self.manifest.stages.get(name).filter(|r| r.key == key);
-        let reused = known.and_then(|record| Some((reuse(record)?, record.clone())));
-        let (value, record, reused) = match reused {
-            Some((value, record)) => {
-                eprintln!("reproduce: {name}: reused ({what})");
-                (value, record, true)
-            }
-            None => {
-                eprintln!("reproduce: {name}: computing ({what})");
-                let start = Instant::now();
-                let (value, digest) = compute()?;
-                let record = StageRecord {
-                    key: key.to_string(),
-                    seconds: start.elapsed().as_secs_f64(),
-                    digest,
-                };
-                self.manifest
-                    .stages
-                    .insert(name.to_string(), record.clone());
-                let text =
-                    serde_json::to_vec_pretty(&self.manifest).expect("a manifest serialises");
-                crate::files::write_atomically(&self.dir.join("manifest.json"), &text)?;
-                (value, record, false)
-            }
-        };
-        self.summaries.push(StageSummary {
-            name: name.to_string(),
-            what: what.to_string(),
-            seconds: record.seconds,
-            reused,
-        });
-        Ok((value, record.digest))
-    }
 }

@@ -6,6 +6,7 @@ use crate::dataset::workspace::{
 };
 use crate::model::SweepResult;
 use crate::solve::evaluate::{CategoryStats, Evaluation, PAPER_TABLE_2};
+use crate::stages::StageSummary;
 use crate::Result;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -14,16 +15,6 @@ use std::path::Path;
 
 /// The configuration the paper found best (its Figure 4).
 pub const PAPER_BEST_CONFIGURATION: &str = "64 relu zscore";
-
-/// One stage as the report shows it.
-#[derive(Debug, Clone, Serialize)]
-pub struct StageSummary {
-    pub name: String,
-    pub what: String,
-    /// Wall time of the run that computed it (an earlier run's when reused).
-    pub seconds: f64,
-    pub reused: bool,
-}
 
 /// Everything the report shows (`report.json`).
 #[derive(Debug, Clone, Serialize)]

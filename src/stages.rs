@@ -1,0 +1,138 @@
+//! Resumable runs of stages in a folder: the bookkeeping that `reproduce` and `learn` share.
+//!
+//! Each stage writes its outputs into the run's folder and is entered in `manifest.json` with a
+//! key (a checksum of everything it depends on), its wall time and a digest of its main output.
+//! A later run reuses a stage whose key is unchanged and whose outputs are still there and match
+//! the digest; anything downstream of a changed stage is computed again (its key contains the
+//! digests of what it read).
+
+use crate::dataset::Checksum;
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+/// One stage's entry in `manifest.json`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct StageRecord {
+    pub key: String,
+    /// Wall time of the run that computed it.
+    pub seconds: f64,
+    /// Checksum of the stage's main output.
+    pub digest: String,
+}
+
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct Manifest {
+    format: String,
+    stages: BTreeMap<String, StageRecord>,
+}
+
+/// What a stage did in this run, for the report.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StageSummary {
+    pub name: String,
+    pub what: String,
+    /// Wall time of the run that computed it (reused stages keep their original time).
+    pub seconds: f64,
+    pub reused: bool,
+}
+
+/// `fnv1a64:...` of some bytes.
+pub fn digest(bytes: &[u8]) -> String {
+    let mut checksum = Checksum::default();
+    checksum.update(bytes);
+    checksum.label()
+}
+
+/// The stages' bookkeeping during one run in `dir`.
+pub struct Run<'a> {
+    dir: &'a Path,
+    /// The log lines' prefix ("reproduce", "learn").
+    name: &'static str,
+    format: &'static str,
+    manifest: Manifest,
+    /// The stages run so far, in order.
+    pub summaries: Vec<StageSummary>,
+}
+
+impl<'a> Run<'a> {
+    /// A run in `dir` (created if needed), resuming the manifest found there; `format` is the
+    /// manifest's format tag, refused when the folder holds another kind of run.
+    pub fn open(dir: &'a Path, name: &'static str, format: &'static str) -> Result<Run<'a>> {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
+        let path = dir.join("manifest.json");
+        let manifest = if path.exists() {
+            crate::files::read_tagged_json(
+                &path,
+                &format!("{name} manifest"),
+                format,
+                |m: &Manifest| &m.format,
+            )?
+        } else {
+            Manifest {
+                format: format.to_string(),
+                ..Manifest::default()
+            }
+        };
+        Ok(Run {
+            dir,
+            name,
+            format,
+            manifest,
+            summaries: Vec::new(),
+        })
+    }
+
+    /// The run's folder.
+    pub fn dir(&self) -> &Path {
+        self.dir
+    }
+
+    /// Reuses the stage when the manifest has it with this key and `reuse` finds its outputs
+    /// matching; otherwise computes it (`compute` returns the value and its output's digest)
+    /// and enters it in the manifest. Returns the value and its output's digest.
+    pub fn stage<T>(
+        &mut self,
+        name: &str,
+        what: &str,
+        key: &str,
+        reuse: impl FnOnce(&StageRecord) -> Option<T>,
+        compute: impl FnOnce() -> Result<(T, String)>,
+    ) -> Result<(T, String)> {
+        let known = self.manifest.stages.get(name).filter(|r| r.key == key);
+        let reused = known.and_then(|record| Some((reuse(record)?, record.clone())));
+        let (value, record, reused) = match reused {
+            Some((value, record)) => {
+                eprintln!("{}: {name}: reused ({what})", self.name);
+                (value, record, true)
+            }
+            None => {
+                eprintln!("{}: {name}: computing ({what})", self.name);
+                let start = Instant::now();
+                let (value, digest) = compute()?;
+                let record = StageRecord {
+                    key: key.to_string(),
+                    seconds: start.elapsed().as_secs_f64(),
+                    digest,
+                };
+                self.manifest
+                    .stages
+                    .insert(name.to_string(), record.clone());
+                debug_assert_eq!(self.manifest.format, self.format);
+                let text =
+                    serde_json::to_vec_pretty(&self.manifest).expect("a manifest serialises");
+                crate::files::write_atomically(&self.dir.join("manifest.json"), &text)?;
+                (value, record, false)
+            }
+        };
+        self.summaries.push(StageSummary {
+            name: name.to_string(),
+            what: what.to_string(),
+            seconds: record.seconds,
+            reused,
+        });
+        Ok((value, record.digest))
+    }
+}
