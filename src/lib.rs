@@ -20,6 +20,7 @@ pub mod error;
 pub mod files;
 pub mod interrupt;
 pub mod model;
+pub mod parallel;
 pub mod plot;
 pub mod progress;
 pub mod record;
