@@ -72,6 +72,59 @@ fn rows_follow_the_grid_with_mirrored_run_up() {
 }
 
 #[test]
+fn the_bytes_do_not_depend_on_the_threads() {
+    let dir = scratch("threads");
+    let mut files = Vec::new();
+    for threads in [1, 4] {
+        let out = dir.join(format!("d{threads}.csv"));
+        let options = GenerateOptions {
+            out: out.clone(),
+            levels: LEVELS.to_vec(),
+            shard: None,
+            resume: false,
+            threads,
+        };
+        let report = dataset::generate(&fast(), &options, &AtomicBool::new(false)).unwrap();
+        assert_eq!((report.rows, report.computed), (729, 729));
+        files.push((
+            std::fs::read(&out).unwrap(),
+            std::fs::read(dataset::sidecar_path(&out)).unwrap(),
+        ));
+    }
+    assert!(
+        files[0] == files[1],
+        "1 and 4 threads wrote different files"
+    );
+}
+
+#[test]
+fn a_stopped_run_keeps_a_prefix_and_resumes_to_the_same_file() {
+    let dir = scratch("stopped");
+    let whole = dir.join("whole.csv");
+    generate(&whole, &LEVELS, None);
+    let out = dir.join("d.csv");
+    let mut options = GenerateOptions {
+        out: out.clone(),
+        levels: LEVELS.to_vec(),
+        shard: None,
+        resume: false,
+        threads: 3,
+    };
+    // Raised before the start: nothing is computed, the partial file is the header alone.
+    let e = dataset::generate(&fast(), &options, &AtomicBool::new(true)).unwrap_err();
+    assert!(e.is_interrupted(), "{e}");
+    let partial = elastoss::files::with_suffix(&out, ".partial");
+    assert_eq!(
+        std::fs::read_to_string(&partial).unwrap(),
+        format!("{HEADER}\n")
+    );
+    options.resume = true;
+    let report = dataset::generate(&fast(), &options, &AtomicBool::new(false)).unwrap();
+    assert_eq!(report.computed, 729);
+    assert!(std::fs::read(&out).unwrap() == std::fs::read(&whole).unwrap());
+}
+
+#[test]
 fn a_row_equals_the_single_throw_of_its_actuation() {
     let dir = scratch("row");
     let out = dir.join("d.csv");

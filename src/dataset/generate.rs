@@ -15,11 +15,9 @@ use crate::progress::Progress;
 use crate::scenario::Scenario;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc;
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 /// What to generate.
@@ -175,7 +173,8 @@ enum RunError {
 }
 
 /// Computes grid rows `rows` on `threads` workers and writes their lines to `out` in grid
-/// order, flushing at most every 100 ms. Returns the number of rows written.
+/// order as they complete (so `out` always holds a prefix of the rows), flushing at most every
+/// 100 ms. Returns the number of rows written; stops early when `stop` is raised.
 #[allow(clippy::too_many_arguments)]
 fn compute_in_order(
     scenario: &Scenario,
@@ -187,73 +186,34 @@ fn compute_in_order(
     progress: &mut Progress,
     done_before: usize,
 ) -> std::result::Result<usize, RunError> {
-    let next = AtomicUsize::new(rows.start);
-    let failed = AtomicBool::new(false);
-    let (sender, receiver) = mpsc::channel::<(usize, Result<String>)>();
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            let sender = sender.clone();
-            let (next, failed) = (&next, &failed);
-            let rows = rows.clone();
-            scope.spawn(move || loop {
-                if stop.load(Ordering::Relaxed) || failed.load(Ordering::Relaxed) {
-                    break;
-                }
-                let index = next.fetch_add(1, Ordering::Relaxed);
-                if index >= rows.end {
-                    break;
-                }
-                let tau = grid.tau(index);
-                let line = simulate_row(scenario, tau)
-                    .map(|row| {
-                        let mut line = String::with_capacity(480);
-                        format_row(&row, &mut line);
-                        line
-                    })
-                    .map_err(|e| Error::new(format!("row {index} (tau {tau:?}): {e}")));
-                if line.is_err() {
-                    failed.store(true, Ordering::Relaxed);
-                }
-                if sender.send((index, line)).is_err() {
-                    break;
-                }
-            });
-        }
-        drop(sender);
-
-        let mut pending = BTreeMap::new();
-        let mut expected = rows.start;
-        let mut last_flush = Instant::now();
-        let mut outcome = Ok(());
-        for (index, line) in receiver {
-            pending.insert(index, line);
-            while let Some(line) = pending.remove(&expected) {
-                match line {
-                    Ok(line) => {
-                        if let Err(e) = out.write_all(line.as_bytes()) {
-                            failed.store(true, Ordering::Relaxed);
-                            outcome = Err(RunError::Io(e));
-                            break;
-                        }
-                        expected += 1;
-                    }
-                    Err(e) => {
-                        outcome = Err(RunError::Row(e));
-                        break;
-                    }
-                }
-            }
-            if outcome.is_err() {
-                break;
-            }
+    let first = rows.start;
+    let mut last_flush = Instant::now();
+    crate::parallel::for_each_ordered(
+        rows,
+        threads,
+        stop,
+        || (),
+        |_, index| {
+            let tau = grid.tau(index);
+            simulate_row(scenario, tau)
+                .map(|row| {
+                    let mut line = String::with_capacity(480);
+                    format_row(&row, &mut line);
+                    line
+                })
+                .map_err(|e| Error::new(format!("row {index} (tau {tau:?}): {e}")))
+        },
+        |index, line| {
+            out.write_all(line.map_err(RunError::Row)?.as_bytes())
+                .map_err(RunError::Io)?;
             if last_flush.elapsed() > Duration::from_millis(100) {
                 out.flush().map_err(RunError::Io)?;
                 last_flush = Instant::now();
             }
-            progress.update((done_before + expected - rows.start) as u64);
-        }
-        outcome.map(|()| expected - rows.start)
-    })
+            progress.update((done_before + index + 1 - first) as u64);
+            Ok(())
+        },
+    )
 }
 
 /// Refuses to resume a partial file made by a different job.

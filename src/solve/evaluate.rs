@@ -8,8 +8,7 @@ use crate::{Error, Result};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What to evaluate.
 #[derive(Debug, Clone)]
@@ -179,40 +178,24 @@ pub fn evaluate(
     let d_m = region.d_m;
     let mut rng = rand::rngs::StdRng::seed_from_u64(options.seed);
     let goals = region.sample(options.goals, &mut rng);
-    let results: Mutex<Vec<Option<Result<GoalResult>>>> = Mutex::new(vec![None; goals.len()]);
-    let next = AtomicUsize::new(0);
-    let finished = AtomicUsize::new(0);
-    let progress = Mutex::new(Progress::new("evaluate", "goals", goals.len() as u64, 0));
-    std::thread::scope(|scope| {
-        for _ in 0..options.threads.max(1) {
-            scope.spawn(|| loop {
-                if stop.load(Ordering::Relaxed) {
-                    return;
-                }
-                let index = next.fetch_add(1, Ordering::Relaxed);
-                if index >= goals.len() {
-                    return;
-                }
-                let result = one_goal(thrower, goals[index], options);
-                results.lock().unwrap()[index] = Some(result);
-                let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
-                progress.lock().unwrap().update(done as u64);
-            });
-        }
-    });
-    progress
-        .lock()
-        .unwrap()
-        .finish(finished.load(Ordering::Relaxed) as u64);
+    let mut progress = Progress::new("evaluate", "goals", goals.len() as u64, 0);
+    let mut finished = 0;
+    let results = crate::parallel::map_with(
+        goals.len(),
+        options.threads,
+        stop,
+        || (),
+        |_, index| one_goal(thrower, goals[index], options),
+        |done| {
+            finished = done;
+            progress.update(done as u64);
+        },
+    );
+    progress.finish(finished as u64);
     if stop.load(Ordering::Relaxed) {
         return Err(Error::interrupted("evaluate: interrupted"));
     }
-    let goals: Vec<GoalResult> = results
-        .into_inner()
-        .unwrap()
-        .into_iter()
-        .map(|r| r.expect("every goal was solved"))
-        .collect::<Result<_>>()?;
+    let goals: Vec<GoalResult> = results.into_iter().collect::<Result<_>>()?;
     let open: Vec<(char, f64)> = goals.iter().map(|g| (g.category, g.error_mm)).collect();
     let refined_categories = options.refine.then(|| {
         let refined: Vec<(char, f64)> = goals
