@@ -123,6 +123,90 @@ fn inverse_file_round_trips_and_directions_are_kept_apart() {
 }
 
 #[test]
+fn the_shipped_inverse_file_is_saved_back_byte_for_byte() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/inverse.json");
+    let dir = std::env::temp_dir().join(format!("elastoss-inverse-shipped-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("inverse.json");
+    InverseModel::load(&path).unwrap().save(&out).unwrap();
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(&path).unwrap(),
+        "load then save changed assets/inverse.json"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_inverse_files_are_refused_with_the_json_path_and_reason() {
+    let good: serde_json::Value =
+        serde_json::from_str(elastoss::model::SHIPPED_INVERSE_JSON).unwrap();
+    type Mutation = Box<dyn Fn(&mut serde_json::Value)>;
+    let cases: Vec<(&str, Mutation, &str)> = vec![
+        (
+            "wrong type",
+            Box::new(|v| v["rows"]["cell_m"] = "x".into()),
+            "rows.cell_m: invalid type: string \"x\", expected f64",
+        ),
+        (
+            "unknown rows",
+            Box::new(|v| v["rows"]["kind"] = "some".into()),
+            "rows.kind: unknown \"some\" (expected all or canonical)",
+        ),
+        (
+            "canonical without a cell",
+            Box::new(|v| {
+                v["rows"].as_object_mut().unwrap().remove("cell_m");
+            }),
+            "rows.cell_m: missing",
+        ),
+        (
+            "no bound",
+            Box::new(|v| {
+                v.as_object_mut().unwrap().remove("output_bound");
+            }),
+            "output_bound: missing",
+        ),
+        (
+            "zero bound",
+            Box::new(|v| v["output_bound"] = 0.0.into()),
+            "output_bound: must be a finite number > 0, got 0",
+        ),
+        (
+            "inputs",
+            Box::new(|v| v["inputs"] = 12.into()),
+            "inputs: expected 2, got 12",
+        ),
+        (
+            "output rows",
+            Box::new(|v| {
+                v["layers"][1]["weights"].as_array_mut().unwrap().pop();
+            }),
+            "layers[1].weights: expected 6 rows, got 5",
+        ),
+        (
+            "unknown direction",
+            Box::new(|v| v["direction"] = "sideways".into()),
+            "direction: unknown \"sideways\" (expected direct or inverse)",
+        ),
+        (
+            "no direction: a direct model",
+            Box::new(|v| {
+                v.as_object_mut().unwrap().remove("direction");
+            }),
+            "direction: this file is a direct model (actuation -> landing), expected an inverse model (goal -> tau)",
+        ),
+    ];
+    for (name, mutate, expected) in cases {
+        let mut v = good.clone();
+        mutate(&mut v);
+        let e = InverseModel::from_json(&v.to_string())
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, expected, "{name}");
+    }
+}
+
+#[test]
 fn outputs_are_clamped_to_the_bound() {
     let (mut model, _) = tiny_inverse(5);
     // Far outside the training goals the linear output layer extrapolates past the bound.

@@ -2,10 +2,11 @@
 
 mod common;
 
+use elastoss::dataset::Dataset;
 use elastoss::model::{
-    landing_errors, learning_rate_at, split_rows, train, train_member, Activation, Dense,
-    EpochProgress, Model, Normalization, NormalizationKind, Predictor, Split, StopReason,
-    TrainConfig, INPUTS,
+    fit_with_threads, landing_errors, learning_rate_at, split_rows, train, train_member,
+    Activation, Dense, EpochProgress, Model, Normalization, NormalizationKind, Predictor, Split,
+    StopReason, TrainConfig, INPUTS,
 };
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -305,7 +306,7 @@ fn early_stopping_keeps_the_best_weights() {
     };
     let mut seen: Vec<EpochProgress> = Vec::new();
     let model = train(&x, &y, &config, &mut |p| seen.push(*p), &no_stop()).unwrap();
-    let info = model.training.unwrap();
+    let info = model.training.clone().unwrap();
     assert_eq!(info.stop_reason, StopReason::Patience);
     assert_eq!(info.epochs - info.best_epoch, 5);
     assert_eq!(seen.len(), info.epochs);
@@ -349,7 +350,7 @@ fn stop_flag_ends_training_between_epochs() {
         &stop,
     )
     .unwrap();
-    let info = model.training.unwrap();
+    let info = model.network.training.unwrap();
     assert_eq!(info.stop_reason, StopReason::Interrupted);
     assert_eq!(info.epochs, 3);
     // Raised before the start: no epoch runs, the initial weights come back.
@@ -361,7 +362,7 @@ fn stop_flag_ends_training_between_epochs() {
         &stop,
     )
     .unwrap();
-    assert_eq!(model.training.unwrap().epochs, 0);
+    assert_eq!(model.network.training.unwrap().epochs, 0);
 }
 
 /// The validated (and returned) weights are the moving average when asked for: its
@@ -397,7 +398,7 @@ fn weight_averaging_smooths_the_validation_loss() {
     let best = |l: &[f64]| l.iter().copied().fold(f64::INFINITY, f64::min);
     assert!(best(&averaged_losses) < 0.1 * averaged_losses[0]);
     assert!(best(&raw_losses) < 0.1 * raw_losses[0]);
-    let info = averaged.training.unwrap();
+    let info = averaged.network.training.unwrap();
     assert_eq!(info.config.weight_average_decay, 0.999);
 }
 
@@ -558,7 +559,9 @@ fn trained_model() -> Model {
         test_mean_mm: e.mean_mm,
         test_max_mm: e.max_mm,
     });
-    m.trained_on = common::random_model(1, Activation::Relu, 0).trained_on;
+    m.trained_on = common::random_model(1, Activation::Relu, 0)
+        .network
+        .trained_on;
     m
 }
 
@@ -649,7 +652,10 @@ fn file_has_the_interface_fields() {
         .unwrap()
         .remove("weight_average_decay");
     let back = Model::from_json(&old.to_string()).unwrap();
-    assert_eq!(back.training.unwrap().config.weight_average_decay, 0.0);
+    assert_eq!(
+        back.network.training.unwrap().config.weight_average_decay,
+        0.0
+    );
     // The file's weight [h][i] is the weight from input i into hidden unit h.
     assert_eq!(
         layers[0]["weights"][5][7].as_f64().unwrap(),
@@ -700,12 +706,12 @@ fn bad_model_files_are_refused_with_the_field_and_reason() {
         (
             "null number",
             Box::new(|v| v["layers"][0]["bias"][7] = Value::Null),
-            "layers[0].bias[7]: expected a finite number, got null",
+            "layers[0].bias[7]: invalid type: null, expected f64",
         ),
         (
             "string number",
             Box::new(|v| v["layers"][1]["weights"][1][3] = "1.0".into()),
-            "layers[1].weights[1][3]: expected a finite number, got a string",
+            "layers[1].weights[1][3]: invalid type: string \"1.0\", expected f64",
         ),
         (
             "short row",
@@ -741,7 +747,7 @@ fn bad_model_files_are_refused_with_the_field_and_reason() {
             Box::new(|v| {
                 v.as_object_mut().unwrap().remove("metrics");
             }),
-            "metrics: missing",
+            "missing field `metrics`",
         ),
         (
             "negative metric",
@@ -756,7 +762,7 @@ fn bad_model_files_are_refused_with_the_field_and_reason() {
         (
             "not an object",
             Box::new(|v| *v = Value::Array(vec![])),
-            "model: expected an object, got an array",
+            "invalid type: sequence, expected a model object",
         ),
     ];
     for (name, mutate, expected) in cases {
@@ -792,6 +798,231 @@ fn bad_model_files_are_refused_with_the_field_and_reason() {
         .unwrap_err()
         .to_string();
     assert!(e.starts_with("cannot read"), "{e}");
+}
+
+/// A dataset in memory of `n` synthetic rows (inputs and landings; the rest 0).
+fn synthetic_dataset(n: usize, seed: u64) -> Dataset {
+    let (x, y) = common::random_rows(n, seed);
+    let rows = x
+        .iter()
+        .zip(&y)
+        .map(|(x, y)| {
+            let mut row = [0.0; 24];
+            row[..12].copy_from_slice(x);
+            row[12..15].copy_from_slice(y);
+            row
+        })
+        .collect();
+    Dataset {
+        path: "synthetic.csv".into(),
+        rows,
+        sidecar: None,
+        checksum: "none".into(),
+    }
+}
+
+#[test]
+fn an_ensemble_does_not_depend_on_the_threads_it_trains_on() {
+    let data = synthetic_dataset(300, 4);
+    let config = TrainConfig {
+        units: 8,
+        members: 3,
+        max_epochs: 6,
+        patience: 6,
+        ..TrainConfig::default()
+    };
+    let mut last = Vec::new();
+    let mut models = Vec::new();
+    for threads in [1, 2, 3] {
+        let mut epochs = 0;
+        let model = fit_with_threads(
+            &data,
+            &config,
+            threads,
+            &mut |p| {
+                epochs = p.epoch;
+                assert_eq!(p.max_epochs, 18);
+            },
+            &no_stop(),
+        )
+        .unwrap();
+        last.push(epochs);
+        models.push(model);
+    }
+    // Every member's every epoch was shown, summed.
+    assert_eq!(last, [18, 18, 18]);
+    for m in &models[1..] {
+        assert_eq!(m.units(), 24);
+        assert_eq!(m.hidden, models[0].hidden);
+        assert_eq!(m.output, models[0].output);
+        assert_eq!(m.metrics, models[0].metrics);
+    }
+    // Stopped from the start: every member ends at once, none is left out of the average.
+    let stopped = fit_with_threads(&data, &config, 2, &mut |_| {}, &AtomicBool::new(true)).unwrap();
+    assert_eq!(stopped.units(), 24);
+    let info = stopped.training.as_ref().unwrap();
+    assert_eq!(
+        (info.epochs, info.stop_reason),
+        (0, StopReason::Interrupted)
+    );
+}
+
+#[test]
+fn the_shipped_model_file_is_saved_back_byte_for_byte() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/model.json");
+    let out = temp_dir("shipped").join("model.json");
+    Model::load(&path).unwrap().save(&out).unwrap();
+    // (assert! rather than assert_eq!: a failure would print two whole files)
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(&path).unwrap(),
+        "load then save changed assets/model.json"
+    );
+}
+
+#[test]
+fn files_with_the_older_covered_workspace_load_as_their_runs() {
+    // Before the closing, model files listed the covered cells `row * columns + column`.
+    let mut v: Value = serde_json::from_str(elastoss::model::SHIPPED_MODEL_JSON).unwrap();
+    let workspace = v["workspace"].as_object_mut().unwrap();
+    let columns = workspace["columns"].as_u64().unwrap();
+    let runs = workspace.remove("runs").unwrap();
+    let covered: Vec<u64> = runs
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| {
+            let r: Vec<u64> = r
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_u64().unwrap())
+                .collect();
+            (r[1]..=r[2]).map(move |i| r[0] * columns + i)
+        })
+        .collect();
+    workspace.insert("covered".into(), covered.into());
+    let old = Model::from_json(&v.to_string()).unwrap();
+    assert!(
+        old == Model::shipped(),
+        "the covered cells are not the runs"
+    );
+    // Written back as runs.
+    assert_eq!(old.to_json().unwrap(), elastoss::model::SHIPPED_MODEL_JSON);
+}
+
+#[test]
+fn refusals_name_the_file_the_json_path_and_the_reason_on_one_line() {
+    let good: Value = serde_json::from_str(elastoss::model::SHIPPED_MODEL_JSON).unwrap();
+    type Mutation = Box<dyn Fn(&mut Value)>;
+    let cases: Vec<(&str, Mutation, &str)> = vec![
+        (
+            "wrong type",
+            Box::new(|v| v["layers"][1]["bias"][2] = "x".into()),
+            "layers[1].bias[2]: invalid type: string \"x\", expected f64",
+        ),
+        (
+            "wrong type in training",
+            Box::new(|v| v["training"]["units"] = "many".into()),
+            "training.units: invalid type: string \"many\", expected usize",
+        ),
+        (
+            "wrong type in the workspace",
+            Box::new(|v| v["workspace"]["cell_m"] = true.into()),
+            "workspace.cell_m: invalid type: boolean `true`, expected f64",
+        ),
+        (
+            "wrong format tag",
+            Box::new(|v| v["format"] = "elastoss-mlp/2".into()),
+            "format: expected \"elastoss-mlp/1\", got \"elastoss-mlp/2\"",
+        ),
+        (
+            // A file of another format is refused by its tag, not by what differs first.
+            "wrong format tag and contents",
+            Box::new(|v| {
+                v["format"] = "other/3".into();
+                v["layers"] = "none".into();
+            }),
+            "format: expected \"elastoss-mlp/1\", got \"other/3\"",
+        ),
+        (
+            "the other direction",
+            Box::new(|v| {
+                v["direction"] = "inverse".into();
+                v["layers"][0]["bias"][0] = Value::Null;
+            }),
+            "direction: this file is an inverse model (goal -> tau), expected a direct model (actuation -> landing)",
+        ),
+        (
+            "short row",
+            Box::new(|v| {
+                v["layers"][0]["weights"][5].as_array_mut().unwrap().pop();
+            }),
+            "layers[0].weights[5]: expected 12 numbers, got 11",
+        ),
+        (
+            "bias of the wrong length",
+            Box::new(|v| {
+                v["layers"][1]["bias"].as_array_mut().unwrap().push(0.5.into());
+            }),
+            "layers[1].bias: expected 3 numbers, got 4",
+        ),
+        (
+            "output rows",
+            Box::new(|v| {
+                v["layers"][1]["weights"].as_array_mut().unwrap().pop();
+            }),
+            "layers[1].weights: expected 3 rows, got 2",
+        ),
+        (
+            "outputs",
+            Box::new(|v| v["outputs"] = 6.into()),
+            "outputs: expected 3, got 6",
+        ),
+        (
+            "normalization size",
+            Box::new(|v| {
+                v["output_normalization"]["scale"]
+                    .as_array_mut()
+                    .unwrap()
+                    .pop();
+            }),
+            "output_normalization.scale: expected 3 numbers, got 2",
+        ),
+        (
+            "negative scale",
+            Box::new(|v| v["input_normalization"]["scale"][4] = (-2.0).into()),
+            "input_normalization.scale[4]: must be > 0, got -2",
+        ),
+    ];
+    let dir = temp_dir("refusals");
+    let path = dir.join("model.json");
+    for (name, mutate, expected) in cases {
+        let mut v = good.clone();
+        mutate(&mut v);
+        let e = Model::from_json(&v.to_string()).unwrap_err();
+        assert_eq!(e.to_string(), expected, "{name}");
+        assert_eq!(e.kind(), elastoss::ErrorKind::Invalid, "{name}");
+        std::fs::write(&path, v.to_string()).unwrap();
+        let e = Model::load(&path).unwrap_err().to_string();
+        assert_eq!(e, format!("{}: {expected}", path.display()), "{name}");
+    }
+    // NaN cannot be written in JSON: such a file is refused as text, where it is.
+    let text = elastoss::model::SHIPPED_MODEL_JSON.replacen("\"bias\":[", "\"bias\":[NaN,", 1);
+    let column = text.find("NaN").unwrap() + 1;
+    let e = Model::from_json(&text).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        format!("not JSON: expected value at line 1 column {column}")
+    );
+    // ... and a NaN in memory is not saved, by name.
+    let mut model = Model::shipped();
+    model.output.bias[1] = f64::NAN;
+    let e = model.to_json().unwrap_err().to_string();
+    assert_eq!(e, "layers[1].bias[1]: not a finite number (NaN)");
+    model.output.bias[1] = 0.0;
+    model.input_normalization.shift[3] = f64::NAN;
+    let e = model.save(&path).unwrap_err().to_string();
+    assert_eq!(e, "input_normalization.shift[3]: not a finite number (NaN)");
 }
 
 #[test]

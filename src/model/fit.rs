@@ -8,8 +8,8 @@ use super::{
 };
 use crate::dataset::{Dataset, RowParts};
 use crate::Result;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{mpsc, Mutex};
+use std::sync::atomic::AtomicBool;
+use std::sync::mpsc;
 
 /// `assets/model.json`, embedded: the best of the paper's 12 configurations trained on the
 /// full paper grid, used when no `--model` is given.
@@ -27,12 +27,30 @@ pub const TEST_FRACTION: f64 = 0.1;
 
 /// Trains `config` on `data` with the split of `config.seed`, and records the held-out test
 /// errors and the dataset (path and checksum) in the model. With `config.members` > 1 the
-/// members train in parallel (as many at once as the machine has cores; the result does not
-/// depend on it) and are averaged into one network ([`Model::average`]); `progress` then sees
-/// the epochs of all members together (`epoch` of `members x max_epochs`).
+/// members train in parallel, as many at once as the machine has cores (see
+/// [`fit_with_threads`]).
 pub fn fit(
     data: &Dataset,
     config: &TrainConfig,
+    progress: &mut dyn FnMut(&EpochProgress),
+    stop: &AtomicBool,
+) -> Result<Model> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    fit_with_threads(data, config, cores, progress, stop)
+}
+
+/// [`fit`] with at most `threads` members of an ensemble training at once (0 counts as 1).
+/// The result does not depend on `threads`. The members are averaged into one network
+/// ([`Model::average`]); `progress` sees the epochs of all members together (`epoch` of
+/// `members x max_epochs`).
+///
+/// The thread count is an argument rather than a [`TrainConfig`] field: the configuration is
+/// what a model file records and what checkpoints and reproduction stages are keyed on, and
+/// the count changes none of the results.
+pub fn fit_with_threads(
+    data: &Dataset,
+    config: &TrainConfig,
+    threads: usize,
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
 ) -> Result<Model> {
@@ -46,7 +64,7 @@ pub fn fit(
         train(&train_x, &train_y, config, progress, stop)?
     } else {
         let started = std::time::Instant::now();
-        let members = train_members(&train_x, &train_y, config, progress, stop)?;
+        let members = train_members(&train_x, &train_y, config, threads, progress, stop)?;
         let mut model = Model::average(&members)?;
         if let Some(t) = model.training.as_mut() {
             t.epochs = members
@@ -73,39 +91,40 @@ pub fn fit(
     Ok(model)
 }
 
-/// The members of an ensemble, in member order, trained on a pool of threads.
+/// The members of an ensemble, in member order, trained on at most `threads` threads.
 fn train_members(
     inputs: &[[f64; 12]],
     targets: &[[f64; 3]],
     config: &TrainConfig,
+    threads: usize,
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
 ) -> Result<Vec<Model>> {
     let count = config.members;
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(count);
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<Model>>>> = Mutex::new(vec![None; count]);
     let (sender, receiver) = mpsc::channel::<(usize, EpochProgress)>();
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            let sender = sender.clone();
-            let (next, results) = (&next, &results);
-            scope.spawn(move || loop {
-                let member = next.fetch_add(1, Ordering::Relaxed);
-                if member >= count {
-                    return;
-                }
-                let mut report = |p: &EpochProgress| {
-                    let _ = sender.send((member, *p));
-                };
-                let model = train_member(inputs, targets, config, member, &mut report, stop);
-                results.lock().unwrap()[member] = Some(model);
-            });
-        }
-        drop(sender);
-        // The members' epochs, summed into one report on this thread.
+    let members = std::thread::scope(|scope| {
+        // The map runs on its own thread so that this one can show the members' epochs as
+        // they come (`progress` is not `Send`).
+        let trainer = scope.spawn(move || {
+            // Each member watches `stop` itself and ends with its best weights so far; the
+            // map is never stopped, so that no member is left out of the average.
+            let never = AtomicBool::new(false);
+            crate::parallel::map_with(
+                count,
+                threads,
+                &never,
+                || (),
+                |_, member| {
+                    let mut report = |p: &EpochProgress| {
+                        let _ = sender.send((member, *p));
+                    };
+                    train_member(inputs, targets, config, member, &mut report, stop)
+                },
+                |_| {},
+            )
+        });
+        // The members' epochs, summed into one report on this thread; the loop ends when the
+        // trainer is done and has dropped the sender.
         let mut latest: Vec<Option<EpochProgress>> = vec![None; count];
         for (member, p) in receiver {
             latest[member] = Some(p);
@@ -122,13 +141,11 @@ fn train_members(
                 ..p
             });
         }
+        trainer
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
     });
-    results
-        .into_inner()
-        .unwrap()
-        .into_iter()
-        .map(|r| r.expect("every member was trained"))
-        .collect()
+    members.into_iter().collect()
 }
 
 /// The paper's comparison (Table 1, Figure 4): 64 or 128 units x ReLU, Tanh or Sigmoid x

@@ -9,19 +9,17 @@
 //! `elastoss-mlp/1` file) with 2 inputs and 6 outputs; the file says `"direction": "inverse"`
 //! and carries the bound the outputs are clamped to (`output_bound`).
 
+use super::config::TrainConfig;
 use super::fit::TEST_FRACTION;
-use super::io::{network_json, read_network, Direction, Extras, NetworkRef, Obj};
-use super::mlp::{
-    check_dense, check_normalization, forward, Dense, Metrics, TrainedOn, TrainingInfo,
-};
-use super::normalization::Normalization;
-use super::train::{train_network, EpochProgress, TrainConfig};
-use super::{Activation, Model, Predictor, Split, GOAL, TAU};
+use super::io::{read_network, write_network, Direction, Extras, RowsFile};
+use super::network::{Metrics, Network, TrainedOn};
+use super::train::{train_network, EpochProgress};
+use super::{Model, Predictor, Split, GOAL, TAU};
 use crate::actuation::Tau;
 use crate::dataset::{Dataset, RowParts};
 use crate::error::{Error, Result};
-use serde_json::{json, Value};
 use std::collections::BTreeMap;
+use std::ops::{Deref, DerefMut};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
@@ -50,37 +48,59 @@ impl InverseRows {
     /// The default: canonical rows on 2 cm cells.
     pub const DEFAULT: InverseRows = InverseRows::Canonical { cell_m: 0.02 };
 
-    fn to_json(self) -> Value {
-        match self {
-            InverseRows::All => json!({"kind": "all"}),
-            InverseRows::Canonical { cell_m } => json!({"kind": "canonical", "cell_m": cell_m}),
+    /// As the file's `rows` object.
+    fn to_file(self) -> RowsFile {
+        let (kind, cell_m) = match self {
+            InverseRows::All => ("all", None),
+            InverseRows::Canonical { cell_m } => ("canonical", Some(cell_m)),
+        };
+        RowsFile {
+            cell_m,
+            kind: kind.to_string(),
+        }
+    }
+
+    /// From the file's `rows` object.
+    fn from_file(rows: RowsFile) -> Result<InverseRows> {
+        match (rows.kind.as_str(), rows.cell_m) {
+            ("all", _) => Ok(InverseRows::All),
+            ("canonical", Some(cell_m)) => Ok(InverseRows::Canonical { cell_m }),
+            ("canonical", None) => Err(Error::invalid("rows.cell_m", "missing")),
+            (other, _) => Err(Error::invalid(
+                "rows.kind",
+                format!("unknown \"{other}\" (expected all or canonical)"),
+            )),
         }
     }
 }
 
 /// The inverse model: goal (x, y) on the ground -> forward actuation tau (tau_ru = -tau).
+///
+/// Its network's fields are reached through it (`inverse.hidden`, `inverse.metrics`, ...): an
+/// inverse is a [`Network`] of 2 inputs and 6 outputs plus its bound and rows. Its metrics
+/// are held-out errors through the direct model (see [`fit_inverse`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct InverseModel {
-    /// The hidden layer's activation.
-    pub activation: Activation,
-    /// Normalisation of the goal (x, y).
-    pub input_normalization: Normalization,
-    /// Normalisation of the 6 tau values.
-    pub output_normalization: Normalization,
-    /// Goal -> hidden units.
-    pub hidden: Dense,
-    /// Hidden units -> tau (linear, then clamped to `output_bound`).
-    pub output: Dense,
+    /// The network: goal (x, y) -> the 6 tau values (linear, then clamped to `output_bound`).
+    pub network: Network,
     /// Every tau value is clamped to [-output_bound, output_bound] (the scenario's tau bound).
     pub output_bound: f64,
     /// Which rows it learnt from.
     pub rows: InverseRows,
-    /// The data it was trained on; required to save.
-    pub trained_on: Option<TrainedOn>,
-    /// Held-out errors through the direct model (see [`fit_inverse`]); required to save.
-    pub metrics: Option<Metrics>,
-    /// How it was trained (optional in files).
-    pub training: Option<TrainingInfo>,
+}
+
+impl Deref for InverseModel {
+    type Target = Network;
+
+    fn deref(&self) -> &Network {
+        &self.network
+    }
+}
+
+impl DerefMut for InverseModel {
+    fn deref_mut(&mut self) -> &mut Network {
+        &mut self.network
+    }
 }
 
 impl InverseModel {
@@ -91,20 +111,8 @@ impl InverseModel {
     /// clamp (the projection onto the box, the nearest admissible tau) only acts where the
     /// network extrapolates; and the output layer stays the linear one of the direct model.
     pub fn predict(&self, goal: [f64; 2]) -> Tau {
-        let tau: [f64; TAU] = forward(
-            self.activation,
-            &self.input_normalization,
-            &self.output_normalization,
-            &self.hidden,
-            &self.output,
-            &goal,
-        );
+        let tau: [f64; TAU] = self.network.forward(&goal);
         tau.map(|v| v.clamp(-self.output_bound, self.output_bound))
-    }
-
-    /// Number of hidden units.
-    pub fn units(&self) -> usize {
-        self.hidden.outputs
     }
 
     /// The shipped inverse ([`SHIPPED_INVERSE_JSON`]).
@@ -114,25 +122,19 @@ impl InverseModel {
 
     /// Checks sizes, finiteness and the bound; the message names the field and the reason.
     pub fn validate(&self) -> Result<()> {
-        check_normalization("input_normalization", &self.input_normalization, GOAL)?;
-        check_normalization("output_normalization", &self.output_normalization, TAU)?;
-        let units = self.hidden.outputs;
-        if units == 0 {
-            return Err(Error::new("layers[0]: the hidden layer has no units"));
-        }
-        check_dense("layers[0]", &self.hidden, GOAL, units)?;
-        check_dense("layers[1]", &self.output, units, TAU)?;
+        self.network.validate(GOAL, TAU)?;
         if !(self.output_bound.is_finite() && self.output_bound > 0.0) {
-            return Err(Error::new(format!(
-                "output_bound: must be a finite number > 0, got {}",
-                self.output_bound
-            )));
+            return Err(Error::invalid(
+                "output_bound",
+                format!("must be a finite number > 0, got {}", self.output_bound),
+            ));
         }
         if let InverseRows::Canonical { cell_m } = self.rows {
             if !(cell_m.is_finite() && cell_m > 0.0) {
-                return Err(Error::new(format!(
-                    "rows.cell_m: must be a finite number > 0, got {cell_m}"
-                )));
+                return Err(Error::invalid(
+                    "rows.cell_m",
+                    format!("must be a finite number > 0, got {cell_m}"),
+                ));
             }
         }
         Ok(())
@@ -153,55 +155,27 @@ impl InverseModel {
     /// `output_bound` and `rows`.
     pub fn to_json(&self) -> Result<String> {
         self.validate()?;
-        network_json(
-            &NetworkRef {
-                direction: Direction::Inverse,
-                activation: self.activation,
-                input_normalization: &self.input_normalization,
-                output_normalization: &self.output_normalization,
-                hidden: &self.hidden,
-                output: &self.output,
-                trained_on: self.trained_on.as_ref(),
-                metrics: self.metrics.as_ref(),
-                training: self.training.as_ref(),
-            },
-            Extras {
-                output_bound: Some(self.output_bound),
-                rows: Some(self.rows.to_json()),
-                ..Extras::default()
-            },
-        )
+        let extras = Extras {
+            output_bound: Some(self.output_bound),
+            rows: Some(self.rows.to_file()),
+            ..Extras::default()
+        };
+        write_network(&self.network, Direction::Inverse, &extras)
     }
 
     /// Parses and checks the file's text.
     pub fn from_json(text: &str) -> Result<InverseModel> {
-        let value: Value =
-            serde_json::from_str(text).map_err(|e| Error::new(format!("not JSON: {e}")))?;
-        let top = Obj::new(&value, "model")?;
-        let net = read_network(&top, Direction::Inverse)?;
-        let r = top.obj("rows")?;
-        let rows = match r.str("kind")? {
-            "all" => InverseRows::All,
-            "canonical" => InverseRows::Canonical {
-                cell_m: r.f64("cell_m")?,
-            },
-            other => {
-                return Err(Error::new(format!(
-                    "rows.kind: unknown \"{other}\" (expected all or canonical)"
-                )))
-            }
-        };
+        let (network, extras) = read_network(text, Direction::Inverse)?;
         let model = InverseModel {
-            activation: net.activation,
-            input_normalization: net.input_normalization,
-            output_normalization: net.output_normalization,
-            hidden: net.hidden,
-            output: net.output,
-            output_bound: top.f64("output_bound")?,
-            rows,
-            trained_on: Some(net.trained_on),
-            metrics: Some(net.metrics),
-            training: net.training,
+            network,
+            output_bound: extras
+                .output_bound
+                .ok_or_else(|| Error::invalid("output_bound", "missing"))?,
+            rows: InverseRows::from_file(
+                extras
+                    .rows
+                    .ok_or_else(|| Error::invalid("rows", "missing"))?,
+            )?,
         };
         model.validate()?;
         Ok(model)
@@ -252,18 +226,10 @@ pub fn train_inverse(
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
 ) -> Result<InverseModel> {
-    let net = train_network(goals, taus, config, 0, progress, stop)?;
     let model = InverseModel {
-        activation: config.activation,
-        input_normalization: net.input_normalization,
-        output_normalization: net.output_normalization,
-        hidden: net.hidden,
-        output: net.output,
+        network: train_network(goals, taus, config, 0, progress, stop)?,
         output_bound: tau_bound,
         rows,
-        trained_on: None,
-        metrics: None,
-        training: Some(net.training),
     };
     model.validate()?;
     Ok(model)

@@ -7,9 +7,12 @@
 //! - [`Model::save`] / [`Model::load`] read and write the `elastoss-mlp/1` JSON file.
 //! - [`Predictor`] evaluates the model and its 3x6 Jacobian with respect to tau for the solver.
 //! - [`InverseModel`]: the same network the other way, goal (x, y) -> tau ([`fit_inverse`]).
+//! - [`Network`] is what both are made of (layers, normalisations, provenance); the file layer
+//!   (`io`) reads and writes either through serde with the JSON path in every error.
 
 mod activation;
 mod adam;
+mod config;
 mod fit;
 mod inference;
 mod inverse;
@@ -17,6 +20,7 @@ mod io;
 mod kernel;
 mod metrics;
 mod mlp;
+mod network;
 mod normalization;
 mod split;
 mod sweep;
@@ -24,18 +28,22 @@ mod train;
 
 pub use activation::Activation;
 pub use adam::{BETA1, BETA2, EPSILON};
-pub use fit::{fit, label, sweep_configurations, SHIPPED_MODEL_JSON, TEST_FRACTION};
+pub use config::{StopReason, TrainConfig, TrainingInfo};
+pub use fit::{
+    fit, fit_with_threads, label, sweep_configurations, SHIPPED_MODEL_JSON, TEST_FRACTION,
+};
 pub use inference::Predictor;
 pub use inverse::{
     fit_inverse, inverse_rows, train_inverse, InverseModel, InverseRows, SHIPPED_INVERSE_JSON,
 };
 pub use io::{Direction, MODEL_FORMAT};
 pub use metrics::{landing_errors, LandingErrors};
-pub use mlp::{Dense, Metrics, Model, StopReason, TrainedOn, TrainingInfo};
+pub use mlp::Model;
+pub use network::{Dense, Metrics, Network, TrainedOn};
 pub use normalization::{Normalization, NormalizationKind};
 pub use split::{split_rows, Split, SPLIT_FORMAT};
 pub use sweep::{run_sweep, sweep_figure, Sweep, SweepResult};
-pub use train::{learning_rate_at, train, train_member, EpochBar, EpochProgress, TrainConfig};
+pub use train::{learning_rate_at, train, train_member, EpochBar, EpochProgress};
 
 /// Network inputs: tau_ru a1, a2, a3, b1, b2, b3, then tau a1, a2, a3, b1, b2, b3.
 pub const INPUTS: usize = 12;

@@ -1,6 +1,7 @@
 //! Per-column affine normalisation: a normalised value is `(raw - shift) / scale`.
 
 use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 
@@ -48,8 +49,8 @@ impl FromStr for NormalizationKind {
     }
 }
 
-/// Shift and scale of each column.
-#[derive(Debug, Clone, PartialEq)]
+/// Shift and scale of each column (in files: `kind`, `shift`, `scale`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Normalization {
     /// How the numbers were chosen (informational once fitted).
     pub kind: NormalizationKind,

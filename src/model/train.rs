@@ -1,9 +1,10 @@
 //! Training as in the paper: MSE on z-scored outputs, Adam, mini-batches, early stopping.
 
-use super::activation::Activation;
 use super::adam::Adam;
+use super::config::{StopReason, TrainConfig, TrainingInfo};
 use super::kernel::{self, Data, Layout, Scratch, F};
-use super::mlp::{Dense, Model, StopReason, TrainingInfo};
+use super::mlp::Model;
+use super::network::{Dense, Network};
 use super::normalization::{Normalization, NormalizationKind};
 use super::{INPUTS, OUTPUTS};
 use crate::error::{Error, Result};
@@ -12,49 +13,6 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
-
-/// Hyper-parameters. [`Default`] gives the paper's (Table 1) and its best model (64 ReLU, z-score).
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrainConfig {
-    /// Hidden units (the paper compares 64 and 128).
-    pub units: usize,
-    /// Hidden activation.
-    pub activation: Activation,
-    /// Input normalisation (outputs are always z-scored).
-    pub normalization: NormalizationKind,
-    /// Seeds initialisation, the validation carve-out and the per-epoch shuffles.
-    pub seed: u64,
-    /// Adam's step size.
-    pub learning_rate: f64,
-    /// Rows per gradient step (the last batch of an epoch may be smaller).
-    pub batch_size: usize,
-    /// Upper bound on epochs.
-    pub max_epochs: usize,
-    /// Early stopping: stop after this many epochs without a lower validation loss. The default
-    /// 100 rather than 50: with a constant Adam step the validation loss wanders by about 10 %
-    /// from epoch to epoch on its slow final descent, and 50 stopped there too early
-    /// (mean held-out error 4 % worse on the synthetic benchmark, half the training time).
-    pub patience: usize,
-    /// Share of the given rows held out for early stopping, in (0, 1).
-    pub validation_fraction: f64,
-    /// Decay per gradient step of the exponential moving average of the weights (Polyak
-    /// averaging) that is validated, kept as the best and returned; 0 uses the raw weights.
-    /// Adam with a constant step leaves the raw weights jittering around the minimum, which
-    /// makes the validation loss wander by about 8 % from epoch to epoch (scikit-learn's too),
-    /// so patience stopped on noise, early and at a random epoch; the average (0.999: a memory
-    /// of about 1000 steps, 1.5 epochs of the paper grid) moves by about 0.1 % per epoch and
-    /// stops on the real plateau.
-    pub weight_average_decay: f64,
-    /// Adam's step at the last epoch: the step follows a cosine from `learning_rate` down to
-    /// this over `max_epochs` (`None`: constant, the paper's). A constant step leaves the
-    /// weights jittering at a noise floor set by the step; annealing it lets them settle.
-    pub final_learning_rate: Option<f64>,
-    /// Networks trained and averaged into one (an ensemble; 1: a single network). Members
-    /// share the training and validation rows and differ in their initial weights and
-    /// shuffles; their mean is itself one network of `members x units` hidden units
-    /// ([`super::Model::average`]), so the file format does not change.
-    pub members: usize,
-}
 
 /// Adam's step for `epoch` (from 1): constant, or the cosine of
 /// [`TrainConfig::final_learning_rate`].
@@ -71,73 +29,6 @@ pub fn learning_rate_at(config: &TrainConfig, epoch: usize) -> f64 {
                 * 0.5
                 * (1.0 + (std::f64::consts::PI * progress).cos())
         }
-    }
-}
-
-impl Default for TrainConfig {
-    fn default() -> Self {
-        TrainConfig {
-            units: 64,
-            activation: Activation::Relu,
-            normalization: NormalizationKind::Zscore,
-            seed: 0,
-            learning_rate: 1e-3,
-            batch_size: 64,
-            max_epochs: 2500,
-            patience: 100,
-            validation_fraction: 0.1,
-            weight_average_decay: 0.999,
-            final_learning_rate: None,
-            members: 1,
-        }
-    }
-}
-
-impl TrainConfig {
-    /// Refuses meaningless settings, naming the field.
-    pub fn validate(&self) -> Result<()> {
-        if self.units == 0 {
-            return Err(Error::new("units: must be at least 1"));
-        }
-        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            return Err(Error::new(format!(
-                "learning_rate: must be a finite number > 0, got {}",
-                self.learning_rate
-            )));
-        }
-        if self.members == 0 {
-            return Err(Error::new("members: must be at least 1"));
-        }
-        if self.batch_size == 0 {
-            return Err(Error::new("batch_size: must be at least 1"));
-        }
-        if self.max_epochs == 0 {
-            return Err(Error::new("max_epochs: must be at least 1"));
-        }
-        if self.patience == 0 {
-            return Err(Error::new("patience: must be at least 1"));
-        }
-        if !(self.weight_average_decay >= 0.0 && self.weight_average_decay < 1.0) {
-            return Err(Error::new(format!(
-                "weight_average_decay: must be in [0, 1), got {}",
-                self.weight_average_decay
-            )));
-        }
-        if let Some(last) = self.final_learning_rate {
-            if !(last.is_finite() && last > 0.0 && last <= self.learning_rate) {
-                return Err(Error::new(format!(
-                    "final_learning_rate: must be a finite number in (0, learning_rate = {}], got {last}",
-                    self.learning_rate
-                )));
-            }
-        }
-        if !(self.validation_fraction > 0.0 && self.validation_fraction < 1.0) {
-            return Err(Error::new(format!(
-                "validation_fraction: must be in (0, 1), got {}",
-                self.validation_fraction
-            )));
-        }
-        Ok(())
     }
 }
 
@@ -201,33 +92,13 @@ pub fn train_member(
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
 ) -> Result<Model> {
-    let net = train_network(inputs, targets, config, member, progress, stop)?;
-    Ok(Model {
-        activation: config.activation,
-        input_normalization: net.input_normalization,
-        output_normalization: net.output_normalization,
-        hidden: net.hidden,
-        output: net.output,
-        trained_on: None,
-        metrics: None,
-        workspace: None,
-        training: Some(net.training),
-    })
-}
-
-/// A trained one-hidden-layer network of any size, in the file's layout: what [`train`] (the
-/// direct model) and [`super::train_inverse`] (the inverse model) are made of.
-#[derive(Debug, Clone)]
-pub(super) struct TrainedNetwork {
-    pub input_normalization: Normalization,
-    pub output_normalization: Normalization,
-    pub hidden: Dense,
-    pub output: Dense,
-    pub training: TrainingInfo,
+    let network = train_network(inputs, targets, config, member, progress, stop)?;
+    Ok(Model::new(network))
 }
 
 /// The training algorithm of [`train`] for a network from `I` inputs to `O` outputs (the rules
-/// are documented there).
+/// are documented there): what [`train`] (the direct model) and [`super::train_inverse`] (the
+/// inverse model) are made of. `trained_on` and `metrics` are left unset.
 pub(super) fn train_network<const I: usize, const O: usize>(
     inputs: &[[f64; I]],
     targets: &[[f64; O]],
@@ -235,7 +106,7 @@ pub(super) fn train_network<const I: usize, const O: usize>(
     member: usize,
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
-) -> Result<TrainedNetwork> {
+) -> Result<Network> {
     config.validate()?;
     check_rows(inputs, targets)?;
     let start = Instant::now();
@@ -378,12 +249,15 @@ pub(super) fn train_network<const I: usize, const O: usize>(
     };
 
     let (hidden, output) = to_layers(layout, &best_params);
-    Ok(TrainedNetwork {
+    Ok(Network {
+        activation: config.activation,
         input_normalization: input_norm,
         output_normalization: output_norm,
         hidden,
         output,
-        training: TrainingInfo {
+        trained_on: None,
+        metrics: None,
+        training: Some(TrainingInfo {
             config: config.clone(),
             train_rows: train_rows.len(),
             validation_rows: val_rows.len(),
@@ -392,7 +266,7 @@ pub(super) fn train_network<const I: usize, const O: usize>(
             best_validation_loss: best_loss,
             stop_reason,
             seconds: start.elapsed().as_secs_f64(),
-        },
+        }),
     })
 }
 

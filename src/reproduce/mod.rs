@@ -251,7 +251,13 @@ pub fn reproduce(
                     &format!("train {}", model::label(&ensemble_config)),
                     ensemble_config.members * ensemble_config.max_epochs,
                 );
-                let ensemble = model::fit(&data, &ensemble_config, &mut |p| bar.update(p), stop)?;
+                let ensemble = model::fit_with_threads(
+                    &data,
+                    &ensemble_config,
+                    options.threads,
+                    &mut |p| bar.update(p),
+                    stop,
+                )?;
                 bar.finish();
                 if stop.load(Ordering::Relaxed) {
                     return Err(interrupted("the ensemble's training"));

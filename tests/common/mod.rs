@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use elastoss::model::{
-    Activation, Dense, Metrics, Model, Normalization, NormalizationKind, TrainedOn,
+    Activation, Dense, Metrics, Model, Network, Normalization, NormalizationKind, TrainedOn,
 };
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -79,8 +79,7 @@ pub fn random_model(units: usize, activation: Activation, seed: u64) -> Model {
     };
     let hidden = dense(12, units, &mut r);
     let output = dense(units, 3, &mut r);
-    Model {
-        workspace: None,
+    Model::new(Network {
         activation,
         input_normalization: Normalization {
             kind: NormalizationKind::Zscore,
@@ -103,5 +102,5 @@ pub fn random_model(units: usize, activation: Activation, seed: u64) -> Model {
             test_max_mm: 10.5,
         }),
         training: None,
-    }
+    })
 }

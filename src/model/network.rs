@@ -1,0 +1,194 @@
+//! The network both models are made of: normalised inputs -> one hidden layer -> linear
+//! outputs -> de-normalised, with where it came from and how well it did. The direct model
+//! ([`super::Model`], 12 -> 3) and the inverse ([`super::InverseModel`], 2 -> 6) add only
+//! their own fields to it.
+
+use super::activation::Activation;
+use super::config::TrainingInfo;
+use super::normalization::Normalization;
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// A fully connected layer: `out = weights * in + bias`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dense {
+    /// Number of inputs.
+    pub inputs: usize,
+    /// Number of outputs.
+    pub outputs: usize,
+    /// Row-major, `outputs` rows of `inputs` numbers (the file's layout).
+    pub weights: Vec<f64>,
+    /// One per output.
+    pub bias: Vec<f64>,
+}
+
+impl Dense {
+    /// A layer of zeros.
+    pub fn zeros(inputs: usize, outputs: usize) -> Dense {
+        Dense {
+            inputs,
+            outputs,
+            weights: vec![0.0; inputs * outputs],
+            bias: vec![0.0; outputs],
+        }
+    }
+
+    /// Row `o` of the weights (the weights into output `o`).
+    pub fn row(&self, o: usize) -> &[f64] {
+        &self.weights[o * self.inputs..(o + 1) * self.inputs]
+    }
+}
+
+/// Which data a model was trained on (the dataset path and its sidecar checksum).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct TrainedOn {
+    /// The dataset path as given to `train`.
+    pub data: String,
+    /// The dataset's row checksum from its sidecar.
+    pub checksum: String,
+}
+
+/// Held-out landing errors, in millimetres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Mean Euclidean distance between predicted and true landing points on the test rows.
+    pub test_mean_mm: f64,
+    /// Largest such distance.
+    pub test_max_mm: f64,
+}
+
+/// A one-hidden-layer network of any size with its provenance: the fields the direct and
+/// the inverse model share (and their files, see [`super::MODEL_FORMAT`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Network {
+    /// The hidden layer's activation.
+    pub activation: Activation,
+    /// Normalisation of the inputs.
+    pub input_normalization: Normalization,
+    /// Normalisation of the outputs (z-score when trained here).
+    pub output_normalization: Normalization,
+    /// Inputs -> hidden units.
+    pub hidden: Dense,
+    /// Hidden units -> outputs (linear).
+    pub output: Dense,
+    /// The data it was trained on; required to save.
+    pub trained_on: Option<TrainedOn>,
+    /// Held-out errors; required to save.
+    pub metrics: Option<Metrics>,
+    /// How it was trained (optional in files).
+    pub training: Option<TrainingInfo>,
+}
+
+impl Network {
+    /// Number of hidden units.
+    pub fn units(&self) -> usize {
+        self.hidden.outputs
+    }
+
+    /// The network's output for `input`, in f64: normalise, hidden layer, linear output
+    /// layer, de-normalise. The sizes must fit (see [`Network::validate`]).
+    pub fn forward<const I: usize, const O: usize>(&self, input: &[f64; I]) -> [f64; O] {
+        let x = self.input_normalization.normalize_row(input);
+        let (hidden, output) = (&self.hidden, &self.output);
+        let mut out = [0.0; O];
+        out.copy_from_slice(&output.bias);
+        for h in 0..hidden.outputs {
+            let mut z = hidden.bias[h];
+            for (w, xi) in hidden.row(h).iter().zip(&x) {
+                z += w * xi;
+            }
+            let a = self.activation.apply(z);
+            for (o, out_o) in out.iter_mut().enumerate() {
+                *out_o += output.weights[o * output.inputs + h] * a;
+            }
+        }
+        self.output_normalization.denormalize_row(&out)
+    }
+
+    /// Checks the sizes (`inputs` -> any number of hidden units -> `outputs`), finiteness,
+    /// non-zero scales and the metrics; the message names the field (as in the file) and the
+    /// reason.
+    pub fn validate(&self, inputs: usize, outputs: usize) -> Result<()> {
+        check_normalization("input_normalization", &self.input_normalization, inputs)?;
+        check_normalization("output_normalization", &self.output_normalization, outputs)?;
+        let units = self.hidden.outputs;
+        if units == 0 {
+            return Err(Error::invalid("layers[0]", "the hidden layer has no units"));
+        }
+        check_dense("layers[0]", &self.hidden, inputs, units)?;
+        check_dense("layers[1]", &self.output, units, outputs)?;
+        if let Some(m) = &self.metrics {
+            for (name, v) in [
+                ("test_mean_mm", m.test_mean_mm),
+                ("test_max_mm", m.test_max_mm),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(Error::invalid(
+                        format!("metrics.{name}"),
+                        format!("must be a finite number >= 0, got {v}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_normalization(field: &str, n: &Normalization, len: usize) -> Result<()> {
+    for (part, v) in [("shift", &n.shift), ("scale", &n.scale)] {
+        if v.len() != len {
+            return Err(Error::invalid(
+                format!("{field}.{part}"),
+                format!("expected {len} numbers, got {}", v.len()),
+            ));
+        }
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(Error::invalid(
+                format!("{field}.{part}[{i}]"),
+                format!("not a finite number ({})", v[i]),
+            ));
+        }
+    }
+    if let Some(i) = n.scale.iter().position(|&x| x <= 0.0) {
+        return Err(Error::invalid(
+            format!("{field}.scale[{i}]"),
+            format!("must be > 0, got {}", n.scale[i]),
+        ));
+    }
+    Ok(())
+}
+
+fn check_dense(field: &str, d: &Dense, inputs: usize, outputs: usize) -> Result<()> {
+    if d.inputs != inputs || d.outputs != outputs {
+        return Err(Error::invalid(
+            field,
+            format!(
+                "expected {outputs} rows of {inputs} weights, got {} rows of {}",
+                d.outputs, d.inputs
+            ),
+        ));
+    }
+    if d.weights.len() != inputs * outputs || d.bias.len() != outputs {
+        return Err(Error::invalid(
+            field,
+            format!(
+                "{} weights and {} biases do not fit {outputs} x {inputs}",
+                d.weights.len(),
+                d.bias.len()
+            ),
+        ));
+    }
+    if let Some(k) = d.weights.iter().position(|x| !x.is_finite()) {
+        return Err(Error::invalid(
+            format!("{field}.weights[{}][{}]", k / inputs, k % inputs),
+            format!("not a finite number ({})", d.weights[k]),
+        ));
+    }
+    if let Some(k) = d.bias.iter().position(|x| !x.is_finite()) {
+        return Err(Error::invalid(
+            format!("{field}.bias[{k}]"),
+            format!("not a finite number ({})", d.bias[k]),
+        ));
+    }
+    Ok(())
+}
