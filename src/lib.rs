@@ -21,6 +21,7 @@ pub mod files;
 pub mod interrupt;
 pub mod learn;
 pub mod model;
+pub mod parallel;
 pub mod plot;
 pub mod progress;
 pub mod record;
