@@ -1,35 +1,46 @@
 //! Rerun recordings (.rrd) of throws, in the entity layout of the interface spec: the rod and
 //! its tip on the `sim_time` timeline, the release and its velocity, the flight, the landing,
-//! the error against the goal and a text log, with a blueprint that opens the viewer on the
-//! scene, the error series and the log.
+//! the time series of the throw (tip speed, the six control values the arm receives, the
+//! rod's bending energy, the release speed and angle, the error against the goal) and a text
+//! log, with a blueprint that opens the viewer on the scene beside its series.
 //!
 //! - [`record_throw`]: one throw to a file; [`record_throw_with`] adds a live viewer and the
 //!   display rate.
-//! - [`Session`]: several throws in one recording, each below `throws/N/`.
+//! - [`Session`]: several throws in one recording, each below `throws/N/` on its own stretch
+//!   of `sim_time` and at N on the `throw` timeline; [`record_session`] records a list of
+//!   throws that way.
 //!
 //! A recording is complete (footer written, file renamed from its temporary name) when the
 //! call that finishes it returns.
 
 mod blueprint;
 mod capture;
+mod metrics;
 mod scene;
 mod stream;
 mod style;
 
 pub use capture::{capture, capture_streamed, Capture, RodFrame};
-pub use scene::{error_mm, TIMELINE};
+pub use metrics::{
+    bending_energy_j, control_values, elevation_deg, rod_bending_energy_j, speed_m_s, CONTROL_NAMES,
+};
+pub use scene::{error_mm, THROW_TIMELINE, TIMELINE};
 pub use stream::{viewer_on_path, Live, DEFAULT_VIEWER_ADDR};
 
 use crate::actuation::Actuation;
 use crate::scenario::Scenario;
 use crate::throw::ThrowOutcome;
 use crate::{Error, Result};
-use scene::ThrowScene;
+use scene::{Summary, ThrowScene};
 use std::path::{Path, PathBuf};
 use stream::Stream;
 
 /// The default display rate: one rod frame per millisecond of simulated time.
 pub const DEFAULT_FRAME_RATE_HZ: f64 = 1000.0;
+
+/// The least time between the end of one throw of a session and the start of the next on
+/// `sim_time`; throws start on whole seconds, so that the time reads as throw and offset.
+pub const SESSION_GAP_S: f64 = 0.25;
 
 /// How a recording is made.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,7 +60,7 @@ pub enum OpenAt {
     #[default]
     Start,
     /// The landing (the viewer follows to the last time): the whole throw at a glance, as in
-    /// the README's screenshot.
+    /// the README's screenshot. In a session, the last throw's landing.
     Landing,
 }
 
@@ -84,6 +95,16 @@ pub struct RecordedThrow {
     pub rod_frames: usize,
     /// Landing minus goal distance, when there is a goal.
     pub error_mm: Option<f64>,
+    /// Where the throw's run-up starts on `sim_time` (0 alone; later throws of a session
+    /// follow each other).
+    pub start_s: f64,
+    /// Where its last logged time is on `sim_time`: the landing, or the end of the forward
+    /// phase if that is later.
+    pub end_s: f64,
+    /// |v| at the release.
+    pub release_speed_m_s: f64,
+    /// The release velocity's elevation above the horizontal, atan2(v_z, |v_xy|).
+    pub release_elevation_deg: f64,
 }
 
 /// What a finished recording holds.
@@ -92,6 +113,16 @@ pub struct RecordReport {
     /// The .rrd file (none when only streamed to a viewer).
     pub path: Option<PathBuf>,
     pub throws: Vec<RecordedThrow>,
+}
+
+/// One throw of [`record_session`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionThrow {
+    pub actuation: Actuation,
+    /// The goal the landing error is measured against.
+    pub goal: Option<[f64; 2]>,
+    /// The solver's result lines, logged at the throw's start.
+    pub notes: Vec<String>,
 }
 
 /// Records one throw to the file `out`, at the default display rate.
@@ -126,20 +157,15 @@ pub fn record_throw_with(
     let duration = landed_s(&capture.outcome);
     let stream = Stream::open("throw", out, options.live.as_ref())?;
     let camera = blueprint::camera_for(capture.outcome.landing_point_m, scenario.ground_z_m);
-    blueprint::send(
-        stream.rec(),
-        "/world",
-        Some(duration),
-        options.open_at,
-        Some(camera),
-    )
-    .map_err(stream_error)?;
+    blueprint::send_throw(stream.rec(), duration, options.open_at, camera).map_err(stream_error)?;
     let scene = ThrowScene {
         scenario,
         actuation,
         goal,
         notes,
         frame_rate_hz: options.frame_rate_hz,
+        number: None,
+        start_s: 0.0,
     };
     scene::log_throw(stream.rec(), "", &scene, &capture).map_err(stream_error)?;
     let recorded = recorded(&scene, &capture);
@@ -150,12 +176,86 @@ pub fn record_throw_with(
     })
 }
 
-/// Several throws in one recording (the workbench's session): throw N is logged below
-/// `throws/N/` with the layout of a single throw, its `sim_time` from its own run-up.
+/// Records `throws` of one scenario as a session (see [`Session`]) to `out` and/or the live
+/// viewer of `options`. Every throw is simulated before anything is written: a throw that
+/// fails leaves no recording.
+pub fn record_session(
+    scenario: &Scenario,
+    throws: &[SessionThrow],
+    out: Option<&Path>,
+    options: &RecordOptions,
+) -> Result<RecordReport> {
+    check_options(options)?;
+    if throws.is_empty() {
+        return Err(Error::invalid(
+            "throws",
+            "a session recording needs at least one throw",
+        ));
+    }
+    let captures = throws
+        .iter()
+        .enumerate()
+        .map(|(n, throw)| {
+            capture::capture(scenario, &throw.actuation, options.frame_rate_hz)
+                .map_err(|e| e.context(format!("throw {n}")))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut session = Session::create(out, options)?;
+    for (throw, capture) in throws.iter().zip(&captures) {
+        session.log_captured(
+            scenario,
+            &throw.actuation,
+            throw.goal,
+            &throw.notes,
+            capture,
+        )?;
+    }
+    session.finish()
+}
+
+/// Parses goals on the ground as `x,y;x,y;...` (metres), e.g. for the throws of a session.
+pub fn parse_targets(text: &str) -> Result<Vec<[f64; 2]>> {
+    let entries: Vec<&str> = text.split(';').map(str::trim).collect();
+    if entries.iter().all(|entry| entry.is_empty()) {
+        return Err(Error::invalid(
+            "targets",
+            format!("expected x,y pairs separated by ';', got '{text}'"),
+        ));
+    }
+    entries
+        .iter()
+        .enumerate()
+        .map(|(n, entry)| {
+            let numbers: Vec<f64> = entry
+                .split(',')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| {
+                    Error::invalid(format!("target {n}"), format!("'{entry}' is not x,y"))
+                })?;
+            match numbers[..] {
+                [x, y] if x.is_finite() && y.is_finite() => Ok([x, y]),
+                _ => Err(Error::invalid(
+                    format!("target {n}"),
+                    format!("'{entry}' is not x,y (two finite numbers in metres)"),
+                )),
+            }
+        })
+        .collect()
+}
+
+/// Several throws in one recording (the workbench's session, [`record_session`]): throw N is
+/// logged below `throws/N/` with the layout of a single throw (its target and landing
+/// labelled N), on its own stretch of `sim_time` (throws follow each other, each starting on
+/// a whole second at least [`SESSION_GAP_S`] after the previous one's last time) and at N on
+/// the `throw` timeline; its scene is cleared when the next throw starts. `session/` holds an
+/// overview of every target and landing. The layout is sent when the session finishes, as
+/// its views name each throw.
 pub struct Session {
     stream: Stream,
     options: RecordOptions,
     throws: Vec<RecordedThrow>,
+    summaries: Vec<Summary>,
 }
 
 impl Session {
@@ -163,20 +263,19 @@ impl Session {
     pub fn create(out: Option<&Path>, options: &RecordOptions) -> Result<Session> {
         check_options(options)?;
         let stream = Stream::open("session", out, options.live.as_ref())?;
-        // The throws' `world`s sit side by side below `throws/`: the view's axes are given at
-        // its origin too.
-        stream
-            .rec()
-            .log_static(
-                "/",
-                &re_sdk_types::archetypes::ViewCoordinates::RIGHT_HAND_Z_UP(),
-            )
-            .map_err(stream_error)?;
-        blueprint::send(stream.rec(), "/", None, options.open_at, None).map_err(stream_error)?;
+        // The views' axes are taken at their origins: the throws' and the overview's.
+        let z_up = re_sdk_types::archetypes::ViewCoordinates::RIGHT_HAND_Z_UP();
+        for origin in ["/", "/throws", "/session"] {
+            stream
+                .rec()
+                .log_static(origin, &z_up)
+                .map_err(stream_error)?;
+        }
         Ok(Session {
             stream,
             options: options.clone(),
             throws: Vec::new(),
+            summaries: Vec::new(),
         })
     }
 
@@ -189,16 +288,48 @@ impl Session {
         notes: &[String],
     ) -> Result<&RecordedThrow> {
         let capture = capture::capture(scenario, actuation, self.options.frame_rate_hz)?;
+        self.log_captured(scenario, actuation, goal, notes, &capture)
+    }
+
+    /// Logs the next throw from its capture (made at the session's display rate).
+    fn log_captured(
+        &mut self,
+        scenario: &Scenario,
+        actuation: &Actuation,
+        goal: Option<[f64; 2]>,
+        notes: &[String],
+        capture: &Capture,
+    ) -> Result<&RecordedThrow> {
+        let number = self.throws.len();
+        let start_s = self
+            .throws
+            .last()
+            .map_or(0.0, |last| (last.end_s + SESSION_GAP_S).ceil());
+        let rec = self.stream.rec();
+        if number > 0 {
+            rec.set_duration_secs(TIMELINE, start_s);
+            rec.set_time_sequence(THROW_TIMELINE, number as i64);
+            let had_goal = self.summaries[number - 1].goal.is_some();
+            scene::clear_scene(rec, &format!("throws/{}/", number - 1), had_goal)
+                .map_err(stream_error)?;
+        }
         let scene = ThrowScene {
             scenario,
             actuation,
             goal,
             notes,
             frame_rate_hz: self.options.frame_rate_hz,
+            number: Some(number),
+            start_s,
         };
-        let prefix = format!("throws/{}/", self.throws.len());
-        scene::log_throw(self.stream.rec(), &prefix, &scene, &capture).map_err(stream_error)?;
-        self.throws.push(recorded(&scene, &capture));
+        scene::log_throw(rec, &format!("throws/{number}/"), &scene, capture)
+            .map_err(stream_error)?;
+        self.summaries.push(Summary {
+            goal,
+            landing_m: capture.outcome.landing_point_m,
+        });
+        scene::log_overview(rec, &self.summaries).map_err(stream_error)?;
+        self.throws.push(recorded(&scene, capture));
         Ok(self.throws.last().expect("just pushed"))
     }
 
@@ -207,8 +338,21 @@ impl Session {
         &self.throws
     }
 
-    /// Completes the recording. Dropping a session without finishing it removes its file.
+    /// Sends the layout and completes the recording. Dropping a session without finishing it
+    /// removes its file.
     pub fn finish(self) -> Result<RecordReport> {
+        let landings: Vec<[f64; 3]> = self.summaries.iter().map(|s| s.landing_m).collect();
+        let ground_z = landings.last().map_or(0.0, |l| l[2]);
+        let mut ground: Vec<[f64; 2]> = landings.iter().map(|l| [l[0], l[1]]).collect();
+        ground.extend(self.summaries.iter().filter_map(|s| s.goal));
+        blueprint::send_session(
+            self.stream.rec(),
+            self.throws.len(),
+            self.options.open_at,
+            blueprint::camera_for_all(&landings, ground_z),
+            blueprint::camera_from_above(&ground, ground_z),
+        )
+        .map_err(stream_error)?;
         let path = self.stream.finish()?;
         Ok(RecordReport {
             path,
@@ -220,9 +364,10 @@ impl Session {
 fn check_options(options: &RecordOptions) -> Result<()> {
     let rate = options.frame_rate_hz;
     if !(rate.is_finite() && rate > 0.0) {
-        return Err(Error::new(format!(
-            "display rate: must be a positive number of frames per second, got {rate}"
-        )));
+        return Err(Error::invalid(
+            "display rate",
+            format!("must be a positive number of frames per second, got {rate}"),
+        ));
     }
     Ok(())
 }
@@ -232,12 +377,19 @@ fn landed_s(outcome: &ThrowOutcome) -> f64 {
 }
 
 fn recorded(scene: &ThrowScene, capture: &Capture) -> RecordedThrow {
+    let outcome = capture.outcome;
+    let velocity = outcome.release.velocity_m_s;
+    let last_frame_s = capture.frames.last().map_or(0.0, |f| f.time_s);
     RecordedThrow {
-        outcome: capture.outcome,
+        outcome,
         rod_frames: capture.frames.len(),
         error_mm: scene
             .goal
-            .map(|goal| error_mm(capture.outcome.landing_point_m, goal)),
+            .map(|goal| error_mm(outcome.landing_point_m, goal)),
+        start_s: scene.start_s,
+        end_s: scene.start_s + landed_s(&outcome).max(last_frame_s),
+        release_speed_m_s: speed_m_s(velocity),
+        release_elevation_deg: elevation_deg(velocity),
     }
 }
 

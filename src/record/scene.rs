@@ -1,19 +1,40 @@
 //! Logs one captured throw in the entity layout of the interface spec ("Rerun recordings"),
-//! below a prefix: "" for a recording of one throw, "throws/N/" in a session.
+//! below a prefix: "" for a recording of one throw, "throws/N/" in a session, where throw N
+//! also has its own stretch of `sim_time` and the value N on the `throw` timeline.
 
 use super::capture::Capture;
+use super::metrics::{self, CONTROL_NAMES};
 use super::style;
 use crate::actuation::Actuation;
 use crate::scenario::Scenario;
 use crate::throw::flight_position;
 use re_sdk::RecordingStream;
 use re_sdk_types::archetypes::{
-    Arrows3D, Boxes3D, LineStrips3D, Points3D, Scalars, SeriesPoints, TextLog, ViewCoordinates,
+    Arrows3D, Boxes3D, Clear, LineStrips3D, Points3D, Scalars, SeriesLines, SeriesPoints, TextLog,
+    ViewCoordinates,
 };
-use re_sdk_types::components::{FillMode, TextLogLevel};
+use re_sdk_types::components::{Color, FillMode, TextLogLevel};
 
-/// The timeline every timed entity is logged on: seconds from the start of the run-up.
+/// The timeline every timed entity is logged on: seconds from the start of the run-up (of
+/// the session's first throw, in a session).
 pub const TIMELINE: &str = "sim_time";
+
+/// The sequence timeline of a session: everything of throw N is logged at N, so that the
+/// viewer steps from throw to throw on it.
+pub const THROW_TIMELINE: &str = "throw";
+
+/// The entities of a throw's scene that change over time (all but the ground and the base).
+/// In a session they are cleared when the next throw starts, so that one rod is shown.
+pub const TIMED_SCENE: [&str; 8] = [
+    "world/rod",
+    "world/tip",
+    "world/release",
+    "world/release/velocity",
+    "world/flight",
+    "world/object",
+    "world/landing",
+    "world/target",
+];
 
 /// What one throw needs besides its simulation.
 pub struct ThrowScene<'a> {
@@ -22,6 +43,20 @@ pub struct ThrowScene<'a> {
     pub goal: Option<[f64; 2]>,
     pub notes: &'a [String],
     pub frame_rate_hz: f64,
+    /// The throw's number in a session (labels, the `throw` timeline); `None` alone.
+    pub number: Option<usize>,
+    /// Where its run-up starts on `sim_time`.
+    pub start_s: f64,
+}
+
+impl ThrowScene<'_> {
+    /// A label of the scene, numbered in a session ("target 3").
+    fn label(&self, what: &str) -> String {
+        match self.number {
+            Some(n) => format!("{what} {n}"),
+            None => what.to_string(),
+        }
+    }
 }
 
 /// Landing minus goal distance in the ground plane, in millimetres.
@@ -33,12 +68,23 @@ fn f32x3(p: [f64; 3]) -> [f32; 3] {
     p.map(|v| v as f32)
 }
 
-fn fmt3(p: [f64; 3]) -> String {
-    format!("({:.4}, {:.4}, {:.4})", p[0], p[1], p[2])
+// The log is read, not parsed: positions to the millimetre, speeds to 0.01 m/s, control
+// values to 4 decimals, times to 0.1 ms.
+
+/// A position in metres, to the millimetre.
+fn fmt_position(p: &[f64]) -> String {
+    let parts: Vec<String> = p.iter().map(|v| format!("{v:.3}")).collect();
+    format!("({})", parts.join(", "))
 }
 
+/// A velocity in m/s, to 0.01 m/s.
+fn fmt_velocity(v: [f64; 3]) -> String {
+    format!("({:.2}, {:.2}, {:.2})", v[0], v[1], v[2])
+}
+
+/// Control values, to 4 decimals.
 fn fmt_tau(tau: &[f64]) -> String {
-    let parts: Vec<String> = tau.iter().map(|v| format!("{v}")).collect();
+    let parts: Vec<String> = tau.iter().map(|v| format!("{v:.4}")).collect();
     parts.join(", ")
 }
 
@@ -50,11 +96,16 @@ pub fn log_throw(
     capture: &Capture,
 ) -> re_sdk::RecordingStreamResult<()> {
     let path = |name: &str| format!("{prefix}{name}");
+    // Every timed entity of the throw at `t_s` from its own run-up.
+    let at = |t_s: f64| rec.set_duration_secs(TIMELINE, scene.start_s + t_s);
+    if let Some(n) = scene.number {
+        rec.set_time_sequence(THROW_TIMELINE, n as i64);
+    }
     let ground_z = scene.scenario.ground_z_m;
     let outcome = &capture.outcome;
     let release = &outcome.release;
 
-    // Static scene: axes, ground (sized to hold the landing and the goal), base and target.
+    // Static scene: axes, ground (sized to hold the landing and the goal) and base.
     rec.log_static(path("world"), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
     let mut reach = outcome.landing_point_m[0]
         .abs()
@@ -62,51 +113,77 @@ pub fn log_throw(
     if let Some([gx, gy]) = scene.goal {
         reach = reach.max(gx.abs()).max(gy.abs());
     }
-    // Half a metre of margin, in whole half-metres so that the grid lines end on the edges.
-    let half = ((reach + 0.5).max(1.0) * 2.0).ceil() as f32 / 2.0;
-    rec.log_static(
-        path("world/ground"),
-        &Boxes3D::from_centers_and_half_sizes(
-            [[0.0, 0.0, ground_z as f32 - style::GROUND_THICKNESS_M]],
-            [[half, half, style::GROUND_THICKNESS_M]],
-        )
-        .with_fill_mode(FillMode::Solid)
-        .with_colors([style::GROUND]),
-    )?;
-    rec.log_static(
-        path("world/ground/grid"),
-        &LineStrips3D::new(grid_lines(half, ground_z as f32 + 1e-3))
-            .with_radii([style::GRID_RADIUS_M])
-            .with_colors([style::GRID]),
-    )?;
+    log_ground(rec, &path("world/ground"), reach, ground_z)?;
     rec.log_static(
         path("world/base"),
         &Boxes3D::from_centers_and_half_sizes([[0.0, 0.0, 0.04]], [[0.06, 0.06, 0.04]])
             .with_fill_mode(FillMode::Solid)
             .with_colors([style::BASE]),
     )?;
-    if let Some([gx, gy]) = scene.goal {
+
+    // How each series is drawn: lines for those sampled every frame, markers for the values
+    // of the release and the landing.
+    let series = |name: &str, label: &str, color: Color| {
         rec.log_static(
-            path("world/target"),
-            &Points3D::new([[gx as f32, gy as f32, ground_z as f32]])
-                .with_radii([style::MARKER_RADIUS_M])
-                .with_colors([style::TARGET])
-                .with_labels(["target"]),
-        )?;
-        // A single point per throw: drawn as a marker, a line would need two.
-        rec.log_static(
-            path("metrics/error_mm"),
-            &SeriesPoints::new()
-                .with_colors([style::TARGET])
-                .with_names(["landing error (mm)"])
-                .with_marker_sizes([6.0]),
+            path(name),
+            &SeriesLines::new()
+                .with_names([label])
+                .with_colors([color])
+                .with_widths([style::SERIES_WIDTH]),
+        )
+    };
+    series("metrics/tip_speed_m_s", "tip speed (m/s)", style::TIP_SPEED)?;
+    for (k, name) in CONTROL_NAMES.iter().enumerate() {
+        series(
+            &format!("metrics/actuation/{name}"),
+            name,
+            style::CONTROLS[k],
         )?;
     }
+    series(
+        "metrics/bending_energy_j",
+        "bending energy (J)",
+        style::BENDING_ENERGY,
+    )?;
+    let marker = |name: &str, label: &str, color: Color| {
+        rec.log_static(
+            path(name),
+            &SeriesPoints::new()
+                .with_names([label])
+                .with_colors([color])
+                .with_marker_sizes([style::SERIES_MARKER]),
+        )
+    };
+    marker(
+        "metrics/release_speed_m_s",
+        "release speed (m/s)",
+        style::RELEASE,
+    )?;
+    marker(
+        "metrics/release_angle_deg",
+        "release elevation (deg)",
+        style::RELEASE,
+    )?;
 
-    // The log at the start: goal, actuation and what the solver said.
-    rec.set_duration_secs(TIMELINE, 0.0);
+    // The goal, and the log at the start: goal, actuation and what the solver said.
+    at(0.0);
     if let Some([gx, gy]) = scene.goal {
-        info(rec, &path("log"), format!("goal ({gx:.4}, {gy:.4}) m"))?;
+        let target = Points3D::new([[gx as f32, gy as f32, ground_z as f32]])
+            .with_radii([style::MARKER_RADIUS_M])
+            .with_colors([style::TARGET])
+            .with_labels([scene.label("target")]);
+        // Alone, the goal is part of the scene; in a session it is shown with its throw.
+        if scene.number.is_some() {
+            rec.log(path("world/target"), &target)?;
+        } else {
+            rec.log_static(path("world/target"), &target)?;
+        }
+        marker("metrics/error_mm", "landing error (mm)", style::TARGET)?;
+        info(
+            rec,
+            &path("log"),
+            format!("goal {} m", fmt_position(&[gx, gy])),
+        )?;
     }
     info(
         rec,
@@ -121,10 +198,24 @@ pub fn log_throw(
         info(rec, &path("log"), note.clone())?;
     }
 
-    // The rod, with the object on its tip until the release.
+    // The rod, with the object on its tip until the release, and the series of each frame.
     let radius = scene.scenario.rod.radius_m as f32;
+    // The tip let go at the release, logged in time order among the frames: on the `throw`
+    // timeline, where a throw's rows share one value, the last row logged is the one shown.
+    let let_go = || {
+        at(release.time_s);
+        rec.log(
+            path("world/tip"),
+            &tip_point(f32x3(release.position_m), false, radius),
+        )
+    };
+    let mut released = false;
     for frame in &capture.frames {
-        rec.set_duration_secs(TIMELINE, frame.time_s);
+        if !released && frame.time_s >= release.time_s {
+            let_go()?;
+            released = true;
+        }
+        at(frame.time_s);
         let nodes: Vec<[f32; 3]> = frame.nodes_m.iter().copied().map(f32x3).collect();
         let tip = *nodes.last().expect("a rod has nodes");
         rec.log(
@@ -137,21 +228,31 @@ pub fn log_throw(
             path("world/tip"),
             &tip_point(tip, frame.time_s < release.time_s, radius),
         )?;
+        rec.log(
+            path("metrics/tip_speed_m_s"),
+            &Scalars::single(frame.tip_speed_m_s()),
+        )?;
+        for (name, value) in CONTROL_NAMES.iter().zip(frame.controls) {
+            rec.log(
+                path(&format!("metrics/actuation/{name}")),
+                &Scalars::single(value),
+            )?;
+        }
+        rec.log(
+            path("metrics/bending_energy_j"),
+            &Scalars::single(frame.bending_energy_j),
+        )?;
     }
 
-    // Release: the point, the velocity arrow, the whole ballistic path and the tip let go.
-    rec.set_duration_secs(TIMELINE, release.time_s);
+    if !released {
+        let_go()?;
+    }
+
+    // Release: the point, the velocity arrow and the whole ballistic path.
+    at(release.time_s);
     let release_p = f32x3(release.position_m);
-    let speed = release
-        .velocity_m_s
-        .iter()
-        .map(|v| v * v)
-        .sum::<f64>()
-        .sqrt();
-    rec.log(
-        path("world/tip"),
-        &tip_point(f32x3(release.position_m), false, radius),
-    )?;
+    let speed = metrics::speed_m_s(release.velocity_m_s);
+    let elevation = metrics::elevation_deg(release.velocity_m_s);
     rec.log(
         path("world/release"),
         &Points3D::new([release_p])
@@ -167,6 +268,11 @@ pub fn log_throw(
         .with_radii([style::ARROW_RADIUS_M])
         .with_colors([style::RELEASE])
         .with_labels([format!("{speed:.2} m/s")]),
+    )?;
+    rec.log(path("metrics/release_speed_m_s"), &Scalars::single(speed))?;
+    rec.log(
+        path("metrics/release_angle_deg"),
+        &Scalars::single(elevation),
     )?;
     let g = scene.scenario.gravity_m_s2;
     let flight = outcome.flight_time_s;
@@ -186,10 +292,10 @@ pub fn log_throw(
         rec,
         &path("log"),
         format!(
-            "release at {:.4} s at {} m, velocity {} m/s",
+            "release at {:.4} s at {} m, velocity {} m/s: {speed:.2} m/s at {elevation:.1} deg elevation",
             release.time_s,
-            fmt3(release.position_m),
-            fmt3(release.velocity_m_s)
+            fmt_position(&release.position_m),
+            fmt_velocity(release.velocity_m_s),
         ),
     )?;
 
@@ -201,7 +307,7 @@ pub fn log_throw(
         if t >= flight {
             break;
         }
-        rec.set_duration_secs(TIMELINE, release.time_s + t);
+        at(release.time_s + t);
         rec.log(
             path("world/object"),
             &object_point(f32x3(flight_position(release, g, t))),
@@ -209,7 +315,7 @@ pub fn log_throw(
         k += 1;
     }
     let landed_s = release.time_s + flight;
-    rec.set_duration_secs(TIMELINE, landed_s);
+    at(landed_s);
     let landing = f32x3(outcome.landing_point_m);
     rec.log(path("world/object"), &object_point(landing))?;
     rec.log(
@@ -217,20 +323,119 @@ pub fn log_throw(
         &Points3D::new([landing])
             .with_radii([style::MARKER_RADIUS_M])
             .with_colors([style::LANDING])
-            .with_labels(["landing"]),
+            .with_labels([scene.label("landing")]),
     )?;
-    let [lx, ly, _] = outcome.landing_point_m;
     info(
         rec,
         &path("log"),
-        format!("landed at ({lx:.4}, {ly:.4}) m after {flight:.4} s of flight"),
+        format!(
+            "landed at {} m after {flight:.4} s of flight",
+            fmt_position(&outcome.landing_point_m[..2])
+        ),
     )?;
     if let Some(goal) = scene.goal {
         let error = error_mm(outcome.landing_point_m, goal);
-        rec.log(path("metrics/error_mm"), &Scalars::new([error]))?;
-        info(rec, &path("log"), format!("error {error:.1} mm"))?;
+        rec.log(path("metrics/error_mm"), &Scalars::single(error))?;
+        info(rec, &path("log"), format!("error {error:.3} mm"))?;
     }
     Ok(())
+}
+
+/// Clears the timed scene of the session throw below `prefix` (the next throw starts), at
+/// the stream's current time; `world/target` only if it had a goal (nothing is logged at
+/// paths the throw did not have).
+pub fn clear_scene(
+    rec: &RecordingStream,
+    prefix: &str,
+    had_goal: bool,
+) -> re_sdk::RecordingStreamResult<()> {
+    for name in TIMED_SCENE {
+        if name != "world/target" || had_goal {
+            rec.log(format!("{prefix}{name}"), &Clear::flat())?;
+        }
+    }
+    Ok(())
+}
+
+/// One throw of a session, as its overview shows it.
+pub struct Summary {
+    pub goal: Option<[f64; 2]>,
+    pub landing_m: [f64; 3],
+}
+
+/// The session's overview below `session/`, static and rewritten after each throw so that
+/// it always holds every throw: the targets and the landings, numbered, on one ground.
+pub fn log_overview(
+    rec: &RecordingStream,
+    throws: &[Summary],
+) -> re_sdk::RecordingStreamResult<()> {
+    // The landings are on their scenario's ground; the last one's is drawn.
+    let ground_z = throws.last().map_or(0.0, |t| t.landing_m[2]);
+    let mut reach = 0.0f64;
+    let (mut targets, mut target_labels) = (Vec::new(), Vec::new());
+    let (mut landings, mut landing_labels) = (Vec::new(), Vec::new());
+    for (n, throw) in throws.iter().enumerate() {
+        let [lx, ly, lz] = throw.landing_m;
+        reach = reach.max(lx.abs()).max(ly.abs());
+        landings.push([lx as f32, ly as f32, lz as f32]);
+        match throw.goal {
+            Some(goal @ [gx, gy]) => {
+                reach = reach.max(gx.abs()).max(gy.abs());
+                targets.push([gx as f32, gy as f32, lz as f32]);
+                target_labels.push(format!("{n}"));
+                let error = error_mm(throw.landing_m, goal);
+                landing_labels.push(format!("{n}: {error:.3} mm"));
+            }
+            None => landing_labels.push(format!("{n}")),
+        }
+    }
+    log_ground(rec, "session/ground", reach, ground_z)?;
+    rec.log_static(
+        "session/base",
+        &Boxes3D::from_centers_and_half_sizes([[0.0, 0.0, 0.04]], [[0.06, 0.06, 0.04]])
+            .with_fill_mode(FillMode::Solid)
+            .with_colors([style::BASE]),
+    )?;
+    rec.log_static(
+        "session/targets",
+        &Points3D::new(targets)
+            .with_radii([style::MARKER_RADIUS_M])
+            .with_colors([style::TARGET])
+            .with_labels(target_labels),
+    )?;
+    rec.log_static(
+        "session/landings",
+        &Points3D::new(landings)
+            .with_radii([0.6 * style::MARKER_RADIUS_M])
+            .with_colors([style::LANDING])
+            .with_labels(landing_labels),
+    )
+}
+
+/// The ground slab and its grid at `ground_z`, static, with half a metre of margin around
+/// `reach` (in whole half-metres, so that the grid lines end on the edges).
+fn log_ground(
+    rec: &RecordingStream,
+    entity: &str,
+    reach: f64,
+    ground_z: f64,
+) -> re_sdk::RecordingStreamResult<()> {
+    let half = ((reach + 0.5).max(1.0) * 2.0).ceil() as f32 / 2.0;
+    rec.log_static(
+        entity,
+        &Boxes3D::from_centers_and_half_sizes(
+            [[0.0, 0.0, ground_z as f32 - style::GROUND_THICKNESS_M]],
+            [[half, half, style::GROUND_THICKNESS_M]],
+        )
+        .with_fill_mode(FillMode::Solid)
+        .with_colors([style::GROUND]),
+    )?;
+    rec.log_static(
+        format!("{entity}/grid"),
+        &LineStrips3D::new(grid_lines(half, ground_z as f32 + 1e-3))
+            .with_radii([style::GRID_RADIUS_M])
+            .with_colors([style::GRID]),
+    )
 }
 
 fn info(rec: &RecordingStream, entity: &str, text: String) -> re_sdk::RecordingStreamResult<()> {

@@ -33,3 +33,20 @@ pub const ARROW_RADIUS_M: f32 = 0.015;
 pub const VELOCITY_ARROW_S: f64 = 0.2;
 /// Points on the drawn flight path (a parabola: 64 segments are smooth at any zoom).
 pub const FLIGHT_SAMPLES: usize = 64;
+
+// The time series. The control values about d1 (a1..a3) are blues and those about d2
+// (b1..b3) oranges, darker further along the arm, so that a plot of all six reads by group.
+pub const TIP_SPEED: Color = ROD;
+pub const BENDING_ENERGY: Color = rgb(0x1f, 0x9e, 0x89);
+pub const CONTROLS: [Color; 6] = [
+    rgb(0x7f, 0xb8, 0xe6),
+    rgb(0x3a, 0x7d, 0xc4),
+    rgb(0x1b, 0x3f, 0x8a),
+    rgb(0xf5, 0xb0, 0x6b),
+    rgb(0xe0, 0x70, 0x24),
+    rgb(0x9c, 0x42, 0x0c),
+];
+/// Line width of the time series, in UI points.
+pub const SERIES_WIDTH: f32 = 1.5;
+/// Size of the one-point markers (release, error), in UI points.
+pub const SERIES_MARKER: f32 = 6.0;
