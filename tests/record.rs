@@ -880,6 +880,11 @@ fn a_session_needs_throws_and_targets_read_as_pairs() {
         [[0.5, -0.25], [1.0, 2.0]]
     );
     assert_eq!(record::parse_targets(" 0.5 , 1 ").unwrap(), [[0.5, 1.0]]);
+    assert_eq!(
+        record::parse_targets("1,2;").unwrap(),
+        [[1.0, 2.0]],
+        "a trailing ';'"
+    );
     for (text, expected) in [
         ("", "targets: "),
         (" ; ", "targets: "),
@@ -887,7 +892,6 @@ fn a_session_needs_throws_and_targets_read_as_pairs() {
         ("0.5,1;0.5,x", "target 1: '0.5,x' is not x,y"),
         ("1,2,3", "target 0: '1,2,3' is not x,y"),
         ("1,inf", "target 0: '1,inf' is not x,y"),
-        ("1,2;", "target 1: '' is not x,y"),
     ] {
         let err = record::parse_targets(text).unwrap_err();
         assert_eq!(err.kind(), ErrorKind::Invalid, "{text}");

@@ -213,28 +213,30 @@ pub fn record_session(
     session.finish()
 }
 
-/// Parses goals on the ground as `x,y;x,y;...` (metres), e.g. for the throws of a session.
+/// Parses goals on the ground as `x,y;x,y;...` (metres), e.g. for the throws of a session;
+/// empty entries (a trailing `;`) are skipped, as the video's targets are.
 pub fn parse_targets(text: &str) -> Result<Vec<[f64; 2]>> {
-    let entries: Vec<&str> = text.split(';').map(str::trim).collect();
-    if entries.iter().all(|entry| entry.is_empty()) {
+    let entries: Vec<&str> = text
+        .split(';')
+        .map(str::trim)
+        .filter(|entry| !entry.is_empty())
+        .collect();
+    if entries.is_empty() {
         return Err(Error::invalid(
             "targets",
-            format!("expected x,y pairs separated by ';', got '{text}'"),
+            format!("expected x,y goals separated by ';', got '{text}'"),
         ));
     }
     entries
         .iter()
         .enumerate()
         .map(|(n, entry)| {
-            let numbers: Vec<f64> = entry
+            let numbers: Option<Vec<f64>> = entry
                 .split(',')
-                .map(|v| v.trim().parse::<f64>())
-                .collect::<std::result::Result<_, _>>()
-                .map_err(|_| {
-                    Error::invalid(format!("target {n}"), format!("'{entry}' is not x,y"))
-                })?;
-            match numbers[..] {
-                [x, y] if x.is_finite() && y.is_finite() => Ok([x, y]),
+                .map(|v| v.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+                .collect();
+            match numbers.as_deref() {
+                Some(&[x, y]) => Ok([x, y]),
                 _ => Err(Error::invalid(
                     format!("target {n}"),
                     format!("'{entry}' is not x,y (two finite numbers in metres)"),
