@@ -12,9 +12,10 @@
 //! | `report.md`, `report.json` | what was learnt and how well it throws |
 //! | `manifest.json` | the stages, so that the same call resumes or reuses them ([`crate::stages`]) |
 //!
-//! Unlike `reproduce`, the grid need not be the paper's: by default it has five levels per
-//! actuation value, evenly spaced over [-tau_bound, tau_bound] with one at 0, so that small
-//! actuations (goals near the base) lie on the grid rather than in its central hole.
+//! The grid is the paper's spacing scaled to the arm's tau bound (six levels: +-b/5, +-3b/5,
+//! +-b); `levels` takes any other. A five-level grid with a level at 0 (15625 throws, a third of
+//! the time) was measured on the paper arm and threw worse everywhere, near the base included
+//! (open loop 0.099 % of d against 0.068 % with four members; see the README).
 
 use crate::dataset::workspace::ReachableRegion;
 use crate::dataset::{self, Dataset, GenerateOptions};
@@ -36,17 +37,13 @@ use std::time::Instant;
 /// `manifest.json`'s format tag for a learn folder.
 pub const MANIFEST_FORMAT: &str = "elastoss-learn/1";
 
-/// Levels per actuation value of the default grid.
-pub const GRID_LEVELS: usize = 5;
-
-/// `n` levels evenly spaced over [-bound, bound], from +bound down (the dataset's order).
-pub fn grid_levels(tau_bound: f64, n: usize) -> Vec<f64> {
-    if n < 2 {
-        return vec![0.0; n];
-    }
-    (0..n)
-        .map(|k| tau_bound * (1.0 - 2.0 * k as f64 / (n - 1) as f64))
-        .map(|v| if v.abs() < 1e-15 { 0.0 } else { v })
+/// The default grid for an arm whose actuation values lie in [-tau_bound, tau_bound]: the
+/// paper's levels (0.5, 0.3, 0.1, -0.1, -0.3, -0.5 for its bound 0.5) scaled to the bound.
+pub fn grid_levels(tau_bound: f64) -> Vec<f64> {
+    let paper_bound = 0.5;
+    crate::dataset::PAPER_LEVELS
+        .iter()
+        .map(|v| v / paper_bound * tau_bound)
         .collect()
 }
 
@@ -89,12 +86,12 @@ pub struct LearnOptions {
 }
 
 impl LearnOptions {
-    /// The defaults for `scenario`'s arm: the five-level grid over its tau bound, the
+    /// The defaults for `scenario`'s arm: the paper's grid scaled to its tau bound, the
     /// thrower configuration, 300 check goals, seed 1.
     pub fn new(scenario: &Scenario, out: PathBuf, threads: usize) -> LearnOptions {
         LearnOptions {
             out,
-            levels: grid_levels(scenario.actuation.tau_bound, GRID_LEVELS),
+            levels: grid_levels(scenario.actuation.tau_bound),
             config: thrower_config(1),
             sweep: false,
             check_goals: 300,
@@ -322,7 +319,7 @@ pub fn learn(
     let model_path = dir.join("model.json");
     let (model, model_digest) = run.stage(
         "model",
-        &format!("{} x {}", config.members, model::label(&config)),
+        &model::label(&config),
         &digest(format!("{data_digest}|{config:?}").as_bytes()),
         |record| {
             let text = std::fs::read_to_string(&model_path).ok()?;
@@ -438,7 +435,7 @@ pub fn learn(
         levels: options.levels.clone(),
         dataset_rows: data.rows.len(),
         d_m: region.d_m,
-        configuration: format!("{} x {}", config.members, model::label(&config)),
+        configuration: model::label(&config),
         test_mean_mm: metrics.map_or(f64::NAN, |m| m.test_mean_mm),
         test_max_mm: metrics.map_or(f64::NAN, |m| m.test_max_mm),
         sweep,

@@ -60,6 +60,50 @@ pub struct ActuationParams {
 }
 
 impl Scenario {
+    /// `fnv1a64:` of the scenario's JSON: one word naming an arm.
+    pub fn digest(&self) -> String {
+        let json = serde_json::to_string(self).expect("a scenario serialises");
+        let mut checksum = crate::dataset::Checksum::default();
+        checksum.update(json.as_bytes());
+        checksum.label()
+    }
+
+    /// The fields in which `other` differs from this scenario, as "path: ours vs theirs"
+    /// (e.g. "rod.youngs_modulus_pa: 6666666.666666667 vs 7200000"), in the file's order; the
+    /// name is not compared. Empty: the same arm.
+    pub fn differences(&self, other: &Scenario) -> Vec<String> {
+        fn walk(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+            match (a, b) {
+                (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
+                    for (key, va) in x {
+                        let sub = if path.is_empty() {
+                            key.clone()
+                        } else {
+                            format!("{path}.{key}")
+                        };
+                        // The name labels an arm; it is not part of its physics.
+                        if path.is_empty() && key == "name" {
+                            continue;
+                        }
+                        match y.get(key) {
+                            Some(vb) => walk(&sub, va, vb, out),
+                            None => out.push(format!("{sub}: {va} vs none")),
+                        }
+                    }
+                    for key in y.keys().filter(|k| !x.contains_key(*k) && *k != "name") {
+                        out.push(format!("{path}.{key}: none vs {}", y[key]));
+                    }
+                }
+                _ if a != b => out.push(format!("{path}: {a} vs {b}")),
+                _ => {}
+            }
+        }
+        let value = |s: &Scenario| serde_json::to_value(s).expect("a scenario serialises");
+        let mut out = Vec::new();
+        walk("", &value(self), &value(other), &mut out);
+        out
+    }
+
     /// The embedded `paper` preset.
     pub fn paper() -> Scenario {
         Scenario::from_json(PAPER_JSON, "paper preset").expect("the embedded paper preset is valid")

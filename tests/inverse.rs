@@ -385,3 +385,20 @@ fn evaluation_goal(data: &Dataset) -> (f64, f64) {
     let l = data.rows[data.rows.len() / 2].landing();
     (l[0], l[1])
 }
+
+/// Training takes the arm from the dataset's sidecar into the model file.
+#[test]
+fn the_trained_model_file_records_its_arm() {
+    let (data, model_path) = trained();
+    let model = elastoss::model::Model::load(model_path).unwrap();
+    assert_eq!(model.arm(), Some(&fast()));
+    assert_eq!(
+        model.trained_on.as_ref().unwrap().scenario_digest,
+        Some(fast().digest())
+    );
+    assert_eq!(
+        data.sidecar.as_ref().unwrap().scenario,
+        fast(),
+        "the sidecar is where it comes from"
+    );
+}

@@ -1046,3 +1046,58 @@ fn saving_refuses_incomplete_models_and_leaves_nothing_behind() {
     assert!(e.starts_with("cannot write"), "{e}");
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
 }
+
+/// A model knows the arm it was trained for: the shipped one the paper arm; another arm is
+/// refused with the fields that differ; a file without an arm counts as the paper arm.
+#[test]
+fn a_model_throws_only_with_the_arm_it_was_trained_for() {
+    use elastoss::scenario::Scenario;
+    let shipped = elastoss::model::Model::shipped();
+    let paper = Scenario::paper();
+    assert_eq!(shipped.arm(), Some(&paper));
+    assert_eq!(
+        shipped.trained_on.as_ref().unwrap().scenario_digest,
+        Some(paper.digest())
+    );
+    // No scenario given: the model's own; the same arm under another name: accepted.
+    assert_eq!(shipped.arm_for(None).unwrap().scenario, paper);
+    let renamed = Scenario {
+        name: "my copy".into(),
+        ..paper.clone()
+    };
+    let choice = shipped.arm_for(Some(renamed.clone())).unwrap();
+    assert!(choice.note.is_none());
+    assert_eq!(choice.scenario, renamed);
+    // Another arm: one line naming both arms and each differing field with both values.
+    let mut stiffer = paper.clone();
+    stiffer.name = "stiffer".into();
+    stiffer.rod.youngs_modulus_pa *= 1.08;
+    stiffer.rod.damping_per_s *= 1.2;
+    let err = shipped.arm_for(Some(stiffer.clone())).unwrap_err();
+    let message = err.to_string();
+    assert_eq!(err.kind(), elastoss::ErrorKind::Invalid);
+    assert_eq!(message.lines().count(), 1, "{message}");
+    for part in [
+        "scenario: 'stiffer' is not the arm the model was trained for ('paper')",
+        &format!(
+            "rod.youngs_modulus_pa: {} vs {}",
+            serde_json::json!(paper.rod.youngs_modulus_pa),
+            serde_json::json!(stiffer.rod.youngs_modulus_pa)
+        ),
+        "rod.damping_per_s",
+        "learn",
+    ] {
+        assert!(message.contains(part), "'{part}' not in: {message}");
+    }
+    assert_eq!(paper.differences(&stiffer).len(), 2);
+    // A file from before models knew their arm: the paper arm, with a note; or the given one.
+    let mut old = shipped.clone();
+    old.trained_on.as_mut().unwrap().scenario = None;
+    let assumed = old.arm_for(None).unwrap();
+    assert_eq!(assumed.scenario, paper);
+    assert!(assumed.note.unwrap().contains("records no arm"));
+    assert_eq!(
+        old.arm_for(Some(stiffer.clone())).unwrap().scenario,
+        stiffer
+    );
+}

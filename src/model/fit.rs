@@ -84,10 +84,7 @@ pub fn fit_with_threads(
     });
     // A dataset too sparse to cover a region still trains; its model has no workspace.
     model.workspace = crate::dataset::workspace::ReachableRegion::of_dataset(data).ok();
-    model.trained_on = Some(TrainedOn {
-        data: data.path.display().to_string(),
-        checksum: data.checksum.clone(),
-    });
+    model.trained_on = Some(TrainedOn::of(data));
     Ok(model)
 }
 

@@ -277,9 +277,6 @@ pub fn fit_inverse(
         test_mean_mm: misses_mm.iter().sum::<f64>() / misses_mm.len().max(1) as f64,
         test_max_mm: misses_mm.iter().fold(0.0, |m: f64, &e| m.max(e)),
     });
-    model.trained_on = Some(TrainedOn {
-        data: data.path.display().to_string(),
-        checksum: data.checksum.clone(),
-    });
+    model.trained_on = Some(TrainedOn::of(data));
     Ok(model)
 }

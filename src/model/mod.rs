@@ -39,7 +39,7 @@ pub use inverse::{
 pub use io::{Direction, MODEL_FORMAT};
 pub use metrics::{landing_errors, LandingErrors};
 pub use mlp::Model;
-pub use network::{Dense, Metrics, Network, TrainedOn};
+pub use network::{ArmChoice, Dense, Metrics, Network, TrainedOn};
 pub use normalization::{Normalization, NormalizationKind};
 pub use split::{split_rows, Split, SPLIT_FORMAT};
 pub use sweep::{run_sweep, sweep_figure, Sweep, SweepResult};

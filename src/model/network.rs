@@ -39,13 +39,34 @@ impl Dense {
     }
 }
 
-/// Which data a model was trained on (the dataset path and its sidecar checksum).
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+/// Which data a model was trained on (the dataset path and its sidecar checksum), and the arm
+/// the data was thrown with.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct TrainedOn {
     /// The dataset path as given to `train`.
     pub data: String,
     /// The dataset's row checksum from its sidecar.
     pub checksum: String,
+    /// The arm (scenario) the dataset was made with, from its sidecar: the arm the model
+    /// knows. Files from before it have none and count as the paper arm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<crate::scenario::Scenario>,
+    /// The scenario's digest (`fnv1a64:` of its JSON), to name the arm in one word.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario_digest: Option<String>,
+}
+
+impl TrainedOn {
+    /// The record of `data`: its path, its checksum and the arm of its sidecar.
+    pub fn of(data: &crate::dataset::Dataset) -> TrainedOn {
+        let scenario = data.sidecar.as_ref().map(|s| s.scenario.clone());
+        TrainedOn {
+            data: data.path.display().to_string(),
+            checksum: data.checksum.clone(),
+            scenario_digest: scenario.as_ref().map(crate::scenario::Scenario::digest),
+            scenario,
+        }
+    }
 }
 
 /// Held-out landing errors, in millimetres.
@@ -191,4 +212,69 @@ fn check_dense(field: &str, d: &Dense, inputs: usize, outputs: usize) -> Result<
         ));
     }
     Ok(())
+}
+
+/// The arm a model is used on, and how it was chosen ([`Network::arm_for`]).
+#[derive(Debug, Clone)]
+pub struct ArmChoice {
+    pub scenario: crate::scenario::Scenario,
+    /// A note for the user when the arm was assumed (older files record none).
+    pub note: Option<String>,
+}
+
+impl Network {
+    /// The arm the model was trained for, when its file records one.
+    pub fn arm(&self) -> Option<&crate::scenario::Scenario> {
+        self.trained_on.as_ref()?.scenario.as_ref()
+    }
+
+    /// The arm to throw with: `given` (a scenario the user named) must be the model's own arm;
+    /// without one, the model's arm; a file that records no arm counts as the paper arm (with
+    /// a note), or takes `given` as it is. A different arm is refused with the differing
+    /// fields: a model knows only the arm it was trained for.
+    pub fn arm_for(&self, given: Option<crate::scenario::Scenario>) -> Result<ArmChoice> {
+        use crate::scenario::Scenario;
+        match (self.arm(), given) {
+            (Some(own), None) => Ok(ArmChoice {
+                scenario: own.clone(),
+                note: None,
+            }),
+            (Some(own), Some(given)) => {
+                let differences = own.differences(&given);
+                if differences.is_empty() {
+                    return Ok(ArmChoice {
+                        scenario: given,
+                        note: None,
+                    });
+                }
+                let shown: Vec<&str> = differences.iter().take(4).map(String::as_str).collect();
+                let more = differences.len().saturating_sub(shown.len());
+                Err(Error::invalid(
+                    "scenario",
+                    format!(
+                        "'{}' is not the arm the model was trained for ('{}'): {}{}; learn a thrower for this arm first",
+                        given.name,
+                        own.name,
+                        shown.join(", "),
+                        if more > 0 {
+                            format!(" and {more} more")
+                        } else {
+                            String::new()
+                        }
+                    ),
+                ))
+            }
+            (None, Some(given)) => Ok(ArmChoice {
+                scenario: given,
+                note: None,
+            }),
+            (None, None) => Ok(ArmChoice {
+                scenario: Scenario::paper(),
+                note: Some(
+                    "the model file records no arm (made before models knew theirs): using the paper arm"
+                        .to_string(),
+                ),
+            }),
+        }
+    }
 }

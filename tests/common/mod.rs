@@ -96,6 +96,7 @@ pub fn random_model(units: usize, activation: Activation, seed: u64) -> Model {
         trained_on: Some(TrainedOn {
             data: "synthetic.csv".into(),
             checksum: "none".into(),
+            ..TrainedOn::default()
         }),
         metrics: Some(Metrics {
             test_mean_mm: 1.25,

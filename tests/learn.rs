@@ -1,0 +1,110 @@
+//! `learn`: a thrower for an arm in one call, on a tiny grid of the fast test scenario: the
+//! folder's files, the model's arm, resuming and reusing, and a folder of another arm refused.
+
+use elastoss::learn::{grid_levels, learn, LearnOptions};
+use elastoss::model::{Model, TrainConfig};
+use elastoss::scenario::Scenario;
+use elastoss::ErrorKind;
+use std::sync::atomic::AtomicBool;
+
+const FAST: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/fast.json");
+
+fn options(scenario: &Scenario, out: std::path::PathBuf) -> LearnOptions {
+    let mut options = LearnOptions::new(scenario, out, 2);
+    // 3^6 = 729 throws, a short training, a few check goals: seconds, not minutes.
+    options.levels = vec![0.5, 0.0, -0.5];
+    options.config = TrainConfig {
+        max_epochs: 40,
+        members: 2,
+        ..options.config
+    };
+    options.check_goals = 12;
+    options
+}
+
+#[test]
+fn learn_makes_a_thrower_that_knows_its_arm_and_reuses_its_stages() {
+    let scenario = Scenario::load(FAST.as_ref()).unwrap();
+    let dir = std::env::temp_dir().join(format!("elastoss-learn-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let stop = AtomicBool::new(false);
+    let first = learn(&scenario, &options(&scenario, dir.clone()), &stop).unwrap();
+    for file in [
+        "data.csv",
+        "model.json",
+        "inverse.json",
+        "check.json",
+        "report.md",
+        "report.json",
+        "manifest.json",
+        "arm.json",
+    ] {
+        assert!(dir.join(file).is_file(), "{file} missing");
+    }
+    assert_eq!(first.model, dir.join("model.json"));
+    assert_eq!(first.dataset_rows, 729);
+    assert!(first.stages.iter().all(|s| !s.reused));
+    let model = Model::load(&first.model).unwrap();
+    assert_eq!(model.arm(), Some(&scenario), "the thrower knows its arm");
+    assert!(model.workspace.is_some(), "and its workspace");
+    assert_eq!(first.check_goals, 12);
+    for stats in [&first.open_loop_categories, &first.refined_categories] {
+        assert_eq!(stats["all"].throws, 12);
+        assert!(stats["all"].mean_mm.is_finite());
+    }
+    assert!(
+        first.refined_categories["all"].max_mm <= first.open_loop_categories["all"].max_mm,
+        "refinement never makes a throw worse"
+    );
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("fast-test") && report.contains("refined on the simulator"));
+
+    // The same call again reuses every stage and gives the same thrower.
+    let second = learn(&scenario, &options(&scenario, dir.clone()), &stop).unwrap();
+    assert!(
+        second.stages.iter().all(|s| s.reused),
+        "{:?}",
+        second.stages
+    );
+    assert_eq!(Model::load(&second.model).unwrap(), model);
+
+    // Another arm in the same folder is refused (the thrower would be lost) unless forced.
+    let mut other = scenario.clone();
+    other.rod.damping_per_s *= 1.25;
+    let refused = learn(&other, &options(&other, dir.clone()), &stop).unwrap_err();
+    assert_eq!(refused.kind(), ErrorKind::Exists);
+    assert!(
+        refused.to_string().contains("holds a thrower for the arm"),
+        "{refused}"
+    );
+    assert_eq!(Model::load(&dir.join("model.json")).unwrap(), model, "kept");
+
+    // Resuming needs something to resume; a folder of other files is not taken over.
+    let empty = dir.with_extension("empty");
+    let _ = std::fs::remove_dir_all(&empty);
+    let mut resume = options(&scenario, empty.clone());
+    resume.resume = true;
+    assert!(learn(&scenario, &resume, &stop)
+        .unwrap_err()
+        .to_string()
+        .contains("no earlier run to resume"));
+    std::fs::create_dir_all(&empty).unwrap();
+    std::fs::write(empty.join("notes.txt"), "mine").unwrap();
+    let occupied = learn(&scenario, &options(&scenario, empty.clone()), &stop).unwrap_err();
+    assert_eq!(occupied.kind(), ErrorKind::Exists);
+    assert_eq!(
+        std::fs::read_to_string(empty.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&empty);
+}
+
+#[test]
+fn the_default_grid_is_the_papers_spacing_scaled_to_the_arms_bound() {
+    assert_eq!(grid_levels(0.5), elastoss::dataset::PAPER_LEVELS.to_vec());
+    let wide = grid_levels(0.8);
+    assert_eq!(wide.len(), 6);
+    assert!((wide[0] - 0.8).abs() < 1e-15 && (wide[5] + 0.8).abs() < 1e-15);
+    assert!((wide[2] - 0.16).abs() < 1e-15);
+}
