@@ -51,6 +51,7 @@ fn tiny_inverse(max_epochs: usize) -> (InverseModel, Vec<f64>) {
     model.trained_on = Some(TrainedOn {
         data: "synthetic".into(),
         checksum: "none".into(),
+        ..TrainedOn::default()
     });
     model.metrics = Some(Metrics {
         test_mean_mm: 1.0,
