@@ -179,6 +179,36 @@ fn a_click_above_the_horizon_sets_no_target() {
 }
 
 #[test]
+fn a_scenario_of_another_arm_is_shown_but_not_thrown_with_the_paper_model() {
+    let mut harness = harness();
+    let dir = scratch("other-arm");
+    let mut stiffer = elastoss::scenario::Scenario::paper();
+    stiffer.name = "stiffer".into();
+    stiffer.rod.youngs_modulus_pa *= 1.08;
+    let path = dir.join("stiffer.json");
+    std::fs::write(&path, serde_json::to_string(&stiffer).unwrap()).unwrap();
+    harness.state_mut().load_scenario(&path).unwrap();
+    assert!(
+        harness.state().status().contains("no thrower for this arm"),
+        "{}",
+        harness.state().status()
+    );
+    assert!(harness.state().arm_mismatch().is_err());
+    let ctx = harness.ctx.clone();
+    harness.state_mut().throw_at(&ctx, GOAL);
+    assert!(harness.state().pending_targets().is_empty(), "no throw");
+    assert!(harness.state().status().contains("rod.youngs_modulus_pa"));
+    // The paper preset again: throws as before.
+    harness
+        .state_mut()
+        .load_scenario("assets/scenarios/paper.json".as_ref())
+        .unwrap();
+    assert!(harness.state().arm_mismatch().is_ok());
+    harness.state_mut().throw_at(&ctx, GOAL);
+    assert_eq!(harness.state().pending_targets().len(), 1);
+}
+
+#[test]
 fn history_select_delete_clear() {
     let mut harness = harness();
     for goal in [GOAL, [-0.4, 0.3]] {

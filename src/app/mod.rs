@@ -375,6 +375,11 @@ impl Workbench {
 
     /// Aims a throw at the ground point `target` (what a click in the viewport does).
     pub fn throw_at(&mut self, ctx: &egui::Context, target: [f64; 2]) {
+        // A model knows only its own arm: another scenario gets no throw, and says why.
+        if let Err(why) = self.arm_mismatch() {
+            self.status = why;
+            return;
+        }
         // The goal pipeline decides where to aim (the nearest reachable point when outside);
         // until it has, the clicked point is shown.
         let goal = target;
@@ -422,7 +427,20 @@ impl Workbench {
         self.selected = None;
     }
 
-    /// Loads the scenario file at `path` for the next throws.
+    /// `Err` with the reason when the scenario in use is not the model's arm.
+    pub fn arm_mismatch(&self) -> Result<(), String> {
+        self.model
+            .arm_for(Some((*self.scenario).clone()))
+            .map(|_| ())
+            .map_err(|e| {
+                format!(
+                    "no thrower for this arm: {e} (`elastoss learn --scenario F --out DIR`, then `elastoss app --model DIR/model.json`)"
+                )
+            })
+    }
+
+    /// Loads the scenario file at `path` for the next throws. A scenario that is not the
+    /// model's arm is loaded (its values can be read) but not thrown: the status says why.
     pub fn load_scenario(&mut self, path: &std::path::Path) -> crate::Result<()> {
         let scenario = Scenario::load(path)?;
         self.status = format!(
@@ -432,6 +450,9 @@ impl Workbench {
         );
         self.scenario = Arc::new(scenario);
         self.scenario_source = path.display().to_string();
+        if let Err(why) = self.arm_mismatch() {
+            self.status = why;
+        }
         Ok(())
     }
 

@@ -190,7 +190,23 @@ fn model_section(wb: &mut Workbench, ui: &mut egui::Ui) {
     ui.strong("Model");
     let m = wb.model.clone();
     ui.label(format!("in use: {}", wb.model_source));
+    let mismatch = wb.arm_mismatch().is_err();
     egui::Grid::new("model").num_columns(2).show(ui, |ui| {
+        // The arm the model belongs to, always: a model throws only for its own arm.
+        let arm = match m.arm() {
+            Some(arm) => format!("{} ({})", arm.name, short_digest(&arm.digest())),
+            None => "not recorded (taken as the paper arm)".to_string(),
+        };
+        if mismatch {
+            grid_row(
+                ui,
+                "arm",
+                RichText::new(format!("{arm}: not the scenario in use"))
+                    .color(Color32::from_rgb(240, 120, 90)),
+            );
+        } else {
+            grid_row(ui, "arm", arm);
+        }
         grid_row(
             ui,
             "network",
@@ -204,9 +220,11 @@ fn model_section(wb: &mut Workbench, ui: &mut egui::Ui) {
             let name = std::path::Path::new(&t.data)
                 .file_name()
                 .map_or_else(|| t.data.clone(), |n| n.to_string_lossy().into_owned());
-            let digest = t.checksum.rsplit(':').next().unwrap_or(&t.checksum);
-            let short: String = digest.chars().take(8).collect();
-            grid_row(ui, "trained on", format!("{name} (rows {short})"));
+            grid_row(
+                ui,
+                "trained on",
+                format!("{name} (rows {})", short_digest(&t.checksum)),
+            );
         }
         if let Some(metrics) = &m.metrics {
             grid_row(
@@ -384,6 +402,12 @@ fn playback_bar(wb: &mut Workbench, ui: &mut egui::Ui) {
             }
         }
     });
+}
+
+/// The first 8 hex digits of a `fnv1a64:...` digest, enough to tell files apart.
+fn short_digest(digest: &str) -> String {
+    let hex = digest.rsplit(':').next().unwrap_or(digest);
+    hex.chars().take(8).collect()
 }
 
 /// `value` with 4 significant digits and an SI prefix for large or small magnitudes, e.g.
