@@ -1,7 +1,7 @@
 """Times one paper throw in PyElastica 1.0.0, the anchor of the simulator benchmark.
 
 The same rod, clamp, gravity, uniform analytical damper, position Verlet and spline torque
-field as `shared/spec/throw-model.md` (and as the reference throws in tests/data). Prints one
+field as src/rod and src/actuation (and as the reference throws in tests/data). Prints one
 JSON object: the median wall time of a throw to the release (4200 steps) after numba has
 compiled, and the landing point, so the run also cross-checks elastoss.
 

@@ -16,7 +16,7 @@ per goal tau, residual_m (the unsquared miss), solve_ms, and the medians.
 
 --miss-tol M stops a solve early, through basinhopping's callback, once a local minimum
 misses by at most M metres (default: off, all niter hops, as SciPy does by default).
-The model format is /work/shared/spec/interfaces.md "Model JSON": a normalised value is
+The model file format (src/model/io.rs; the README's model sections): a normalised value is
 (raw - shift) / scale, hidden layers use `activation`, the last layer is linear, the output
 is de-normalised with output_normalization.
 """

@@ -1,6 +1,6 @@
 //! The scenario file: every physical number of a throw, validated before any step.
 //!
-//! The format is the JSON of `shared/spec/throw-model.md` ("Scenario file"): every field
+//! The format is the README's "The scenario file" (the fields of [`Scenario`]): every field
 //! required, SI units in the names. [`Scenario::paper`] is the embedded `paper` preset
 //! (`assets/scenarios/paper.json`).
 

@@ -1,4 +1,4 @@
-//! The simulator against PyElastica 1.0.0 (`shared/reference/paper_throws.jsonl`): the same
+//! The simulator against PyElastica 1.0.0 (`tests/data/paper_throws.jsonl`): the same
 //! discretisation and integrator, so the tolerances are tight.
 //!
 //! Tolerances: release position within 0.01 mm, landing within 0.1 mm, tip within 0.1 mm
@@ -20,8 +20,8 @@ struct ReferenceThrow {
     tip_every_ms: Vec<[f64; 4]>,
 }
 
-/// The reference file: `ELASTOSS_REFERENCE` if set, else the copy of
-/// `shared/reference/paper_throws.jsonl` kept in `tests/data`.
+/// The reference file: `ELASTOSS_REFERENCE` if set, else the PyElastica throws kept in
+/// `tests/data`.
 fn reference_path() -> PathBuf {
     if let Ok(path) = std::env::var("ELASTOSS_REFERENCE") {
         return PathBuf::from(path);

@@ -1,6 +1,6 @@
 //! The dataset: a grid of throws as CSV, with a sidecar saying where it came from.
 //!
-//! Format (`shared/spec/interfaces.md`): a header row, then one throw per row with the
+//! Format (the README's "The dataset"): a header row, then one throw per row with the
 //! columns of [`HEADER`]; numbers in shortest round-trip form, so they read back to the
 //! same f64. Rows follow the grid in lexicographic order over (a1, a2, a3, b1, b2, b3) in
 //! the order the levels are given, with tau_ru = -tau. The sidecar `D.csv.json`
