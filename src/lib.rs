@@ -26,7 +26,9 @@ pub mod dataset;
 pub mod error;
 pub mod files;
 pub mod interrupt;
+pub mod learn;
 pub mod model;
+pub mod parallel;
 pub mod plot;
 pub mod progress;
 #[cfg(feature = "recording")]
@@ -45,6 +47,7 @@ pub mod reproduce;
 pub mod rod;
 pub mod scenario;
 pub mod solve;
+pub mod stages;
 pub mod throw;
 #[cfg(feature = "video")]
 pub mod video;

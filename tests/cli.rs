@@ -270,6 +270,19 @@ fn help_shows_defaults_and_possible_values() {
         );
     }
     assert!(reproduce.contains(&format!("Table 2 [default: {}", full.goals)));
+    let learn = help("learn");
+    let options =
+        elastoss::learn::LearnOptions::new(&elastoss::scenario::Scenario::paper(), "x".into(), 1);
+    for (what, default) in [
+        ("goals", options.check_goals as u64),
+        ("seed", options.seed),
+        ("members", options.config.members as u64),
+    ] {
+        assert!(
+            learn.contains(&format!("[default: {default}]")),
+            "learn --help: {what} default {default}:\n{learn}"
+        );
+    }
     #[cfg(feature = "recording")]
     {
         let short = words(&["record", "-h"]);
@@ -668,6 +681,7 @@ fn the_commands_are_those_of_the_build() {
         .map(|c| c.get_name().to_string())
         .collect();
     for core in [
+        "learn",
         "throw",
         "dataset",
         "merge",

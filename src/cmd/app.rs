@@ -88,14 +88,18 @@ pub fn run(args: Args) -> Outcome {
         warm_start: !args.cold_start,
     };
     if !args.headless {
-        return native::run_window(config, settings).map_err(|e| {
+        let recorded = native::run_window(config, settings).map_err(|e| {
             Failure::Library(elastoss::Error::of_kind(
                 e.kind(),
                 format!(
                     "{e}: run it headless with `elastoss app --headless --target x,y --screenshot F.png [--json]`, or use the command-line commands (`elastoss help`)"
                 ),
             ))
-        });
+        })?;
+        if let Some(path) = recorded {
+            eprintln!("elastoss: session recording written to {}", path.display());
+        }
+        return Ok(());
     }
     let defaults = headless::HeadlessOptions::default();
     let options = headless::HeadlessOptions {

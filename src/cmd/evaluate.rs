@@ -41,7 +41,7 @@ pub struct Args {
     #[arg(long, value_name = "PATH|shipped", value_parser = InverseSource::parse)]
     pub inverse: Option<InverseSource>,
     /// Write DIR/evaluation.json (every goal) and the figures (Figure 7, error histograms,
-    /// solve times)
+    /// solve times); also times 200 targets past the workspace's rim
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
     #[command(flatten)]
@@ -65,6 +65,8 @@ pub fn run(args: Args) -> Outcome {
         refine: args.refine,
         threads: args.threads.count(),
         solve: args.search.options(),
+        // The report times clicks past the rim too.
+        rim_targets: if args.report.is_some() { 200 } else { 0 },
         ..EvaluateOptions::default()
     };
     elastoss::interrupt::install_ctrl_c_handler();
@@ -90,6 +92,9 @@ pub fn run(args: Args) -> Outcome {
         }
         if let Some(inverse) = &evaluation.inverse {
             json["inverse"] = serde_json::to_value(inverse).expect("stats serialise");
+        }
+        if let Some(rim) = &evaluation.rim {
+            json["rim"] = serde_json::to_value(rim).expect("stats serialise");
         }
         return output::json(&json);
     }
@@ -122,6 +127,18 @@ pub fn run(args: Args) -> Outcome {
             ),
             &inverse.warm_categories,
         ))?;
+    }
+    if let Some(rim) = &evaluation.rim {
+        outln!(
+            "{} targets past the rim (square of {:.2} m): solve median {:.2} ms, max {:.2} ms; moved {:.3} m (median) to the nearest reachable point; error mean {:.3} mm, max {:.3} mm",
+            rim.targets,
+            rim.square_m,
+            rim.solve_ms_median,
+            rim.solve_ms_max,
+            rim.moved_m_median,
+            rim.error_mm_mean,
+            rim.error_mm_max
+        );
     }
     Ok(())
 }

@@ -22,6 +22,7 @@ pub mod parse;
 pub mod completions;
 pub mod dataset;
 pub mod evaluate;
+pub mod learn;
 pub mod merge;
 pub mod reproduce;
 pub mod solve;
@@ -72,6 +73,7 @@ pub enum Command {
     #[cfg(feature = "recording")]
     Record(record::Args),
     Reproduce(reproduce::Args),
+    Learn(learn::Args),
     #[cfg(feature = "video")]
     Video(video::Args),
     Completions(completions::Args),
@@ -160,6 +162,7 @@ pub fn run(command: Command) -> Outcome {
         #[cfg(feature = "recording")]
         Command::Record(args) => record::run(args).map_err(|f| f.reworded(record::FIELDS)),
         Command::Reproduce(args) => reproduce::run(args).map_err(|f| f.reworded(reproduce::FIELDS)),
+        Command::Learn(args) => learn::run(args).map_err(|f| f.reworded(learn::FIELDS)),
         #[cfg(feature = "video")]
         Command::Video(args) => video::run(args).map_err(|f| f.reworded(video::FIELDS)),
         Command::Completions(args) => completions::run(args),

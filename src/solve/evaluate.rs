@@ -8,8 +8,7 @@ use crate::{Error, Result};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What to evaluate.
 #[derive(Debug, Clone)]
@@ -25,6 +24,8 @@ pub struct EvaluateOptions {
     pub refine_max_throws: usize,
     pub threads: usize,
     pub solve: SolveOptions,
+    /// Targets past the workspace's rim to time (aimed at the nearest reachable point); 0: none.
+    pub rim_targets: usize,
 }
 
 impl Default for EvaluateOptions {
@@ -37,6 +38,7 @@ impl Default for EvaluateOptions {
             refine_max_throws: super::goal::REFINE_MAX_THROWS,
             threads: 1,
             solve: SolveOptions::default(),
+            rim_targets: 0,
         }
     }
 }
@@ -116,7 +118,25 @@ pub struct Evaluation {
     pub solve_ms_max: f64,
     /// With an inverse model (`--inverse`).
     pub inverse: Option<InverseEvaluation>,
+    /// Targets past the rim, when asked for.
+    #[serde(default)]
+    pub rim: Option<RimTiming>,
     pub goals: Vec<GoalResult>,
+}
+
+/// Targets outside the reachable workspace, each moved to the nearest reachable point and
+/// aimed at as the workbench does for a click there: how long the solve takes, how far the
+/// goal moved and how close the throw lands.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RimTiming {
+    pub targets: usize,
+    /// Side of the square around the base the targets were drawn from (4 d).
+    pub square_m: f64,
+    pub solve_ms_median: f64,
+    pub solve_ms_max: f64,
+    pub moved_m_median: f64,
+    pub error_mm_mean: f64,
+    pub error_mm_max: f64,
 }
 
 /// Table-2 statistics of (category, error in mm) pairs.
@@ -179,40 +199,24 @@ pub fn evaluate(
     let d_m = region.d_m;
     let mut rng = rand::rngs::StdRng::seed_from_u64(options.seed);
     let goals = region.sample(options.goals, &mut rng);
-    let results: Mutex<Vec<Option<Result<GoalResult>>>> = Mutex::new(vec![None; goals.len()]);
-    let next = AtomicUsize::new(0);
-    let finished = AtomicUsize::new(0);
-    let progress = Mutex::new(Progress::new("evaluate", "goals", goals.len() as u64, 0));
-    std::thread::scope(|scope| {
-        for _ in 0..options.threads.max(1) {
-            scope.spawn(|| loop {
-                if stop.load(Ordering::Relaxed) {
-                    return;
-                }
-                let index = next.fetch_add(1, Ordering::Relaxed);
-                if index >= goals.len() {
-                    return;
-                }
-                let result = one_goal(thrower, goals[index], options);
-                results.lock().unwrap()[index] = Some(result);
-                let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
-                progress.lock().unwrap().update(done as u64);
-            });
-        }
-    });
-    progress
-        .lock()
-        .unwrap()
-        .finish(finished.load(Ordering::Relaxed) as u64);
+    let mut progress = Progress::new("evaluate", "goals", goals.len() as u64, 0);
+    let mut finished = 0;
+    let results = crate::parallel::map_with(
+        goals.len(),
+        options.threads,
+        stop,
+        || (),
+        |_, index| one_goal(thrower, goals[index], options),
+        |done| {
+            finished = done;
+            progress.update(done as u64);
+        },
+    );
+    progress.finish(finished as u64);
     if stop.load(Ordering::Relaxed) {
         return Err(Error::interrupted("evaluate: interrupted"));
     }
-    let goals: Vec<GoalResult> = results
-        .into_inner()
-        .unwrap()
-        .into_iter()
-        .map(|r| r.expect("every goal was solved"))
-        .collect::<Result<_>>()?;
+    let goals: Vec<GoalResult> = results.into_iter().collect::<Result<_>>()?;
     let open: Vec<(char, f64)> = goals.iter().map(|g| (g.category, g.error_mm)).collect();
     let refined_categories = options.refine.then(|| {
         let refined: Vec<(char, f64)> = goals
@@ -246,7 +250,12 @@ pub fn evaluate(
             cold_evaluations_median: median(&cold_evaluations),
         }
     });
+    let rim = match options.rim_targets {
+        0 => None,
+        n => Some(rim_timing(thrower, n, options, &mut rng)?),
+    };
     Ok(Evaluation {
+        rim,
         d_m,
         categories: category_stats(&open, d_m),
         refined_categories,
@@ -254,6 +263,45 @@ pub fn evaluate(
         solve_ms_max: times.iter().fold(0.0f64, |m, &t| m.max(t)),
         inverse,
         goals,
+    })
+}
+
+/// Draws `n` targets outside the workspace, uniformly in the square of side 4 d around the
+/// base, and aims at each (warm-started as the workbench does), one at a time so the times
+/// are not shared with other work.
+fn rim_timing(
+    thrower: &Thrower,
+    n: usize,
+    options: &EvaluateOptions,
+    rng: &mut rand::rngs::StdRng,
+) -> Result<RimTiming> {
+    use rand::Rng;
+    let half = 2.0 * thrower.region.d_m;
+    let aim_options = AimOptions {
+        solve: options.solve.clone(),
+        outside: Outside::ThrowNearest,
+        ..AimOptions::default()
+    };
+    let (mut times, mut moved, mut errors) = (Vec::new(), Vec::new(), Vec::new());
+    while times.len() < n {
+        let target = [rng.random_range(-half..half), rng.random_range(-half..half)];
+        if thrower.region.contains(target) {
+            continue;
+        }
+        let aim = thrower.aim(target, &aim_options)?;
+        times.push(aim.solution.solve_ms);
+        moved.push(aim.moved_m.unwrap_or(0.0));
+        errors.push(aim.error_mm());
+    }
+    let max = |v: &[f64]| v.iter().fold(0.0f64, |m, &x| m.max(x));
+    Ok(RimTiming {
+        targets: n,
+        square_m: 2.0 * half,
+        solve_ms_median: median(&times),
+        solve_ms_max: max(&times),
+        moved_m_median: median(&moved),
+        error_mm_mean: errors.iter().sum::<f64>() / n as f64,
+        error_mm_max: max(&errors),
     })
 }
 
