@@ -59,6 +59,37 @@ fn learn_makes_a_thrower_that_knows_its_arm_and_reuses_its_stages() {
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("fast-test") && report.contains("refined on the simulator"));
 
+    // Every command takes the thrower with its own arm: no --scenario needed, another refused.
+    let check: elastoss::solve::evaluate::Evaluation =
+        serde_json::from_slice(&std::fs::read(dir.join("check.json")).unwrap()).unwrap();
+    let goal = check.goals[0].goal;
+    let solve = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_elastoss"))
+            .args(["solve", "--model", first.model.to_str().unwrap(), "--json"])
+            .arg(format!("--target={},{}", goal[0], goal[1]))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let own = solve(&[]);
+    let stderr = String::from_utf8_lossy(&own.stderr);
+    assert!(own.status.success(), "{stderr}");
+    assert!(!stderr.contains("note"), "the arm is recorded: {stderr}");
+    let json: serde_json::Value = serde_json::from_slice(&own.stdout).unwrap();
+    // (The tiny grid's model is rough: the point is the arm, not the accuracy.)
+    assert!(json["error_mm"].as_f64().unwrap().is_finite());
+    assert_eq!(json["goal"][0].as_f64(), Some(goal[0]));
+    let other = solve(&["--scenario", "paper"]);
+    let stderr = String::from_utf8_lossy(&other.stderr);
+    assert_eq!(other.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr
+            .contains("--scenario: 'paper' is not the arm the model was trained for ('fast-test')")
+            && stderr.contains("rod.elements: 10 vs 50"),
+        "{stderr}"
+    );
+
     // The same call again reuses every stage and gives the same thrower.
     let second = learn(&scenario, &options(&scenario, dir.clone()), &stop).unwrap();
     assert!(

@@ -47,6 +47,8 @@ pub struct WorkbenchConfig {
     pub model: Model,
     /// Where the model came from (a path, or "shipped model").
     pub model_source: String,
+    /// The amortised inverse that goes with the model (the search's warm start), if any.
+    pub inverse: Option<crate::model::InverseModel>,
     /// Where the session's recording is written (`recordings/`); `None`: not recorded.
     pub recordings_dir: Option<PathBuf>,
 }
@@ -59,6 +61,7 @@ impl WorkbenchConfig {
             scenario_source: "paper preset".to_string(),
             model: Model::shipped(),
             model_source: "shipped model (assets/model.json)".to_string(),
+            inverse: Some(crate::model::InverseModel::shipped()),
             recordings_dir,
         }
     }
@@ -184,9 +187,10 @@ impl Workbench {
         let (update_tx, updates) = mpsc::channel();
         let worker = {
             let (model, region, path) = (model.clone(), region.clone(), recording_path.clone());
+            let inverse = config.inverse;
             std::thread::Builder::new()
                 .name("elastoss-workbench".to_string())
-                .spawn(move || worker::run(model, region, path, job_rx, update_tx))
+                .spawn(move || worker::run(model, inverse, region, path, job_rx, update_tx))
                 .expect("the workbench thread starts")
         };
         Workbench {

@@ -177,6 +177,7 @@ impl Recording {
 /// Runs jobs until the sending side is dropped, then completes the recording.
 pub(crate) fn run(
     model: Arc<Model>,
+    inverse: Option<InverseModel>,
     region: Option<Arc<ReachableRegion>>,
     recording_path: Option<PathBuf>,
     jobs: Receiver<Job>,
@@ -186,7 +187,7 @@ pub(crate) fn run(
     let mut thrower = Thrower::new(
         Scenario::paper(),
         (*model).clone(),
-        Some(InverseModel::shipped()),
+        inverse,
         region.map(|r| (*r).clone()),
     );
     let mut recording = Recording {

@@ -1,10 +1,9 @@
 //! `elastoss app` (and plain `elastoss`): the workbench, in a window or headless.
 
-use super::args::ScenarioArg;
+use super::args::{ArmArg, ModelArg};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::app::{headless, native, SolverSettings, WorkbenchConfig, SLOWEST_SPEED};
-use elastoss::scenario::Scenario;
 use elastoss::solve::goal::SolveOptions;
 use std::path::PathBuf;
 
@@ -38,7 +37,11 @@ pub struct Args {
     #[arg(long, value_name = "T", value_parser = parse::non_negative, requires = "headless")]
     pub pause_at: Option<f64>,
     #[command(flatten)]
-    pub scenario: ScenarioArg,
+    pub model: ModelArg,
+    /// The arm: a scenario file, or `paper`. Another arm than the model's is shown but not
+    /// thrown (the workbench says what to learn) [default: the model's arm]
+    #[arg(long, value_name = "F")]
+    pub scenario: Option<String>,
     /// Correct each throw on the simulator after the open-loop throw
     #[arg(long)]
     pub refine: bool,
@@ -78,9 +81,27 @@ pub fn run(args: Args) -> Outcome {
     } else {
         Some("recordings".into())
     });
-    if !args.scenario.is_paper() {
-        config.scenario = Scenario::load(args.scenario.scenario.as_ref())?;
-        config.scenario_source = args.scenario.scenario.clone();
+    if let Some(path) = &args.model.model {
+        config.model = args.model.open(None)?;
+        config.model_source = path.display().to_string();
+        config.inverse = args.model.inverse()?;
+    }
+    // The model's own arm unless another is named (shown, but not thrown, when it differs).
+    let arm = ArmArg {
+        scenario: args.scenario.clone(),
+    };
+    match arm.given()? {
+        Some(scenario) => {
+            config.scenario_source = args.scenario.clone().unwrap_or_default();
+            config.scenario = scenario;
+        }
+        None => {
+            config.scenario = arm.for_model(&config.model, None)?;
+            config.scenario_source = match config.model.arm() {
+                Some(_) => "the model's arm".to_string(),
+                None => "paper preset".to_string(),
+            };
+        }
     }
     let settings = SolverSettings {
         refine: args.refine,

@@ -27,12 +27,6 @@ impl ScenarioArg {
             path => Scenario::load(path.as_ref()),
         }
     }
-
-    /// Whether this is the preset.
-    #[cfg(feature = "workbench")]
-    pub fn is_paper(&self) -> bool {
-        self.scenario == "paper"
-    }
 }
 
 /// `--model`.
@@ -48,6 +42,13 @@ impl ModelArg {
     /// The model, with a warning on stderr when it was trained on other data than `data`, or
     /// `data` was made with another scenario.
     pub fn load(&self, scenario: &Scenario, data: Option<&Dataset>) -> elastoss::Result<Model> {
+        let model = self.open(data)?;
+        warn_if_data_of_another_arm(data, scenario);
+        Ok(model)
+    }
+
+    /// The model, with a warning on stderr when it was trained on other data than `data`.
+    pub fn open(&self, data: Option<&Dataset>) -> elastoss::Result<Model> {
         let (name, model) = match &self.model {
             Some(path) => (path.display().to_string(), Model::load(path)?),
             None => ("the shipped model".to_string(), Model::shipped()),
@@ -63,22 +64,84 @@ impl ModelArg {
                 );
             }
         }
-        if let Some(sidecar) = data.and_then(|d| d.sidecar.as_ref()) {
-            if &sidecar.scenario != scenario {
-                eprintln!(
-                    "elastoss: warning: {} was made with scenario '{}', not with the scenario in use ('{}')",
-                    data.map(|d| d.path.display().to_string()).unwrap_or_default(),
-                    sidecar.scenario.name,
-                    scenario.name
-                );
-            }
-        }
         Ok(model)
     }
 
-    /// Whether the shipped model is used (it has a shipped inverse).
-    pub fn is_shipped(&self) -> bool {
-        self.model.is_none()
+    /// The amortised inverse that goes with the model: the shipped one with the shipped model;
+    /// `inverse.json` beside a model file when it was trained on the same data (as `learn`
+    /// leaves them); none otherwise.
+    pub fn inverse(&self) -> elastoss::Result<Option<InverseModel>> {
+        let Some(path) = &self.model else {
+            return Ok(Some(InverseModel::shipped()));
+        };
+        let beside = path.with_file_name("inverse.json");
+        if !beside.is_file() {
+            return Ok(None);
+        }
+        let (model, inverse) = (Model::load(path)?, InverseModel::load(&beside)?);
+        let data = |t: &Option<elastoss::model::TrainedOn>| t.as_ref().map(|t| t.checksum.clone());
+        Ok((data(&model.trained_on) == data(&inverse.trained_on)).then_some(inverse))
+    }
+}
+
+/// A warning on stderr when `data` was made with another scenario than `scenario`.
+fn warn_if_data_of_another_arm(data: Option<&Dataset>, scenario: &Scenario) {
+    if let Some((data, sidecar)) = data.and_then(|d| Some((d, d.sidecar.as_ref()?))) {
+        if !sidecar.scenario.differences(scenario).is_empty() {
+            eprintln!(
+                "elastoss: warning: {} was made with scenario '{}', not with the scenario in use ('{}')",
+                data.path.display(),
+                sidecar.scenario.name,
+                scenario.name
+            );
+        }
+    }
+}
+
+/// `--scenario` of the commands that throw with a model: the model's own arm by default.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ArmArg {
+    /// The arm: a scenario file, or `paper` for the preset; it must be the arm the model was
+    /// trained for (a model knows only its own; `elastoss learn` makes one for another arm)
+    /// [default: the model's arm]
+    #[arg(long, value_name = "F")]
+    pub scenario: Option<String>,
+}
+
+impl ArmArg {
+    /// The scenario named, if any.
+    pub fn given(&self) -> elastoss::Result<Option<Scenario>> {
+        self.scenario
+            .as_deref()
+            .map(|name| match name {
+                "paper" => Ok(Scenario::paper()),
+                path => Scenario::load(path.as_ref()),
+            })
+            .transpose()
+    }
+
+    /// The arm to throw `model` with: the one named, if it is the model's, else the model's
+    /// own; a model file that records no arm takes the paper arm (with a note on stderr).
+    /// With `data`, a warning when the data was made on another arm.
+    pub fn for_model(&self, model: &Model, data: Option<&Dataset>) -> Result<Scenario, Failure> {
+        let choice = model
+            .arm_for(self.given()?)
+            .map_err(|e| match Failure::Library(e).reworded(&[("scenario", "--scenario")]) {
+                Failure::Usage(message) => Failure::Usage(format!(
+                    "{message} (`elastoss learn --scenario F --out DIR`, then --model DIR/model.json)"
+                )),
+                other => other,
+            })?;
+        if let Some(note) = &choice.note {
+            eprintln!("elastoss: note: {note}");
+        }
+        warn_if_data_of_another_arm(data, &choice.scenario);
+        Ok(choice.scenario)
+    }
+
+    /// The scenario named, or the paper preset (for throws without a model).
+    pub fn or_paper(&self) -> elastoss::Result<Scenario> {
+        Ok(self.given()?.unwrap_or_else(Scenario::paper))
     }
 }
 
@@ -144,8 +207,9 @@ pub struct SolverArgs {
     #[arg(long)]
     pub refine: bool,
     /// The amortised inverse (goal -> tau) whose answer starts the search: an inverse model
-    /// file, or `shipped` [default: `shipped` with the shipped model; none with another
-    /// --model]
+    /// file, or `shipped` [default: the one that goes with the model: `shipped` with the
+    /// shipped model, inverse.json beside a --model file trained on the same data (as
+    /// `elastoss learn` leaves them), else none]
     #[arg(long, value_name = "PATH|shipped", value_parser = InverseSource::parse)]
     pub inverse: Option<InverseSource>,
     /// Start the search at the centre of the actuation box, not from the inverse's answer
@@ -154,13 +218,13 @@ pub struct SolverArgs {
 }
 
 impl SolverArgs {
-    /// The inverse to warm-start from: the one given, else the shipped one when the model is
-    /// the shipped one (they go together); none with `--cold-start`.
+    /// The inverse to warm-start from: the one given, else the one that goes with the model
+    /// (see [`ModelArg::inverse`]); none with `--cold-start`.
     pub fn inverse(&self, model: &ModelArg) -> elastoss::Result<Option<InverseModel>> {
-        match (&self.inverse, self.cold_start, model.is_shipped()) {
-            (Some(source), _, _) => source.load().map(Some),
-            (None, false, true) => Ok(Some(InverseModel::shipped())),
-            _ => Ok(None),
+        match (&self.inverse, self.cold_start) {
+            (Some(source), _) => source.load().map(Some),
+            (None, false) => model.inverse(),
+            (None, true) => Ok(None),
         }
     }
 

@@ -1,6 +1,6 @@
 //! `elastoss evaluate`: the paper's Table 2 over random reachable goals.
 
-use super::args::{InverseSource, JsonArg, ModelArg, ScenarioArg, SearchArgs, ThreadsArg};
+use super::args::{ArmArg, InverseSource, JsonArg, ModelArg, SearchArgs, ThreadsArg};
 use super::failure::{Fields, Outcome};
 use super::solve::reachable_region;
 use super::{output, parse};
@@ -21,7 +21,7 @@ pub struct Args {
     #[command(flatten)]
     pub model: ModelArg,
     #[command(flatten)]
-    pub scenario: ScenarioArg,
+    pub scenario: ArmArg,
     /// The dataset whose landings bound the reachable workspace [default: the workspace the
     /// model file records]
     #[arg(long, value_name = "D.csv")]
@@ -53,9 +53,9 @@ pub struct Args {
 pub const FIELDS: Fields = &[("goals", "--goals"), ("threads", "--threads")];
 
 pub fn run(args: Args) -> Outcome {
-    let scenario = args.scenario.load()?;
     let data = args.data.as_deref().map(Dataset::load).transpose()?;
-    let model = args.model.load(&scenario, data.as_ref())?;
+    let model = args.model.open(data.as_ref())?;
+    let scenario = args.scenario.for_model(&model, data.as_ref())?;
     let region = reachable_region(data.as_ref(), &model)?;
     let inverse = args.inverse.as_ref().map(InverseSource::load).transpose()?;
     let options = EvaluateOptions {

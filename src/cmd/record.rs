@@ -1,6 +1,6 @@
 //! `elastoss record`: one throw as a Rerun recording, to a file and/or a live viewer.
 
-use super::args::{JsonArg, ModelArg, OutsideArg, ScenarioArg, SolverArgs};
+use super::args::{ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
 use super::failure::{Failure, Fields, Outcome};
 use super::throw::actuation;
 use super::{output, parse};
@@ -37,7 +37,7 @@ impl From<OpenAtArg> for OpenAt {
 #[command(group(clap::ArgGroup::new("what").args(["tau", "target"]).required(true).multiple(true)))]
 pub struct Args {
     #[command(flatten)]
-    pub scenario: ScenarioArg,
+    pub scenario: ArmArg,
     /// The forward actuation set to throw, six numbers within the scenario's bound
     #[arg(long, value_name = "a1,a2,a3,b1,b2,b3", allow_hyphen_values = true,
           value_parser = parse::tau,
@@ -88,20 +88,27 @@ pub const FIELDS: Fields = &[
 ];
 
 pub fn run(args: Args) -> Outcome {
-    let scenario = args.scenario.load()?;
     let goal = args.target;
     let mut notes = Vec::new();
-    let actuation = match (args.tau, goal) {
-        (Some(tau), _) => actuation(tau, args.tau_ru, scenario.actuation.tau_bound)?,
-        // A target alone: the solver picks the actuation on the model.
+    let (scenario, actuation) = match (args.tau, goal) {
+        (Some(tau), _) => {
+            let scenario = args.scenario.or_paper()?;
+            let actuation = actuation(tau, args.tau_ru, scenario.actuation.tau_bound)?;
+            (scenario, actuation)
+        }
+        // A target alone: the solver picks the actuation on the model, for the model's arm.
         (None, Some(target)) => {
-            let model = args.model.load(&scenario, None)?;
+            let model = args.model.open(None)?;
+            let scenario = args.scenario.for_model(&model, None)?;
             let inverse = args.solver.inverse(&args.model)?;
             let thrower = Thrower::new(scenario.clone(), model, inverse, None)?;
             args.outside.check(&thrower, target, "--target")?;
             let aim = thrower.aim(target, &args.solver.aim_options(&args.outside))?;
             notes.extend(aim.notes());
-            elastoss::actuation::Actuation::mirrored(aim.tau())
+            (
+                scenario,
+                elastoss::actuation::Actuation::mirrored(aim.tau()),
+            )
         }
         (None, None) => unreachable!("clap requires --tau or --target"),
     };

@@ -1,6 +1,6 @@
 //! `elastoss solve`: the actuation for a goal, found on the model, then thrown.
 
-use super::args::{JsonArg, ModelArg, OutsideArg, ScenarioArg, SolverArgs};
+use super::args::{ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::dataset::{workspace::ReachableRegion, Dataset};
@@ -18,7 +18,7 @@ pub struct Args {
     #[command(flatten)]
     pub model: ModelArg,
     #[command(flatten)]
-    pub scenario: ScenarioArg,
+    pub scenario: ArmArg,
     /// The goal on the ground, in metres
     #[arg(long, value_name = "x,y", allow_hyphen_values = true, value_parser = parse::point)]
     pub target: [f64; 2],
@@ -49,9 +49,9 @@ pub fn reachable_region(data: Option<&Dataset>, model: &Model) -> Result<Reachab
 }
 
 pub fn run(args: Args) -> Outcome {
-    let scenario = args.scenario.load()?;
     let data = args.data.as_deref().map(Dataset::load).transpose()?;
-    let model = args.model.load(&scenario, data.as_ref())?;
+    let model = args.model.open(data.as_ref())?;
+    let scenario = args.scenario.for_model(&model, data.as_ref())?;
     let region = reachable_region(data.as_ref(), &model)?;
     let inverse = args.solver.inverse(&args.model)?;
     let options = AimOptions {

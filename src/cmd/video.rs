@@ -1,6 +1,6 @@
 //! `elastoss video`: an off-screen demo video of throws at several goals.
 
-use super::args::{JsonArg, ModelArg, OutsideArg, ScenarioArg, SolverArgs};
+use super::args::{ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::solve::aim::Thrower;
@@ -59,7 +59,7 @@ pub struct Args {
     #[command(flatten)]
     pub model: ModelArg,
     #[command(flatten)]
-    pub scenario: ScenarioArg,
+    pub scenario: ArmArg,
     #[command(flatten)]
     pub solver: SolverArgs,
     #[command(flatten)]
@@ -100,8 +100,8 @@ pub fn run(args: Args) -> Outcome {
             ),
         ));
     }
-    let scenario = args.scenario.load()?;
-    let model = args.model.load(&scenario, None)?;
+    let model = args.model.open(None)?;
+    let scenario = args.scenario.for_model(&model, None)?;
     let inverse = args.solver.inverse(&args.model)?;
     // Unreachable goals are refused before any frame is drawn, naming the flag.
     let thrower = Thrower::new(scenario.clone(), model.clone(), None, None)?;
