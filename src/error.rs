@@ -20,6 +20,9 @@ pub enum ErrorKind {
     Interrupted,
     /// A simulation or a training diverged (non-finite state, a rod torn apart).
     Diverged,
+    /// An output exists already and is worth keeping (a dataset, a model, a run's folder):
+    /// it is not replaced unless the caller allows it (`files::check_output`'s `force`).
+    Exists,
     /// Anything else.
     Failed,
 }

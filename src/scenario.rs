@@ -11,6 +11,17 @@ use std::path::Path;
 /// The embedded `paper` preset, byte for byte `assets/scenarios/paper.json`.
 pub const PAPER_JSON: &str = include_str!("../assets/scenarios/paper.json");
 
+/// The most elements a rod may have: every element is simulated at every step, and the time
+/// step shrinks with the element (the paper's arm has 50; convergence is checked at 100).
+pub const MAX_ELEMENTS: usize = 10_000;
+
+/// The most time steps a throw may take (to the end of the forward phase): each is a full
+/// step of the rod (the paper's throw takes 8000).
+pub const MAX_STEPS: usize = 10_000_000;
+
+/// The largest scenario file read (1 MiB): a scenario is a few hundred bytes.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
 /// Everything that defines a throw.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -75,17 +86,20 @@ impl Scenario {
             } else {
                 format!("{path}: ")
             };
-            Error::new(format!("scenario {origin}: {place}{}", e.inner()))
+            Error::invalid(
+                format!("scenario {origin}"),
+                crate::files::one_line(&format!("{place}{}", e.inner())),
+            )
         })?;
         scenario
             .validate()
-            .map_err(|e| Error::new(format!("scenario {origin}: {e}")))?;
+            .map_err(|e| e.context(format!("scenario {origin}")))?;
         Ok(scenario)
     }
 
     /// Reads, parses and validates a scenario file.
     pub fn load(path: &Path) -> Result<Scenario> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
+        let text = crate::files::read_text(path, MAX_FILE_BYTES, "a scenario is a few hundred bytes")?;
         Scenario::from_json(&text, &path.display().to_string())
     }
 
@@ -121,14 +135,24 @@ impl Scenario {
         let rod = &self.rod;
         let act = &self.actuation;
         if self.name.trim().is_empty() {
-            return Err(Error::new("name: must not be empty"));
+            return Err(invalid("name: must not be empty"));
         }
         positive("rod.length_m", rod.length_m)?;
         if rod.elements < 3 {
-            return Err(Error::new(format!(
-                "rod.elements: {} is fewer than 3 elements",
-                rod.elements
-            )));
+            return Err(Error::invalid(
+                "rod.elements",
+                format!("{} is fewer than 3 elements", rod.elements),
+            ));
+        }
+        if rod.elements > MAX_ELEMENTS {
+            return Err(Error::invalid(
+                "rod.elements",
+                format!(
+                    "{} is more than the limit of {MAX_ELEMENTS} (every element is simulated \
+                     at every step; the paper's arm has 50)",
+                    rod.elements
+                ),
+            ));
         }
         positive("rod.radius_m", rod.radius_m)?;
         positive("rod.density_kg_m3", rod.density_kg_m3)?;
@@ -146,7 +170,7 @@ impl Scenario {
         positive("actuation.forward_s", act.forward_s)?;
         positive("actuation.ramp_s", act.ramp_s)?;
         if act.ramp_s > act.run_up_s.min(act.forward_s) {
-            return Err(Error::new(format!(
+            return Err(invalid(format!(
                 "actuation.ramp_s: {} s is longer than the shorter phase ({} s)",
                 act.ramp_s,
                 act.run_up_s.min(act.forward_s)
@@ -156,21 +180,35 @@ impl Scenario {
         positive("time_step_s", self.time_step_s)?;
         let bound = self.stability_bound_s();
         if self.time_step_s > bound {
-            return Err(Error::new(format!(
+            return Err(invalid(format!(
                 "time_step_s: {} s is above the explicit stability bound {:.3e} s \
                  (element length * sqrt(density / max(E, G)))",
                 self.time_step_s, bound
             )));
         }
+        // In f64: a tiny step would overflow the count.
+        let steps = (self.end_s() / self.time_step_s).round();
+        if steps > MAX_STEPS as f64 {
+            return Err(Error::invalid(
+                "time_step_s",
+                format!(
+                    "{} s makes {steps:e} steps to the end of the forward phase ({} s), more than \
+                     the limit of {MAX_STEPS} (each is a full step of the rod; the paper's \
+                     throw takes 8000)",
+                    self.time_step_s,
+                    self.end_s()
+                ),
+            ));
+        }
         if self.release_s > self.end_s() {
-            return Err(Error::new(format!(
+            return Err(invalid(format!(
                 "release_s: {} s is after the end of the forward phase ({} s)",
                 self.release_s,
                 self.end_s()
             )));
         }
         if self.ground_z_m >= -rod.length_m {
-            return Err(Error::new(format!(
+            return Err(invalid(format!(
                 "ground_z_m: {} m is not below the tip of the hanging arm (z = {} m)",
                 self.ground_z_m, -rod.length_m
             )));
@@ -183,7 +221,7 @@ fn finite(field: &str, value: f64) -> Result<()> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(Error::new(format!(
+        Err(invalid(format!(
             "{field}: {value} is not a finite number"
         )))
     }
@@ -194,7 +232,7 @@ fn positive(field: &str, value: f64) -> Result<()> {
     if value > 0.0 {
         Ok(())
     } else {
-        Err(Error::new(format!("{field}: {value} must be positive")))
+        Err(invalid(format!("{field}: {value} must be positive")))
     }
 }
 
@@ -203,6 +241,11 @@ fn non_negative(field: &str, value: f64) -> Result<()> {
     if value >= 0.0 {
         Ok(())
     } else {
-        Err(Error::new(format!("{field}: {value} must not be negative")))
+        Err(invalid(format!("{field}: {value} must not be negative")))
     }
+}
+
+/// A refusal of the scenario's content (kind [`crate::ErrorKind::Invalid`]).
+fn invalid(message: impl Into<String>) -> Error {
+    Error::of_kind(crate::ErrorKind::Invalid, message)
 }

@@ -170,6 +170,7 @@ impl Driver {
 
 /// Clicks each target, plays each throw, and renders the last frame when asked.
 pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Result<HeadlessReport> {
+    crate::render::offscreen::check_image_size("size", options.size)?;
     let dt = options.frame_dt_s;
     let mut driver = Driver::new(config, options.size);
     driver.workbench.playback_mut().speed = options.speed;

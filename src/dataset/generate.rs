@@ -7,10 +7,10 @@
 //! the partial file renamed to `D.csv`.
 
 use super::{
-    format_row, sidecar_path, simulate_row, Checksum, Grid, Shard, Sidecar, CRATE_VERSION, HEADER,
+    format_row, publish, simulate_row, Checksum, Grid, Shard, Sidecar, CRATE_VERSION, HEADER,
     SIDECAR_FORMAT,
 };
-use crate::files::{with_suffix, write_atomically};
+use crate::files::{self, with_suffix, write_atomically};
 use crate::progress::Progress;
 use crate::scenario::Scenario;
 use crate::{Error, Result};
@@ -71,6 +71,9 @@ pub fn generate(
     };
     let partial = with_suffix(&options.out, ".partial");
     let partial_job = with_suffix(&options.out, ".partial.json");
+    // One writer for the whole run (a second one is refused at once, naming this process).
+    files::check_replaceable(&options.out)?;
+    let _lock = files::Lock::exclusive(&options.out)?;
 
     let done = if partial.exists() {
         if !options.resume {
@@ -93,8 +96,12 @@ pub fn generate(
         }
         let text = serde_json::to_string_pretty(&job).expect("a job serialises");
         write_atomically(&partial_job, text.as_bytes())?;
-        std::fs::write(&partial, format!("{HEADER}\n"))
-            .map_err(|e| Error::io("write", &partial, e))?;
+        if let Err(e) = std::fs::write(&partial, format!("{HEADER}\n")) {
+            // Nothing to resume yet: leave nothing.
+            let _ = std::fs::remove_file(&partial);
+            let _ = std::fs::remove_file(&partial_job);
+            return Err(Error::io("write", &partial, e));
+        }
         0
     };
     if done > range.len() {
@@ -156,10 +163,10 @@ pub fn generate(
         shard: options.shard,
         checksum: checksum_of_rows(&partial)?,
     };
-    let text = serde_json::to_string_pretty(&sidecar).expect("a sidecar serialises");
-    write_atomically(&sidecar_path(&options.out), text.as_bytes())?;
-    std::fs::rename(&partial, &options.out)
-        .map_err(|e| Error::io("rename into", &options.out, e))?;
+    publish(&options.out, &sidecar, || {
+        std::fs::rename(&partial, &options.out)
+            .map_err(|e| Error::io("rename into", &options.out, e))
+    })?;
     let _ = std::fs::remove_file(&partial_job);
     Ok(GenerateReport {
         rows: range.len(),

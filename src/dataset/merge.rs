@@ -1,16 +1,31 @@
 //! Joining shards into the whole grid, refusing a missing, repeated or mismatched shard.
 
-use super::{sidecar_path, Checksum, Dataset, Sidecar, HEADER, SIDECAR_FORMAT};
-use crate::files::{with_suffix, write_atomically};
+use super::{publish, sidecar_path, Checksum, Dataset, Sidecar, HEADER, SIDECAR_FORMAT};
+use crate::files::{self, AtomicFile};
 use crate::{Error, Result};
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Merges shard files (each with its sidecar) into `out`; returns the number of rows.
+///
+/// Refuses an `out` that is one of the shards or their sidecars, or not a regular file, and
+/// a second writer of `out` ([`files::Lock`]); a failure leaves `out` and its sidecar as they
+/// were.
 pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
     if shards.is_empty() {
         return Err(Error::new("merge: give the shard files to join"));
     }
+    let sidecars: Vec<PathBuf> = shards.iter().map(|p| sidecar_path(p)).collect();
+    let inputs: Vec<&Path> = shards
+        .iter()
+        .chain(&sidecars)
+        .map(PathBuf::as_path)
+        .collect();
+    files::check_not_input(out, &inputs)?;
+    files::check_not_input(&sidecar_path(out), &inputs)?;
+    files::check_replaceable(out)?;
+    let _lock = files::Lock::exclusive(out)?;
     let mut parts = Vec::new();
     for path in shards {
         let data = Dataset::load(path)?;
@@ -28,7 +43,8 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
         .shard
         .map(|s| s.count)
         .ok_or_else(|| Error::new(format!("{}: is not a shard", first_path.display())))?;
-    let mut slots: Vec<Option<usize>> = vec![None; count];
+    // Shard index -> its place in `parts` (a map: the count comes from a file).
+    let mut slots: BTreeMap<usize, usize> = BTreeMap::new();
     for (k, (path, sidecar, _)) in parts.iter().enumerate() {
         let mismatch = |what: &str| {
             Error::new(format!(
@@ -65,7 +81,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
                 range.end
             )));
         }
-        if let Some(other) = slots[shard.index] {
+        if let Some(&other) = slots.get(&shard.index) {
             return Err(Error::new(format!(
                 "shard {}/{count} is given twice: {} and {}",
                 shard.index,
@@ -73,37 +89,36 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
                 path.display()
             )));
         }
-        slots[shard.index] = Some(k);
+        slots.insert(shard.index, k);
     }
-    if let Some(missing) = slots.iter().position(Option::is_none) {
+    if slots.len() < count {
+        let missing = (0..count)
+            .zip(slots.keys())
+            .find(|(k, index)| k != *index)
+            .map_or(slots.len(), |(k, _)| k);
         return Err(Error::new(format!(
-            "shard {missing}/{count} is missing (only {} of {count} given)",
+            "shard {missing}/{count} of {} is missing (only {} of {count} given)",
+            first_path.display(),
             parts.len()
         )));
     }
 
-    let partial = with_suffix(out, ".partial");
-    let file = std::fs::File::create(&partial).map_err(|e| Error::io("write", &partial, e))?;
-    let mut writer = std::io::BufWriter::new(file);
+    // Written under a temporary name, removed on any failure.
+    let mut writer = AtomicFile::create(out)?;
     let mut checksum = Checksum::default();
     let mut rows = 0;
     let mut line = String::new();
-    writeln!(writer, "{HEADER}").map_err(|e| Error::io("write", &partial, e))?;
-    for slot in slots.iter().flatten() {
+    writeln!(writer, "{HEADER}").map_err(|e| Error::io("write", out, e))?;
+    for slot in slots.values() {
         for row in &parts[*slot].2.rows {
             line.clear();
             super::format_row(row, &mut line);
             checksum.update(line.as_bytes());
-            writer
-                .write_all(line.as_bytes())
-                .map_err(|e| Error::io("write", &partial, e))?;
+            writer.write_bytes(line.as_bytes())?;
             rows += 1;
         }
     }
-    writer
-        .flush()
-        .map_err(|e| Error::io("write", &partial, e))?;
-    drop(writer);
+    writer.sync()?;
     let sidecar = Sidecar {
         format: SIDECAR_FORMAT.to_string(),
         crate_version: first.crate_version.clone(),
@@ -115,8 +130,6 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
         shard: None,
         checksum: checksum.label(),
     };
-    let text = serde_json::to_string_pretty(&sidecar).expect("a sidecar serialises");
-    write_atomically(&sidecar_path(out), text.as_bytes())?;
-    std::fs::rename(&partial, out).map_err(|e| Error::io("rename into", out, e))?;
+    publish(out, &sidecar, || writer.commit())?;
     Ok(rows)
 }

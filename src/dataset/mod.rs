@@ -43,6 +43,17 @@ pub const CRATE_VERSION: &str = env!("CARGO_PKG_VERSION");
 /// The sidecar's format tag.
 pub const SIDECAR_FORMAT: &str = "elastoss-dataset/1";
 
+/// The most levels a grid may have: the grid is levels^6 simulated throws, and 16 levels
+/// are 16.8 million of them (the paper's 6 are 46656), about 3 GB once read into memory.
+pub const MAX_LEVELS: usize = 16;
+
+/// The most rows a dataset may have: the grid of [`MAX_LEVELS`] levels.
+pub const MAX_GRID_ROWS: usize = MAX_LEVELS.pow(6);
+
+/// The longest line a dataset file may have: 24 numbers of at most 24 characters, commas
+/// and a newline take at most 600 bytes.
+pub const MAX_LINE_BYTES: usize = 1024;
+
 /// Accessors for the parts of a row.
 pub trait RowParts {
     /// The twelve network inputs (tau_ru, tau).
@@ -77,19 +88,37 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// A grid over `levels`, which must be finite, distinct and within `tau_bound`.
+    /// A grid over `levels`, which must be finite, distinct, within `tau_bound` and at most
+    /// [`MAX_LEVELS`].
     pub fn new(levels: Vec<f64>, tau_bound: f64) -> Result<Grid> {
+        // The command line's flag is the field here (its messages are tested as they are).
+        Grid::checked(levels, tau_bound, "--levels")
+    }
+
+    /// [`Grid::new`] with `field` naming the levels in messages.
+    fn checked(levels: Vec<f64>, tau_bound: f64, field: &str) -> Result<Grid> {
         if levels.is_empty() {
-            return Err(Error::new("--levels: needs at least one value"));
+            return Err(Error::invalid(field, "needs at least one value"));
+        }
+        if levels.len() > MAX_LEVELS {
+            return Err(Error::invalid(
+                field,
+                format!(
+                    "{} values is more than the limit of {MAX_LEVELS} (the grid is levels^6 \
+                     simulated throws: {MAX_LEVELS} levels are {MAX_GRID_ROWS})",
+                    levels.len()
+                ),
+            ));
         }
         for (i, &value) in levels.iter().enumerate() {
             if !value.is_finite() || value.abs() > tau_bound {
-                return Err(Error::new(format!(
-                    "--levels: {value} is outside the bound [-{tau_bound}, {tau_bound}]"
-                )));
+                return Err(Error::invalid(
+                    field,
+                    format!("{value} is outside the bound [-{tau_bound}, {tau_bound}]"),
+                ));
             }
             if levels[..i].contains(&value) {
-                return Err(Error::new(format!("--levels: {value} is given twice")));
+                return Err(Error::invalid(field, format!("{value} is given twice")));
             }
         }
         Ok(Grid { levels })
@@ -158,9 +187,15 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
-    /// The grid rows of this shard: [K total / N, (K + 1) total / N).
+    /// The grid rows of this shard: [K total / N, (K + 1) total / N) (empty for a shard
+    /// that is not one, K >= N).
     pub fn range(&self, total: usize) -> Range<usize> {
-        (self.index * total / self.count)..((self.index + 1) * total / self.count)
+        if self.count == 0 || self.index >= self.count {
+            return 0..0;
+        }
+        // In 128 bits: K * total may not fit in 64.
+        let at = |k: usize| (k as u128 * total as u128 / self.count as u128) as usize;
+        at(self.index)..at(self.index + 1)
     }
 }
 
@@ -189,7 +224,7 @@ pub fn sidecar_path(data: &Path) -> PathBuf {
 }
 
 impl Sidecar {
-    /// Reads the sidecar of `data`.
+    /// Reads and checks the sidecar of `data` ([`Sidecar::validate`]).
     pub fn load(data: &Path) -> Result<Sidecar> {
         let path = sidecar_path(data);
         let sidecar: Sidecar = crate::files::read_tagged_json(
@@ -198,8 +233,90 @@ impl Sidecar {
             SIDECAR_FORMAT,
             |s: &Sidecar| &s.format,
         )?;
+        sidecar
+            .validate()
+            .map_err(|e| e.context(path.display()))?;
         Ok(sidecar)
     }
+
+    /// Checks that the sidecar describes a grid and a slice of it that this crate makes: a
+    /// valid scenario, valid levels, `grid_rows` = levels^6, and rows that are the shard's
+    /// (or the whole grid). Errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        self.scenario.validate().map_err(|e| e.context("scenario"))?;
+        let grid = Grid::checked(
+            self.levels.clone(),
+            self.scenario.actuation.tau_bound,
+            "levels",
+        )?;
+        if self.grid_rows != grid.len() {
+            return Err(Error::invalid(
+                "grid_rows",
+                format!(
+                    "{} is not the {} rows of {} levels",
+                    self.grid_rows,
+                    grid.len(),
+                    self.levels.len()
+                ),
+            ));
+        }
+        let range = match self.shard {
+            None => 0..self.grid_rows,
+            Some(shard) => {
+                if shard.count == 0 || shard.index >= shard.count || shard.count > MAX_GRID_ROWS {
+                    return Err(Error::invalid(
+                        "shard",
+                        format!(
+                            "{}/{} is not one of N shards, 0 <= K < N <= {MAX_GRID_ROWS}",
+                            shard.index, shard.count
+                        ),
+                    ));
+                }
+                shard.range(self.grid_rows)
+            }
+        };
+        if self.first_row != range.start || self.rows != range.len() {
+            return Err(Error::invalid(
+                "first_row, rows",
+                format!(
+                    "rows {}.. ({} of them) are not the grid's rows {}..{}{}",
+                    self.first_row,
+                    self.rows,
+                    range.start,
+                    range.end,
+                    self.shard
+                        .map(|s| format!(" of shard {}/{}", s.index, s.count))
+                        .unwrap_or_default()
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Puts a finished dataset in place: its sidecar first (atomically), then its rows
+/// (`put_rows` renames them onto `out`). A failure leaves the previous state: when the rows
+/// cannot be put in place, the previous sidecar (or none) is restored. The sidecar goes first
+/// so that a crash in between leaves a sidecar the old rows do not match (refused on reading)
+/// and the rows still in their partial file (a resume finishes the job).
+fn publish(out: &Path, sidecar: &Sidecar, put_rows: impl FnOnce() -> Result<()>) -> Result<()> {
+    crate::files::check_replaceable(out)?;
+    let sidecar_file = sidecar_path(out);
+    let previous = match std::fs::read(&sidecar_file) {
+        Ok(bytes) => Some(bytes),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(Error::io("read", &sidecar_file, e)),
+    };
+    let text = serde_json::to_string_pretty(sidecar).expect("a sidecar serialises");
+    crate::files::write_atomically(&sidecar_file, text.as_bytes())?;
+    if let Err(e) = put_rows() {
+        let _ = match previous {
+            Some(bytes) => crate::files::write_atomically(&sidecar_file, &bytes),
+            None => std::fs::remove_file(&sidecar_file).map_err(|e| Error::io("remove", &sidecar_file, e)),
+        };
+        return Err(e);
+    }
+    Ok(())
 }
 
 /// FNV-1a, 64 bit: a fast identity check of the rows (not a cryptographic hash).
@@ -252,30 +369,36 @@ pub fn format_row(row: &Row, out: &mut String) {
     out.push('\n');
 }
 
-/// Parses one data line; `line_no` (1-based) names it in errors.
+/// Parses one data line; `line_no` (1-based) names it in errors. Every value must be a
+/// finite number (a simulated throw has no NaN or infinity).
 pub fn parse_row(line: &str, line_no: usize, path: &Path) -> Result<Row> {
+    let at = || format!("{}:{line_no}", path.display());
     let mut row = [0.0; COLUMNS];
-    let mut count = 0;
-    for (k, field) in line.split(',').enumerate() {
-        if k >= COLUMNS {
-            count = k + 1;
-            break;
-        }
-        row[k] = field.trim().parse().map_err(|_| {
-            Error::new(format!(
-                "{}:{line_no}: column {} '{}' is not a number",
-                path.display(),
-                k + 1,
-                field
-            ))
-        })?;
-        count = k + 1;
-    }
+    let count = line.split(',').count();
     if count != COLUMNS {
-        return Err(Error::new(format!(
-            "{}:{line_no}: expected {COLUMNS} columns, found {count}",
-            path.display()
-        )));
+        return Err(Error::invalid(
+            at(),
+            format!("expected {COLUMNS} columns, found {count}"),
+        ));
+    }
+    for (k, field) in line.split(',').enumerate() {
+        let value: f64 = field.trim().parse().map_err(|_| {
+            Error::invalid(
+                at(),
+                format!(
+                    "column {} '{}' is not a number",
+                    k + 1,
+                    crate::files::excerpt(field)
+                ),
+            )
+        })?;
+        if !value.is_finite() {
+            return Err(Error::invalid(
+                at(),
+                format!("column {} '{}' is not a finite number", k + 1, field.trim()),
+            ));
+        }
+        row[k] = value;
     }
     Ok(row)
 }
@@ -292,47 +415,82 @@ pub struct Dataset {
 }
 
 impl Dataset {
-    /// Reads a dataset CSV and its sidecar; refuses a wrong header, a malformed row, or rows
-    /// that do not match the sidecar's checksum.
+    /// Reads a dataset CSV and its sidecar; refuses a wrong header, a malformed row (or one
+    /// longer than [`MAX_LINE_BYTES`]), more than [`MAX_GRID_ROWS`] rows, an invalid sidecar,
+    /// or rows that do not match the sidecar's checksum. The file is read line by line.
     pub fn load(path: &Path) -> Result<Dataset> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
-        let mut lines = text.split_inclusive('\n');
-        let header = lines.next().unwrap_or("").trim_end();
+        use std::io::{BufRead, Read};
+        let sidecar = match Sidecar::load(path) {
+            Ok(sidecar) => Some(sidecar),
+            Err(_) if std::fs::symlink_metadata(sidecar_path(path)).is_err() => None,
+            Err(e) => return Err(e),
+        };
+        let file = std::fs::File::open(path).map_err(|e| Error::io("read", path, e))?;
+        let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
+        let mut line = Vec::with_capacity(MAX_LINE_BYTES + 1);
+        // Reads the next line (with its newline) into `line`; false at the end of the file.
+        let mut next_line = |line: &mut Vec<u8>, line_no: usize| -> Result<bool> {
+            line.clear();
+            let n = (&mut reader)
+                .take(MAX_LINE_BYTES as u64 + 1)
+                .read_until(b'\n', line)
+                .map_err(|e| Error::io("read", path, e))?;
+            if n > MAX_LINE_BYTES {
+                return Err(Error::invalid(
+                    format!("{}:{line_no}", path.display()),
+                    format!("the line is longer than {MAX_LINE_BYTES} bytes (no dataset row is)"),
+                ));
+            }
+            Ok(n > 0)
+        };
+        next_line(&mut line, 1)?;
+        let header = std::str::from_utf8(&line).unwrap_or("").trim_end();
         if header != HEADER {
-            return Err(Error::new(format!(
-                "{}: the header is not the elastoss dataset header (tau_ru_a1,...,tip_end_z)",
-                path.display()
-            )));
+            return Err(Error::invalid(
+                format!("{}:1", path.display()),
+                "the header is not the elastoss dataset header (tau_ru_a1,...,tip_end_z)",
+            ));
         }
         let mut checksum = Checksum::default();
         let mut rows = Vec::new();
-        for (k, line) in lines.enumerate() {
-            if !line.ends_with('\n') {
-                return Err(Error::new(format!(
-                    "{}:{}: the last row is cut short (an interrupted write?)",
-                    path.display(),
-                    k + 2
-                )));
+        let mut line_no = 1;
+        loop {
+            line_no += 1;
+            if !next_line(&mut line, line_no)? {
+                break;
             }
-            checksum.update(line.as_bytes());
-            rows.push(parse_row(line.trim_end(), k + 2, path)?);
+            let at = || format!("{}:{line_no}", path.display());
+            if line.last() != Some(&b'\n') {
+                return Err(Error::invalid(
+                    at(),
+                    "the last row is cut short (an interrupted write?)",
+                ));
+            }
+            if rows.len() == MAX_GRID_ROWS {
+                return Err(Error::invalid(
+                    at(),
+                    format!("more than {MAX_GRID_ROWS} rows, the largest grid's"),
+                ));
+            }
+            let text = std::str::from_utf8(&line)
+                .map_err(|e| Error::invalid(at(), format!("not UTF-8 text (byte {})", e.valid_up_to())))?;
+            checksum.update(&line);
+            rows.push(parse_row(text.trim_end(), line_no, path)?);
         }
         let checksum = checksum.label();
-        let sidecar = match Sidecar::load(path) {
-            Ok(sidecar) => Some(sidecar),
-            Err(_) if !sidecar_path(path).exists() => None,
-            Err(e) => return Err(e),
-        };
         if let Some(sidecar) = &sidecar {
             if sidecar.checksum != checksum || sidecar.rows != rows.len() {
-                return Err(Error::new(format!(
-                    "{}: its rows do not match its sidecar ({} rows, {} expected; checksum {} vs {})",
-                    path.display(),
-                    rows.len(),
-                    sidecar.rows,
-                    checksum,
-                    sidecar.checksum
-                )));
+                return Err(Error::of_kind(
+                    crate::ErrorKind::Invalid,
+                    format!(
+                        "{}: its rows do not match its sidecar ({} rows, {} expected; checksum {} vs {})",
+                        path.display(),
+                        rows.len(),
+                        sidecar.rows,
+                        checksum,
+                        crate::files::excerpt(&sidecar.checksum)
+                    ),
+                ));
             }
         }
         Ok(Dataset {

@@ -109,6 +109,11 @@ pub struct ReachableRegion {
     outline: Vec<[[f64; 2]; 2]>,
 }
 
+/// The most cells per row (and rows) a region read from a file may have: the paper grid's
+/// has 535, and a region of the largest dataset ([`super::MAX_GRID_ROWS`] landings) about
+/// 10000; the outline is derived row by row when the region is read.
+pub const MAX_REGION_COLUMNS: usize = 100_000;
+
 /// Closing radius in landing spacings d / sqrt(n).
 const CLOSING_SPACINGS: f64 = 5.0;
 /// Cells per closing radius.
@@ -368,6 +373,28 @@ impl TryFrom<RegionFile> for ReachableRegion {
 
     fn try_from(file: RegionFile) -> std::result::Result<Self, String> {
         let columns = file.columns;
+        if columns > MAX_REGION_COLUMNS {
+            return Err(format!(
+                "columns: {columns} is more than the limit of {MAX_REGION_COLUMNS} (the paper \
+                 grid's region has 535)"
+            ));
+        }
+        for (field, value) in [
+            ("d_m", file.d_m),
+            ("closing_m", file.closing_m),
+            ("corner[0]", file.corner[0]),
+            ("corner[1]", file.corner[1]),
+        ] {
+            if !value.is_finite() {
+                return Err(format!("{field}: {value} is not a finite number"));
+            }
+        }
+        if file.d_m < 0.0 || file.closing_m < 0.0 {
+            return Err(format!(
+                "d_m, closing_m: {} and {} must not be negative",
+                file.d_m, file.closing_m
+            ));
+        }
         let runs = match (file.runs, file.covered) {
             (Some(runs), _) => runs,
             (None, Some(mut cells)) => {

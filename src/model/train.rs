@@ -13,6 +13,18 @@ use rand::{Rng, SeedableRng};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+/// The most epochs a training may run: the paper's run 2500, and each epoch is a pass over
+/// every training row.
+pub const MAX_EPOCHS: usize = 1_000_000;
+
+/// The most networks in an ensemble: each member is a whole training, and the averaged
+/// network has members x units hidden units (the shipped model has 8).
+pub const MAX_MEMBERS: usize = 256;
+
+/// The most hidden units of a network: the paper compares 64 and 128, and a layer's weights
+/// are units x inputs numbers in memory and in the model file.
+pub const MAX_UNITS: usize = 65_536;
+
 /// Hyper-parameters. [`Default`] gives the paper's (Table 1) and its best model (64 ReLU, z-score).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainConfig {
@@ -99,6 +111,16 @@ impl TrainConfig {
         if self.units == 0 {
             return Err(Error::new("units: must be at least 1"));
         }
+        if self.units > MAX_UNITS {
+            return Err(Error::invalid(
+                "units",
+                format!(
+                    "{} is more than the limit of {MAX_UNITS} (a layer's weights are units x \
+                     inputs numbers; the paper compares 64 and 128)",
+                    self.units
+                ),
+            ));
+        }
         if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
             return Err(Error::new(format!(
                 "learning_rate: must be a finite number > 0, got {}",
@@ -108,11 +130,31 @@ impl TrainConfig {
         if self.members == 0 {
             return Err(Error::new("members: must be at least 1"));
         }
+        if self.members > MAX_MEMBERS {
+            return Err(Error::invalid(
+                "members",
+                format!(
+                    "{} is more than the limit of {MAX_MEMBERS} (each member is a whole \
+                     training; the shipped model has 8)",
+                    self.members
+                ),
+            ));
+        }
         if self.batch_size == 0 {
             return Err(Error::new("batch_size: must be at least 1"));
         }
         if self.max_epochs == 0 {
             return Err(Error::new("max_epochs: must be at least 1"));
+        }
+        if self.max_epochs > MAX_EPOCHS {
+            return Err(Error::invalid(
+                "max_epochs",
+                format!(
+                    "{} is more than the limit of {MAX_EPOCHS} (each epoch is a pass over every \
+                     training row; the paper's training stops by 2500)",
+                    self.max_epochs
+                ),
+            ));
         }
         if self.patience == 0 {
             return Err(Error::new("patience: must be at least 1"));

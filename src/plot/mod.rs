@@ -94,6 +94,7 @@ fn write_figure(path: &Path, draw: impl FnOnce(&Area<'_>) -> DrawResult<()>) -> 
     if !is_png {
         return Err(fail(&"the file name must end in .png"));
     }
+    crate::files::check_replaceable(path)?;
     let tmp = temporary_path(path);
     // Creating the file first turns a missing directory or a read-only one into a
     // plain I/O message rather than the image encoder's.

@@ -1,7 +1,7 @@
 //! Where a recording goes: an .rrd file (written under a temporary name and renamed once its
 //! footer is written), a running viewer, or both.
 
-use crate::files::with_suffix;
+use crate::files::{self, with_suffix};
 use crate::{Error, Result};
 use re_sdk::sink::{FileSink, GrpcSink, LogSink};
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
@@ -75,8 +75,13 @@ impl Stream {
         }
         let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
         let mut file = None;
+        // Removes the temporary file on any failure below (FileSink::new creates it before
+        // writing its header, which fails on a full disk).
+        let mut cleanup = files::RemoveOnDrop::default();
         if let Some(out) = out {
+            files::check_replaceable(out)?;
             let tmp = with_suffix(out, ".tmp");
+            cleanup = files::RemoveOnDrop::new(&tmp);
             let sink = FileSink::new(&tmp).map_err(|e| {
                 Error::new(format!("cannot write {}: {}", tmp.display(), one_line(e)))
             })?;
@@ -112,6 +117,7 @@ impl Stream {
             .recording_name(name)
             .set_sinks(sinks)
             .map_err(|e| Error::new(format!("cannot open the recording: {}", one_line(e))))?;
+        cleanup.keep();
         Ok(Stream {
             rec: Some(rec),
             file,
@@ -143,7 +149,13 @@ impl Stream {
         match self.file.take() {
             None => Ok(None),
             Some((tmp, out)) => {
-                std::fs::rename(&tmp, &out).map_err(|e| Error::io("rename into", &out, e))?;
+                let renamed = files::check_replaceable(&out).and_then(|()| {
+                    std::fs::rename(&tmp, &out).map_err(|e| Error::io("rename into", &out, e))
+                });
+                if renamed.is_err() {
+                    let _ = std::fs::remove_file(&tmp);
+                }
+                renamed?;
                 Ok(Some(out))
             }
         }

@@ -6,6 +6,33 @@ use crate::{files, Error, Result};
 use egui::{Color32, Event, RawInput, Rect, TexturesDelta, Vec2, ViewportId};
 use std::path::Path;
 
+/// The largest width or height of an off-screen image (a screenshot, a video frame): a
+/// frame is drawn in memory at 4 bytes a pixel, 256 MiB at 8192 x 8192 (the default video is
+/// 1920 x 1080).
+pub const MAX_IMAGE_SIDE_PX: u32 = 8192;
+
+/// Refuses an image size of zero or more than [`MAX_IMAGE_SIDE_PX`] on a side; `what` names
+/// it ("size", "screenshot").
+pub fn check_image_size(what: &str, size_px: [u32; 2]) -> Result<()> {
+    let [width, height] = size_px;
+    if width == 0 || height == 0 {
+        return Err(Error::invalid(
+            what,
+            format!("{width}x{height} pixels is empty"),
+        ));
+    }
+    if width > MAX_IMAGE_SIDE_PX || height > MAX_IMAGE_SIDE_PX {
+        return Err(Error::invalid(
+            what,
+            format!(
+                "{width}x{height} pixels is more than the limit of {MAX_IMAGE_SIDE_PX} on a side \
+                 (a frame is drawn in memory at 4 bytes a pixel)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// An egui context with its textures, drawing frames off-screen.
 ///
 /// The context lives across frames like a window's does: the font atlas is uploaded once,

@@ -11,6 +11,10 @@ use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+/// The most goals one evaluation takes: each goal is solved, thrown and kept in memory for
+/// the tables and figures (the paper's Table 2 has 1502).
+pub const MAX_GOALS: usize = 1_000_000;
+
 /// What to evaluate.
 #[derive(Debug, Clone)]
 pub struct EvaluateOptions {
@@ -175,6 +179,16 @@ pub fn evaluate(
     let inverse = thrower.inverse.as_ref();
     if options.goals == 0 {
         return Err(Error::invalid("goals", "must be at least 1"));
+    }
+    if options.goals > MAX_GOALS {
+        return Err(Error::invalid(
+            "goals",
+            format!(
+                "{} is more than the limit of {MAX_GOALS} (each goal is solved, thrown and kept \
+                 in memory for the tables; the paper's Table 2 has 1502)",
+                options.goals
+            ),
+        ));
     }
     let d_m = region.d_m;
     let mut rng = rand::rngs::StdRng::seed_from_u64(options.seed);

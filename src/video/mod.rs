@@ -55,6 +55,7 @@ impl VideoWriter {
         size_px: [u32; 2],
         fps: u32,
     ) -> Result<VideoWriter> {
+        crate::render::offscreen::check_image_size("size", size_px)?;
         let encoder = match format {
             VideoFormat::Mp4 => Encoder::Mp4(Box::new(mp4::Mp4Encoder::new(size_px, fps)?)),
             VideoFormat::Gif => Encoder::Gif(gif::GifEncoder::new(size_px, fps)?),
