@@ -99,7 +99,8 @@ impl Scenario {
 
     /// Reads, parses and validates a scenario file.
     pub fn load(path: &Path) -> Result<Scenario> {
-        let text = crate::files::read_text(path, MAX_FILE_BYTES, "a scenario is a few hundred bytes")?;
+        let text =
+            crate::files::read_text(path, MAX_FILE_BYTES, "a scenario is a few hundred bytes")?;
         Scenario::from_json(&text, &path.display().to_string())
     }
 
@@ -221,9 +222,7 @@ fn finite(field: &str, value: f64) -> Result<()> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(invalid(format!(
-            "{field}: {value} is not a finite number"
-        )))
+        Err(invalid(format!("{field}: {value} is not a finite number")))
     }
 }
 

@@ -127,7 +127,10 @@ fn an_existing_long_lived_product_needs_force() {
     assert_eq!(err.kind(), ErrorKind::Exists, "{err}");
     assert!(err.message().starts_with(&model.display().to_string()));
     assert!(err.message().contains("exists already"), "{err}");
-    assert!(!err.message().contains("--"), "no flag in a library error: {err}");
+    assert!(
+        !err.message().contains("--"),
+        "no flag in a library error: {err}"
+    );
     assert_one_line(err.message());
     check_output(&model, &[], Product::LongLived, true).unwrap();
     // A quick product replaces a regular file.
@@ -171,7 +174,10 @@ fn a_failed_atomic_write_leaves_the_previous_state() {
     let err = file.commit().unwrap_err();
     assert!(err.message().contains("late.json"), "{err}");
     assert_eq!(listing(&dir), ["late.json", "model.json"]);
-    assert_eq!(std::fs::read_to_string(late.join("inside")).unwrap(), "kept");
+    assert_eq!(
+        std::fs::read_to_string(late.join("inside")).unwrap(),
+        "kept"
+    );
 
     // A missing folder: nothing is created.
     let err = files::write_atomically(&dir.join("missing/x.json"), b"x").unwrap_err();
@@ -251,7 +257,11 @@ fn writers_on_a_full_disk_leave_nothing_behind() {
     assert!(!out.status.success(), "{stderr}");
     assert!(stderr.contains("r.rrd"), "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
-    assert_eq!(listing(&dir), before, "a failed recording leaves nothing: {stderr}");
+    assert_eq!(
+        listing(&dir),
+        before,
+        "a failed recording leaves nothing: {stderr}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -300,23 +310,44 @@ fn a_dataset_being_written_is_refused_and_a_stale_lock_resumes() {
     let scenario = Scenario::load(FAST.as_ref()).unwrap();
     let held = Lock::exclusive(&out).unwrap();
     let started = Instant::now();
-    let err = dataset::generate(&scenario, &generate_options(&out, false), &AtomicBool::new(false))
-        .unwrap_err();
-    assert!(started.elapsed() < Duration::from_secs(1), "refused at once");
-    assert!(err.message().contains("is being written by process"), "{err}");
+    let err = dataset::generate(
+        &scenario,
+        &generate_options(&out, false),
+        &AtomicBool::new(false),
+    )
+    .unwrap_err();
+    assert!(
+        started.elapsed() < Duration::from_secs(1),
+        "refused at once"
+    );
+    assert!(
+        err.message().contains("is being written by process"),
+        "{err}"
+    );
     assert_one_line(err.message());
-    assert_eq!(listing(&dir), ["two.csv.lock"], "the refused run wrote nothing");
+    assert_eq!(
+        listing(&dir),
+        ["two.csv.lock"],
+        "the refused run wrote nothing"
+    );
     drop(held);
 
     // An interrupted run, then a crash's stale lock file: the resume takes over.
-    let interrupted = dataset::generate(&scenario, &generate_options(&out, false), &AtomicBool::new(true))
-        .unwrap_err();
+    let interrupted = dataset::generate(
+        &scenario,
+        &generate_options(&out, false),
+        &AtomicBool::new(true),
+    )
+    .unwrap_err();
     assert!(interrupted.is_interrupted(), "{interrupted}");
     assert!(dir.join("two.csv.partial").exists());
     std::fs::write(dir.join("two.csv.lock"), "999999999\n").unwrap();
-    let report =
-        dataset::generate(&scenario, &generate_options(&out, true), &AtomicBool::new(false))
-            .unwrap();
+    let report = dataset::generate(
+        &scenario,
+        &generate_options(&out, true),
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     assert_eq!(report.rows, 64);
     let data = Dataset::load(&out).unwrap();
     assert_eq!(data.rows.len(), 64);
@@ -360,7 +391,10 @@ fn two_writers_of_one_dataset_at_once_one_is_refused() {
     );
     let refused = if a.status.success() { &b } else { &a };
     let stderr = String::from_utf8_lossy(&refused.stderr);
-    assert!(stderr.contains("two.csv is being written by process"), "{stderr}");
+    assert!(
+        stderr.contains("two.csv is being written by process"),
+        "{stderr}"
+    );
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
 
     // The result is the same dataset as one writer alone makes.

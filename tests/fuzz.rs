@@ -93,6 +93,8 @@ struct Trial {
     /// Whether the error must also say where in the file: the path followed by ':'
     /// ("PATH: field: reason", "PATH:LINE: reason").
     with_place: bool,
+    /// Refusals about the inputs as a whole, which name no file (a missing shard).
+    about_all: &'static [&'static str],
 }
 
 /// Reads `cases` mutated inputs made by `make` with `read` (given the case folder), and
@@ -152,20 +154,26 @@ fn fuzz(
                         message.contains(p.as_str())
                     }
                 });
+                let names_file = names_file || trial.about_all.iter().any(|m| message.contains(m));
                 let after = listing(&dir);
                 if message.is_empty() || message.contains(['\n', '\r']) {
                     Some(format!("the error is not one line: {message:?}"))
                 } else if !names_file {
-                    Some(format!("the error does not name the file and where: {message}"))
+                    Some(format!(
+                        "the error does not name the file and where: {message}"
+                    ))
                 } else if after != before {
-                    Some(format!("a refusal left {after:?} (had {before:?}): {message}"))
+                    Some(format!(
+                        "a refusal left {after:?} (had {before:?}): {message}"
+                    ))
                 } else {
                     None
                 }
             }
         };
         if let Some(problem) = problem {
-            let saved = std::env::temp_dir().join(format!("elastoss-fuzz-failure-{name}-{seed_k:x}"));
+            let saved =
+                std::env::temp_dir().join(format!("elastoss-fuzz-failure-{name}-{seed_k:x}"));
             let _ = std::fs::remove_dir_all(&saved);
             std::fs::create_dir_all(&saved).unwrap();
             for (file, bytes) in &trial.files {
@@ -261,7 +269,10 @@ fn random_json(rng: &mut StdRng) -> String {
         // Control characters: a message quoting them must stay one line.
         13 => "\"a\\nb\\r\\u0000\\u001b[31m\"".to_string(),
         14 => format!("[{}]", vec!["0.5"; rng.random_range(1..2000)].join(",")),
-        _ => format!("{}", rng.random::<f64>() * 10f64.powi(rng.random_range(-20..20))),
+        _ => format!(
+            "{}",
+            rng.random::<f64>() * 10f64.powi(rng.random_range(-20..20))
+        ),
     }
 }
 
@@ -738,7 +749,12 @@ fn datasets() -> &'static Datasets {
         };
         let shards = |count: usize| -> Vec<_> {
             (0..count)
-                .map(|index| make(&format!("s{index}of{count}.csv"), Some(Shard { index, count })))
+                .map(|index| {
+                    make(
+                        &format!("s{index}of{count}.csv"),
+                        Some(Shard { index, count }),
+                    )
+                })
                 .collect()
         };
         let made = Datasets {
@@ -813,6 +829,7 @@ fn scenario_files() {
                 files: vec![("scenario.json".into(), mutate_json_file(rng, base))],
                 named: vec!["scenario.json".into()],
                 with_place: true,
+                about_all: &[],
             }
         },
         |dir, _| Scenario::load(&dir.join("scenario.json")).map(|_| vec![]),
@@ -856,6 +873,7 @@ fn dataset_files_and_sidecars() {
                 files,
                 named: vec!["d.csv".into(), "d.csv.json".into()],
                 with_place: true,
+                about_all: &[],
             }
         },
         |dir, _| Dataset::load(&dir.join("d.csv")).map(|_| vec![]),
@@ -931,6 +949,7 @@ fn shard_sets() {
                 files,
                 named,
                 with_place: false,
+                about_all: &["is missing (only"],
             }
         },
         |dir, trial| {
@@ -969,6 +988,7 @@ fn model_files() {
                 files: vec![("m.json".into(), mutate_json_file(rng, base))],
                 named: vec!["m.json".into()],
                 with_place: true,
+                about_all: &[],
             }
         },
         |dir, _| Model::load(&dir.join("m.json")).map(|_| vec![]),
@@ -992,6 +1012,7 @@ fn inverse_model_files() {
                 files: vec![("i.json".into(), mutate_json_file(rng, base))],
                 named: vec!["i.json".into()],
                 with_place: true,
+                about_all: &[],
             }
         },
         |dir, _| InverseModel::load(&dir.join("i.json")).map(|_| vec![]),

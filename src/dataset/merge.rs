@@ -97,8 +97,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
             .find(|(k, index)| k != *index)
             .map_or(slots.len(), |(k, _)| k);
         return Err(Error::new(format!(
-            "shard {missing}/{count} of {} is missing (only {} of {count} given)",
-            first_path.display(),
+            "shard {missing}/{count} is missing (only {} of {count} given)",
             parts.len()
         )));
     }

@@ -233,9 +233,7 @@ impl Sidecar {
             SIDECAR_FORMAT,
             |s: &Sidecar| &s.format,
         )?;
-        sidecar
-            .validate()
-            .map_err(|e| e.context(path.display()))?;
+        sidecar.validate().map_err(|e| e.context(path.display()))?;
         Ok(sidecar)
     }
 
@@ -243,7 +241,9 @@ impl Sidecar {
     /// valid scenario, valid levels, `grid_rows` = levels^6, and rows that are the shard's
     /// (or the whole grid). Errors name the field.
     pub fn validate(&self) -> Result<()> {
-        self.scenario.validate().map_err(|e| e.context("scenario"))?;
+        self.scenario
+            .validate()
+            .map_err(|e| e.context("scenario"))?;
         let grid = Grid::checked(
             self.levels.clone(),
             self.scenario.actuation.tau_bound,
@@ -312,7 +312,8 @@ fn publish(out: &Path, sidecar: &Sidecar, put_rows: impl FnOnce() -> Result<()>)
     if let Err(e) = put_rows() {
         let _ = match previous {
             Some(bytes) => crate::files::write_atomically(&sidecar_file, &bytes),
-            None => std::fs::remove_file(&sidecar_file).map_err(|e| Error::io("remove", &sidecar_file, e)),
+            None => std::fs::remove_file(&sidecar_file)
+                .map_err(|e| Error::io("remove", &sidecar_file, e)),
         };
         return Err(e);
     }
@@ -472,8 +473,9 @@ impl Dataset {
                     format!("more than {MAX_GRID_ROWS} rows, the largest grid's"),
                 ));
             }
-            let text = std::str::from_utf8(&line)
-                .map_err(|e| Error::invalid(at(), format!("not UTF-8 text (byte {})", e.valid_up_to())))?;
+            let text = std::str::from_utf8(&line).map_err(|e| {
+                Error::invalid(at(), format!("not UTF-8 text (byte {})", e.valid_up_to()))
+            })?;
             checksum.update(&line);
             rows.push(parse_row(text.trim_end(), line_no, path)?);
         }

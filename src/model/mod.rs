@@ -35,7 +35,10 @@ pub use mlp::{Dense, Metrics, Model, StopReason, TrainedOn, TrainingInfo};
 pub use normalization::{Normalization, NormalizationKind};
 pub use split::{split_rows, Split, SPLIT_FORMAT};
 pub use sweep::{run_sweep, sweep_figure, Sweep, SweepResult};
-pub use train::{learning_rate_at, train, train_member, EpochBar, EpochProgress, TrainConfig};
+pub use train::{
+    learning_rate_at, train, train_member, EpochBar, EpochProgress, TrainConfig, MAX_EPOCHS,
+    MAX_MEMBERS, MAX_UNITS,
+};
 
 /// Network inputs: tau_ru a1, a2, a3, b1, b2, b3, then tau a1, a2, a3, b1, b2, b3.
 pub const INPUTS: usize = 12;

@@ -114,6 +114,25 @@ pub fn reproduce(
 ) -> Result<Report> {
     let run_start = Instant::now();
     let dir = &options.out;
+    // The later stages' limits, checked before the grid (which takes hours).
+    dataset::Grid::new(options.levels.clone(), scenario.actuation.tau_bound)?;
+    TrainConfig {
+        max_epochs: options.max_epochs,
+        patience: options.patience,
+        members: options.members.max(1),
+        ..TrainConfig::default()
+    }
+    .validate()?;
+    if options.goals == 0 || options.goals > crate::solve::evaluate::MAX_GOALS {
+        return Err(Error::invalid(
+            "goals",
+            format!(
+                "{} is not in 1..={} (each goal is solved, thrown and kept in memory)",
+                options.goals,
+                crate::solve::evaluate::MAX_GOALS
+            ),
+        ));
+    }
     std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
     let mut run = Run {
         dir,
