@@ -236,7 +236,14 @@ fn writers_on_a_full_disk_leave_nothing_behind() {
     assert!(stderr.contains("m.csv"), "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
     assert_eq!(listing(&dir), before, "a failed merge leaves nothing");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
 
+#[cfg(feature = "recording")]
+#[test]
+fn a_recording_on_a_full_disk_leaves_nothing_behind() {
+    let dir = scratch("full-record");
+    let before = listing(&dir);
     // A recording whose first bytes do not fit (the file is created, its header fails): its
     // temporary file goes too. (With a few kilobytes allowed, re_sdk's file writer thread
     // dies later and the recording hangs on its drop: reported, not tested here.)

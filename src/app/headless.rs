@@ -8,10 +8,9 @@
 //! playback is the same whatever the machine's speed.
 
 use super::{Workbench, WorkbenchConfig};
-use crate::render::offscreen::{save_png, RasterTestRenderer};
+use crate::render::offscreen::{save_png, OutputRenderer};
 use crate::{Error, Result};
 use egui::{Event, Modifiers, PointerButton, Pos2, RawInput, Rect, Vec2};
-use egui_kittest::TestRenderer;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -36,6 +35,8 @@ pub struct HeadlessOptions {
     pub settings: super::SolverSettings,
     /// Give up on a throw that takes longer than this in wall time.
     pub timeout: Duration,
+    /// The camera the targets are clicked through; `None`: the workbench's own.
+    pub camera: Option<crate::render::camera::Camera>,
 }
 
 impl Default for HeadlessOptions {
@@ -49,6 +50,7 @@ impl Default for HeadlessOptions {
             frame_dt_s: 1.0 / 60.0,
             settings: super::SolverSettings::default(),
             timeout: Duration::from_secs(60),
+            camera: None,
         }
     }
 }
@@ -60,6 +62,10 @@ pub struct HeadlessThrow {
     pub goal: [f64; 2],
     pub category: String,
     pub predicted: [f64; 2],
+    /// The forward actuation of the throw shown (the refined one when refined).
+    pub tau: [f64; 6],
+    /// The run-up actuation: -tau.
+    pub tau_ru: [f64; 6],
     pub landing: [f64; 3],
     pub error_mm: f64,
     pub error_percent_of_d: Option<f64>,
@@ -90,7 +96,7 @@ pub struct Driver {
     /// The last frame's output (its shapes are what [`Driver::render`] draws).
     pub output: Option<egui::FullOutput>,
     /// Takes every frame's texture changes (the font atlas), so that any frame can be drawn.
-    renderer: RasterTestRenderer,
+    renderer: OutputRenderer,
 }
 
 impl Driver {
@@ -106,7 +112,7 @@ impl Driver {
             time_s: 0.0,
             frames: 0,
             output: None,
-            renderer: RasterTestRenderer::new(),
+            renderer: OutputRenderer::new(),
         }
     }
 
@@ -146,9 +152,7 @@ impl Driver {
             .output
             .as_ref()
             .ok_or_else(|| Error::new("no frame has been run yet"))?;
-        self.renderer
-            .render(&self.ctx, output)
-            .map_err(|e| Error::new(format!("cannot render the window: {e}")))
+        Ok(self.renderer.render(&self.ctx, output))
     }
 
     /// Repeats frames without moving the clock until the worker has finished every throw.
@@ -175,26 +179,35 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
     let mut driver = Driver::new(config, options.size);
     driver.workbench.playback_mut().speed = options.speed;
     *driver.workbench.settings_mut() = options.settings;
+    if let Some(camera) = options.camera {
+        *driver.workbench.camera_mut() = camera;
+    }
     // Two frames lay the window out: the viewport's rectangle is known after them.
     driver.frame(Vec::new(), dt);
     driver.frame(Vec::new(), dt);
     for (k, &target) in options.targets.iter().enumerate() {
         let pos = driver.workbench.screen_point_of(target).ok_or_else(|| {
-            Error::new(format!(
-                "--target: ({}, {}) is not in view of the camera",
-                target[0], target[1]
-            ))
+            Error::invalid(
+                "targets",
+                format!(
+                    "({}, {}) is not in view of the camera",
+                    target[0], target[1]
+                ),
+            )
         })?;
         let throws_before = driver.workbench.history().len();
         driver.click(pos, dt);
         driver.wait_for_worker(options.timeout)?;
         if driver.workbench.history().len() != throws_before + 1 {
-            return Err(Error::new(format!(
-                "--target: ({}, {}): {}",
-                target[0],
-                target[1],
-                driver.workbench.status()
-            )));
+            return Err(Error::invalid(
+                "targets",
+                format!(
+                    "({}, {}): {}",
+                    target[0],
+                    target[1],
+                    driver.workbench.status()
+                ),
+            ));
         }
         let last = k + 1 == options.targets.len();
         let stop_at = options.pause_at_s.filter(|_| last);
@@ -202,7 +215,10 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
             let playback = *driver.workbench.playback();
             if let Some(at) = stop_at {
                 if playback.time_s >= at {
-                    driver.workbench.playback_mut().playing = false;
+                    // Frames step by dt: go back to the asked time exactly.
+                    let playback = driver.workbench.playback_mut();
+                    playback.playing = false;
+                    playback.time_s = at;
                     driver.frame(Vec::new(), dt);
                     break;
                 }
@@ -232,6 +248,8 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
             goal: e.goal,
             category: e.category.to_string(),
             predicted: [e.solution.predicted[0], e.solution.predicted[1]],
+            tau: e.tau(),
+            tau_ru: e.tau().map(|v| -v),
             landing: e.landing_m(),
             error_mm: e.error_mm(),
             error_percent_of_d: d_m.map(|d| 0.1 * e.error_mm() / d),

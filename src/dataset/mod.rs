@@ -1,6 +1,6 @@
 //! The dataset: a grid of throws as CSV, with a sidecar saying where it came from.
 //!
-//! Format (`shared/spec/interfaces.md`): a header row, then one throw per row with the
+//! Format (the README's "The dataset"): a header row, then one throw per row with the
 //! columns of [`HEADER`]; numbers in shortest round-trip form, so they read back to the
 //! same f64. Rows follow the grid in lexicographic order over (a1, a2, a3, b1, b2, b3) in
 //! the order the levels are given, with tau_ru = -tau. The sidecar `D.csv.json`
@@ -91,18 +91,12 @@ impl Grid {
     /// A grid over `levels`, which must be finite, distinct, within `tau_bound` and at most
     /// [`MAX_LEVELS`].
     pub fn new(levels: Vec<f64>, tau_bound: f64) -> Result<Grid> {
-        // The command line's flag is the field here (its messages are tested as they are).
-        Grid::checked(levels, tau_bound, "--levels")
-    }
-
-    /// [`Grid::new`] with `field` naming the levels in messages.
-    fn checked(levels: Vec<f64>, tau_bound: f64, field: &str) -> Result<Grid> {
         if levels.is_empty() {
-            return Err(Error::invalid(field, "needs at least one value"));
+            return Err(Error::invalid("levels", "needs at least one value"));
         }
         if levels.len() > MAX_LEVELS {
             return Err(Error::invalid(
-                field,
+                "levels",
                 format!(
                     "{} values is more than the limit of {MAX_LEVELS} (the grid is levels^6 \
                      simulated throws: {MAX_LEVELS} levels are {MAX_GRID_ROWS})",
@@ -113,12 +107,12 @@ impl Grid {
         for (i, &value) in levels.iter().enumerate() {
             if !value.is_finite() || value.abs() > tau_bound {
                 return Err(Error::invalid(
-                    field,
+                    "levels",
                     format!("{value} is outside the bound [-{tau_bound}, {tau_bound}]"),
                 ));
             }
             if levels[..i].contains(&value) {
-                return Err(Error::invalid(field, format!("{value} is given twice")));
+                return Err(Error::invalid("levels", format!("{value} is given twice")));
             }
         }
         Ok(Grid { levels })
@@ -152,17 +146,6 @@ impl Grid {
     }
 }
 
-/// Parses "0.5,0.3,..." for `--levels`.
-pub fn parse_levels(text: &str) -> Result<Vec<f64>> {
-    text.split(',')
-        .map(|part| {
-            part.trim()
-                .parse::<f64>()
-                .map_err(|_| Error::new(format!("--levels: '{}' is not a number", part.trim())))
-        })
-        .collect()
-}
-
 /// One of N contiguous slices of the grid, K in 0..N.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
@@ -171,18 +154,13 @@ pub struct Shard {
 }
 
 impl Shard {
-    /// Parses "K/N" (0 <= K < N).
-    pub fn parse(text: &str) -> Result<Shard> {
-        let bad = || {
-            Error::new(format!(
-                "--shard: '{text}' is not K/N with 0 <= K < N (e.g. 0/8 ... 7/8)"
-            ))
-        };
-        let (k, n) = text.split_once('/').ok_or_else(bad)?;
-        let index: usize = k.trim().parse().map_err(|_| bad())?;
-        let count: usize = n.trim().parse().map_err(|_| bad())?;
-        if count == 0 || index >= count {
-            return Err(bad());
+    /// Slice `index` of `count` (0 <= index < count).
+    pub fn new(index: usize, count: usize) -> Result<Shard> {
+        if index >= count {
+            return Err(Error::invalid(
+                "shard",
+                format!("index {index} is not below the count {count}"),
+            ));
         }
         Ok(Shard { index, count })
     }
@@ -244,11 +222,7 @@ impl Sidecar {
         self.scenario
             .validate()
             .map_err(|e| e.context("scenario"))?;
-        let grid = Grid::checked(
-            self.levels.clone(),
-            self.scenario.actuation.tau_bound,
-            "levels",
-        )?;
+        let grid = Grid::new(self.levels.clone(), self.scenario.actuation.tau_bound)?;
         if self.grid_rows != grid.len() {
             return Err(Error::invalid(
                 "grid_rows",

@@ -40,7 +40,7 @@ impl Mp4Encoder {
         let [width, height] = size_px;
         check_even_size(size_px)?;
         if fps == 0 {
-            return Err(Error::new("--fps: must be at least 1"));
+            return Err(Error::invalid("fps", "must be at least 1"));
         }
         // ~0.1 bit per pixel per frame: 1080p60 at ~12 Mbit/s, crisp for flat-shaded
         // drawings with text; the rate control keeps it near that.
@@ -48,10 +48,13 @@ impl Mp4Encoder {
         let config = EncoderConfig::new()
             .bitrate(BitRate::from_bps(bits_per_second.max(100_000)))
             .max_frame_rate(FrameRate::from_hz(fps as f32))
-            .rate_control_mode(RateControlMode::Bitrate)
+            .rate_control_mode(RateControlMode::Bufferbased)
             // Every frame is kept: the video's timing is one sample per frame.
             .skip_frames(false)
             .usage_type(UsageType::ScreenContentRealTime)
+            // Not available for screen content: OpenH264 turns them off with a warning on stderr.
+            .adaptive_quantization(false)
+            .background_detection(false)
             .intra_frame_period(IntraFramePeriod::from_num_frames(2 * fps))
             .vui(VuiConfig::bt709());
         let encoder = Encoder::with_api_config(OpenH264API::from_source(), config)
@@ -158,7 +161,10 @@ impl Mp4Encoder {
                 brand(b"avc1"),
                 brand(b"mp41"),
             ],
-            timescale: 1000,
+            // The track's own clock: the mp4 crate converts every frame's duration to the
+            // movie's time scale and adds them up, so a coarser scale would round each frame
+            // (1000/60 ms) and shorten the header's length.
+            timescale: self.fps * TICKS_PER_FRAME,
         };
         let mut muxer =
             mp4::Mp4Writer::write_start(Cursor::new(Vec::new()), &config).map_err(mp4_error)?;
@@ -188,16 +194,20 @@ impl Mp4Encoder {
     }
 }
 
-/// Refuses sizes H.264 4:2:0 cannot hold, naming the flag.
+/// Refuses sizes H.264 4:2:0 cannot hold (the field `size_px`).
 pub fn check_even_size(size_px: [u32; 2]) -> Result<()> {
     let [width, height] = size_px;
     if width == 0 || height == 0 || !width.is_multiple_of(2) || !height.is_multiple_of(2) {
-        return Err(Error::new(format!(
-            "--size: {width}x{height} cannot be encoded, H.264 with 4:2:0 colour needs an even, non-zero width and height"
-        )));
+        return Err(Error::invalid(
+            "size_px",
+            format!("{width}x{height} cannot be encoded, H.264 with 4:2:0 colour needs an even, non-zero width and height"),
+        ));
     }
     if width > u16::MAX as u32 || height > u16::MAX as u32 {
-        return Err(Error::new(format!("--size: {width}x{height} is too large")));
+        return Err(Error::invalid(
+            "size_px",
+            format!("{width}x{height} is too large"),
+        ));
     }
     Ok(())
 }

@@ -1,0 +1,129 @@
+//! `elastoss learn`: a thrower for an arm (dataset, model, inverse, check) in one resumable
+//! run.
+
+use super::args::{JsonArg, ScenarioArg, ThreadsArg};
+use super::failure::{Failure, Fields, Outcome};
+use super::{output, parse};
+use elastoss::learn::{learn, LearnOptions};
+use elastoss::ErrorKind;
+use std::path::PathBuf;
+
+/// Learn a thrower for an arm: its grid of throws, the direct model, the amortised inverse and
+/// a check on fresh goals, written to DIR (DIR/model.json is the thrower, for --model)
+///
+/// Resumable like `reproduce`: the same command again reuses what is done. A folder holding
+/// another arm's thrower is refused unless --force.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    /// The thrower's folder
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Grid levels of every actuation value [default: the paper's levels scaled to the arm's
+    /// tau bound]
+    #[arg(long, value_name = "L1,L2,...", allow_hyphen_values = true,
+          value_parser = parse::levels)]
+    pub levels: Option<parse::Levels>,
+    /// Goals of the check (Table 2 on this arm, open loop and refined) [default: 300]
+    #[arg(long, value_name = "N", value_parser = parse::number::<usize>)]
+    pub goals: Option<usize>,
+    /// Seeds the split, the training, the check's goals and the searches [default: 1]
+    #[arg(long, value_name = "S", value_parser = parse::number::<u64>)]
+    pub seed: Option<u64>,
+    /// Networks averaged into the direct model [default: 4]
+    #[arg(long, value_name = "K", value_parser = parse::at_least_one)]
+    pub members: Option<usize>,
+    /// Run the paper's 12-configuration sweep first and train the ensemble of its best
+    #[arg(long)]
+    pub sweep: bool,
+    /// Only continue an earlier run in DIR (refused when there is none)
+    #[arg(long)]
+    pub resume: bool,
+    /// Replace a thrower of another arm, or another grid, found in DIR
+    #[arg(long)]
+    pub force: bool,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+    #[command(flatten)]
+    pub output: JsonArg,
+}
+
+pub const FIELDS: Fields = &[
+    ("levels", "--levels"),
+    ("goals", "--goals"),
+    ("members", "--members"),
+    ("threads", "--threads"),
+];
+
+pub fn run(args: Args) -> Outcome {
+    let scenario = args.scenario.load()?;
+    let mut options = LearnOptions::new(&scenario, args.out, args.threads.count());
+    if let Some(levels) = args.levels {
+        options.levels = levels.0;
+    }
+    options.check_goals = args.goals.unwrap_or(options.check_goals);
+    options.seed = args.seed.unwrap_or(options.seed);
+    options.config.members = args.members.unwrap_or(options.config.members);
+    options.sweep = args.sweep;
+    options.resume = args.resume;
+    options.force = args.force;
+    elastoss::interrupt::install_ctrl_c_handler();
+    let report = learn(&scenario, &options, elastoss::interrupt::stop_flag()).map_err(|e| {
+        if e.kind() == ErrorKind::Exists {
+            Failure::Library(elastoss::Error::of_kind(
+                e.kind(),
+                format!("{e} (pass --force to replace it)"),
+            ))
+        } else {
+            Failure::Library(e)
+        }
+    })?;
+    if args.output.json {
+        let stages: serde_json::Map<String, serde_json::Value> = report
+            .stages
+            .iter()
+            .map(|s| {
+                (
+                    s.name.clone(),
+                    serde_json::json!({"seconds": s.seconds, "reused": s.reused, "what": s.what}),
+                )
+            })
+            .collect();
+        return output::json(&serde_json::json!({
+            "dir": report.dir,
+            "model": report.model,
+            "inverse": report.inverse,
+            "seconds": report.seconds,
+            "stages": stages,
+            "d_m": report.d_m,
+            "open_loop_categories": report.open_loop_categories,
+            "categories": report.refined_categories,
+        }));
+    }
+    for s in &report.stages {
+        let how = if s.reused { "reused" } else { "computed" };
+        outln!("{:<10} {:>9.1} s  {how:<8}  {}", s.name, s.seconds, s.what);
+    }
+    let (open, refined) = (
+        report.open_loop_categories["all"],
+        report.refined_categories["all"],
+    );
+    outln!(
+        "check on {} goals: open loop mean {:.3} mm ({:.4} % of d), max {:.3} mm ({:.4} %); refined max {:.4} mm ({:.5} %)",
+        report.check_goals,
+        open.mean_mm,
+        open.mean_percent,
+        open.max_mm,
+        open.max_percent,
+        refined.max_mm,
+        refined.max_percent
+    );
+    outln!(
+        "thrower written to {} ({:.1} s); report {}",
+        report.model.display(),
+        report.seconds,
+        report.dir.join("report.md").display()
+    );
+    Ok(())
+}
