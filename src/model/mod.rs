@@ -28,7 +28,7 @@ mod train;
 
 pub use activation::Activation;
 pub use adam::{BETA1, BETA2, EPSILON};
-pub use config::{StopReason, TrainConfig, TrainingInfo};
+pub use config::{StopReason, TrainConfig, TrainingInfo, MAX_EPOCHS, MAX_MEMBERS, MAX_UNITS};
 pub use fit::{
     fit, fit_with_threads, label, sweep_configurations, SHIPPED_MODEL_JSON, TEST_FRACTION,
 };

@@ -99,6 +99,25 @@ pub fn reproduce(
 ) -> Result<Report> {
     let run_start = Instant::now();
     let dir = &options.out;
+    // The later stages' limits, checked before the grid (which takes hours).
+    dataset::Grid::new(options.levels.clone(), scenario.actuation.tau_bound)?;
+    TrainConfig {
+        max_epochs: options.max_epochs,
+        patience: options.patience,
+        members: options.members.max(1),
+        ..TrainConfig::default()
+    }
+    .validate()?;
+    if options.goals == 0 || options.goals > crate::solve::evaluate::MAX_GOALS {
+        return Err(Error::invalid(
+            "goals",
+            format!(
+                "{} is not in 1..={} (each goal is solved, thrown and kept in memory)",
+                options.goals,
+                crate::solve::evaluate::MAX_GOALS
+            ),
+        ));
+    }
     let mut run = Run::open(dir, "reproduce", MANIFEST_FORMAT)?;
     let scenario_json = serde_json::to_string(scenario).expect("a scenario serialises");
     let scenario_digest = digest(scenario_json.as_bytes());
