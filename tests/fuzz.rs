@@ -841,7 +841,7 @@ fn dataset_files_and_sidecars() {
     let data = datasets();
     fuzz(
         "dataset",
-        0xda7a_5e7,
+        0x0da7_a5e7,
         |rng| {
             let (csv, sidecar) = if rng.random_bool(0.5) {
                 &data.full
