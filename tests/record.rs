@@ -1179,3 +1179,57 @@ fn write_demo_session() {
         );
     }
 }
+
+/// `record --targets`: several goals solved on the shipped model and thrown into one session,
+/// each on its own stretch of the timeline, with the tau it threw.
+#[test]
+fn the_record_command_records_several_targets_as_a_session() {
+    let dir = std::env::temp_dir().join(format!("elastoss-record-{}-targets", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("two.rrd");
+    let (ok, stdout, stderr) = elastoss(
+        &[
+            "record",
+            "--targets",
+            "0.6,0.45;-0.5,0.8",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ],
+        None,
+    );
+    assert!(ok, "{stderr}");
+    let json: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    let throws = json["throws"].as_array().unwrap();
+    assert_eq!(throws.len(), 2);
+    let starts: Vec<f64> = throws
+        .iter()
+        .map(|t| t["start_s"].as_f64().unwrap())
+        .collect();
+    assert!(starts[0] == 0.0 && starts[1] > 0.0, "{starts:?}");
+    for (t, goal) in throws.iter().zip([[0.6, 0.45], [-0.5, 0.8]]) {
+        assert_eq!(t["goal"][0].as_f64(), Some(goal[0]));
+        assert!(t["error_mm"].as_f64().unwrap() < 10.0, "{t}");
+        assert_eq!(t["tau"].as_array().unwrap().len(), 6);
+    }
+    assert!(out.is_file());
+    // --targets with --tau is refused in one line (it would be ignored).
+    let (ok, _, stderr) = elastoss(
+        &[
+            "record",
+            "--targets",
+            "0.6,0.45",
+            "--tau",
+            "0.1,0.1,0.1,0.1,0.1,0.1",
+            "--out",
+            "x.rrd",
+        ],
+        None,
+    );
+    assert!(!ok && stderr.lines().count() == 1, "{stderr}");
+    assert!(
+        stderr.contains("--targets") || stderr.contains("--tau"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -44,9 +44,11 @@ use std::process::ExitCode;
 
 const AFTER_HELP: &str = "\
 Every command prints its result as one JSON object on stdout with --json; progress and logs \
-go to stderr. --scenario takes a scenario file, or `paper` for the embedded preset (the \
-default); --model a model file (default: the shipped model). Bad input gets one line naming \
-the flag and exit code 2, a failure exit code 1, Ctrl-C exit code 130.
+go to stderr. --scenario takes a scenario file, or `paper` for the embedded preset of the \
+paper's arm; --model a model file (default: the shipped model, trained for the paper's arm). \
+A model knows the arm it was trained for: the commands that throw with one use that arm, and \
+`elastoss learn` makes a thrower for another. Bad input gets one line naming the flag and \
+exit code 2, a failure exit code 1, Ctrl-C exit code 130.
 
 `elastoss help CMD` or `elastoss CMD --help` for a command's flags.";
 

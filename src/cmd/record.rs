@@ -32,9 +32,10 @@ impl From<OpenAtArg> for OpenAt {
 ///
 /// With --tau the given actuation is thrown (--target is then the goal the error is measured
 /// against); with --target alone the solver picks the actuation on the model, with the
-/// solver flags of `elastoss solve`, and its result goes into the recording's log.
+/// solver flags of `elastoss solve`, and its result goes into the recording's log. With
+/// --targets, several throws in one recording, each on its own stretch of the timeline.
 #[derive(clap::Args, Debug)]
-#[command(group(clap::ArgGroup::new("what").args(["tau", "target"]).required(true).multiple(true)))]
+#[command(group(clap::ArgGroup::new("what").args(["tau", "target", "targets"]).required(true).multiple(true)))]
 pub struct Args {
     #[command(flatten)]
     pub scenario: ArmArg,
@@ -52,6 +53,11 @@ pub struct Args {
     /// error is measured against
     #[arg(long, value_name = "x,y", allow_hyphen_values = true, value_parser = parse::point)]
     pub target: Option<[f64; 2]>,
+    /// Several goals, "x,y;x,y;...": each solved on the model and thrown, one after the other
+    /// in one recording (a session: `throws/N/`, a `throw` timeline)
+    #[arg(long, value_name = "x,y;x,y", allow_hyphen_values = true, value_parser = parse::targets,
+          conflicts_with_all = ["tau", "target"])]
+    pub targets: Option<parse::Targets>,
     #[command(flatten)]
     pub model: ModelArg,
     #[command(flatten)]
@@ -88,6 +94,9 @@ pub const FIELDS: Fields = &[
 ];
 
 pub fn run(args: Args) -> Outcome {
+    if let Some(targets) = &args.targets {
+        return session(&args, &targets.0);
+    }
     let goal = args.target;
     let mut notes = Vec::new();
     let (scenario, actuation) = match (args.tau, goal) {
@@ -112,16 +121,7 @@ pub fn run(args: Args) -> Outcome {
         }
         (None, None) => unreachable!("clap requires --tau or --target"),
     };
-    let (live, live_flag) = match (&args.connect, args.spawn) {
-        (Some(addr), _) => (Some(Live::Connect(addr.clone())), "--connect"),
-        (None, true) => (Some(Live::Spawn), "--spawn"),
-        (None, false) => (None, "--out"),
-    };
-    let options = RecordOptions {
-        frame_rate_hz: args.rate,
-        live,
-        open_at: args.open_at.into(),
-    };
+    let (options, live_flag) = record_options(&args);
     let report = record::record_throw_with(
         &scenario,
         &actuation,
@@ -152,5 +152,79 @@ pub fn run(args: Args) -> Outcome {
         outln!("error             {error:.1} mm");
     }
     outln!("rod frames        {}", recorded.rod_frames);
+    Ok(())
+}
+
+/// The recording's options, and the flag a failure of the live viewer is about.
+fn record_options(args: &Args) -> (RecordOptions, &'static str) {
+    let (live, live_flag) = match (&args.connect, args.spawn) {
+        (Some(addr), _) => (Some(Live::Connect(addr.clone())), "--connect"),
+        (None, true) => (Some(Live::Spawn), "--spawn"),
+        (None, false) => (None, "--out"),
+    };
+    let options = RecordOptions {
+        frame_rate_hz: args.rate,
+        live,
+        open_at: args.open_at.into(),
+    };
+    (options, live_flag)
+}
+
+/// `--targets`: each goal aimed at through the goal pipeline, all thrown into one session.
+fn session(args: &Args, targets: &[[f64; 2]]) -> Outcome {
+    let model = args.model.open(None)?;
+    let scenario = args.scenario.for_model(&model, None)?;
+    let inverse = args.solver.inverse(&args.model)?;
+    let thrower = Thrower::new(scenario.clone(), model, inverse, None)?;
+    let aim_options = args.solver.aim_options(&args.outside);
+    let mut throws = Vec::new();
+    let mut aims = Vec::new();
+    for &target in targets {
+        args.outside.check(&thrower, target, "--targets")?;
+        let aim = thrower.aim(target, &aim_options)?;
+        throws.push(record::SessionThrow {
+            actuation: elastoss::actuation::Actuation::mirrored(aim.tau()),
+            goal: Some(aim.goal),
+            notes: aim.notes(),
+        });
+        aims.push(aim);
+    }
+    let (options, live_flag) = record_options(args);
+    let report = record::record_session(&scenario, &throws, args.out.as_deref(), &options)
+        .map_err(|e| Failure::from(e).reworded(&[("live", live_flag)]))?;
+    if args.output.json {
+        let throws: Vec<serde_json::Value> = report
+            .throws
+            .iter()
+            .zip(&aims)
+            .map(|(recorded, aim)| {
+                serde_json::json!({
+                    "goal": aim.goal,
+                    "landing": recorded.outcome.landing_point_m,
+                    "error_mm": recorded.error_mm,
+                    "rod_frames": recorded.rod_frames,
+                    "start_s": recorded.start_s,
+                    "tau": output::tau(aim.tau()),
+                    "tau_ru": output::tau(aim.tau().map(|v| -v)),
+                })
+            })
+            .collect();
+        return output::json(&serde_json::json!({ "path": report.path, "throws": throws }));
+    }
+    match &report.path {
+        Some(path) => outln!("recording         {}", path.display()),
+        None => outln!("recording         streamed to the viewer"),
+    }
+    for (k, (recorded, aim)) in report.throws.iter().zip(&aims).enumerate() {
+        outln!(
+            "throw {k:<2} at {:>5.2} s  goal ({:.4}, {:.4}) m  landing ({:.4}, {:.4}) m  error {:.3} mm",
+            recorded.start_s,
+            aim.goal[0],
+            aim.goal[1],
+            recorded.outcome.landing_point_m[0],
+            recorded.outcome.landing_point_m[1],
+            recorded.error_mm.unwrap_or(f64::NAN)
+        );
+    }
     Ok(())
 }
