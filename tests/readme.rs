@@ -88,19 +88,27 @@ fn mask_times(line: &str) -> String {
     out
 }
 
-fn run(args: &[String]) -> Vec<String> {
+/// What the command prints: stdout, or for a sample of a refusal (one line starting with
+/// "elastoss: ") its line on stderr, with the exit status it must have.
+fn run(args: &[String], refusal: bool) -> Vec<String> {
     let output = Command::new(env!("CARGO_BIN_EXE_elastoss"))
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("the binary runs");
-    assert!(
+    assert_eq!(
         output.status.success(),
+        !refusal,
         "elastoss {}: {}",
         args.join(" "),
         String::from_utf8_lossy(&output.stderr)
     );
-    String::from_utf8_lossy(&output.stdout)
+    let text = if refusal {
+        &output.stderr
+    } else {
+        &output.stdout
+    };
+    String::from_utf8_lossy(text)
         .lines()
         .map(str::to_string)
         .collect()
@@ -116,7 +124,9 @@ fn the_readme_samples_are_what_the_build_prints() {
     let mut drifted = Vec::new();
     // From the last block up, so that earlier line numbers stay valid while rewriting.
     for sample in samples.iter().rev() {
-        let printed = run(&sample.args);
+        // A refusal is one line on stderr (the help's first line also starts "elastoss: ").
+        let refusal = sample.shown.len() == 1 && sample.shown[0].starts_with("elastoss: ");
+        let printed = run(&sample.args, refusal);
         let masked = |v: &[String]| v.iter().map(|l| mask_times(l)).collect::<Vec<_>>();
         if masked(&printed) != masked(&sample.shown) {
             drifted.push(format!(
