@@ -34,12 +34,18 @@ pub mod progress;
 #[cfg(feature = "recording")]
 pub mod record;
 /// Without `recording`, the scene drawing still needs the rod's frames along a throw: the same
-/// capture module as `record`'s, without the Rerun recordings.
+/// capture and metrics modules as `record`'s, without the Rerun recordings.
 #[cfg(all(feature = "render", not(feature = "recording")))]
 pub mod record {
     #[path = "capture.rs"]
     mod capture;
+    #[path = "metrics.rs"]
+    mod metrics;
     pub use capture::{capture, capture_streamed, Capture, RodFrame};
+    pub use metrics::{
+        bending_energy_j, control_values, elevation_deg, rod_bending_energy_j, speed_m_s,
+        CONTROL_NAMES,
+    };
 }
 #[cfg(feature = "render")]
 pub mod render;
