@@ -140,6 +140,7 @@ impl ArmArg {
     }
 
     /// The scenario named, or the paper preset (for throws without a model).
+    #[cfg(feature = "recording")]
     pub fn or_paper(&self) -> elastoss::Result<Scenario> {
         Ok(self.given()?.unwrap_or_else(Scenario::paper))
     }
