@@ -246,6 +246,8 @@ pub fn learn(
         },
         || {
             let generate = GenerateOptions {
+                // The run's own folder: a changed grid replaces its dataset.
+                replace: true,
                 out: data_path.clone(),
                 levels: options.levels.clone(),
                 shard: None,

@@ -717,3 +717,100 @@ fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// Nothing lost: a model is never written over the dataset it is trained on, and an existing
+/// dataset or model is replaced only with --force.
+#[test]
+fn outputs_never_replace_inputs_or_earlier_products_without_force() {
+    let dir = std::env::temp_dir().join(format!("elastoss-cli-keep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = dir.join("keep.csv");
+    let data_text = data.to_str().unwrap();
+    let make = |levels: &str, extra: &[&str]| {
+        let mut args = vec![
+            "dataset",
+            "--scenario",
+            FAST,
+            "--levels",
+            levels,
+            "--out",
+            data_text,
+        ];
+        args.extend(extra);
+        elastoss(&args)
+    };
+    let (ok, _, stderr) = make("0.5,-0.5", &[]);
+    assert!(ok, "{stderr}");
+    let kept = std::fs::read(&data).unwrap();
+    let sidecar = std::fs::read(dir.join("keep.csv.json")).unwrap();
+
+    // train --out = its own --data: refused even with --force; the dataset is intact.
+    for force in [&[][..], &["--force"][..]] {
+        let mut args = vec![
+            "train",
+            "--data",
+            data_text,
+            "--out",
+            data_text,
+            "--max-epochs",
+            "2",
+        ];
+        args.extend(force);
+        assert_refused(&args, "--out");
+    }
+    assert_eq!(std::fs::read(&data).unwrap(), kept);
+    assert_eq!(std::fs::read(dir.join("keep.csv.json")).unwrap(), sidecar);
+
+    // Another grid on the same path: refused without --force, replaced with it.
+    assert_refused(
+        &[
+            "dataset",
+            "--scenario",
+            FAST,
+            "--levels",
+            "0.5,0,-0.5",
+            "--out",
+            data_text,
+        ],
+        "pass --force to replace it",
+    );
+    assert_eq!(std::fs::read(&data).unwrap(), kept);
+    let (ok, _, stderr) = make("0.5,0,-0.5", &["--force"]);
+    assert!(ok, "{stderr}");
+    assert_ne!(std::fs::read(&data).unwrap(), kept);
+
+    // A model: written once, then refused, then replaced with --force.
+    let model = dir.join("m.json");
+    let model_text = model.to_str().unwrap();
+    let train = |extra: &[&str]| {
+        let mut args = vec![
+            "train",
+            "--data",
+            data_text,
+            "--out",
+            model_text,
+            "--max-epochs",
+            "2",
+        ];
+        args.extend(extra);
+        elastoss(&args)
+    };
+    let (ok, _, stderr) = train(&[]);
+    assert!(ok, "{stderr}");
+    assert_refused(
+        &[
+            "train",
+            "--data",
+            data_text,
+            "--out",
+            model_text,
+            "--max-epochs",
+            "2",
+        ],
+        "pass --force to replace it",
+    );
+    let (ok, _, stderr) = train(&["--force"]);
+    assert!(ok, "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -26,6 +26,7 @@ fn scratch(name: &str) -> PathBuf {
 
 fn generate(out: &Path, levels: &[f64], shard: Option<Shard>) -> dataset::GenerateReport {
     let options = GenerateOptions {
+        replace: false,
         out: out.to_path_buf(),
         levels: levels.to_vec(),
         shard,
@@ -78,6 +79,7 @@ fn the_bytes_do_not_depend_on_the_threads() {
     for threads in [1, 4] {
         let out = dir.join(format!("d{threads}.csv"));
         let options = GenerateOptions {
+            replace: false,
             out: out.clone(),
             levels: LEVELS.to_vec(),
             shard: None,
@@ -104,6 +106,7 @@ fn a_stopped_run_keeps_a_prefix_and_resumes_to_the_same_file() {
     generate(&whole, &LEVELS, None);
     let out = dir.join("d.csv");
     let mut options = GenerateOptions {
+        replace: false,
         out: out.clone(),
         levels: LEVELS.to_vec(),
         shard: None,

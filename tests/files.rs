@@ -215,6 +215,7 @@ fn writers_on_a_full_disk_leave_nothing_behind() {
     // Shards to merge: 64 rows of about 280 bytes, 18 kB in all.
     for k in 0..2 {
         let options = GenerateOptions {
+            replace: false,
             out: dir.join(format!("s{k}.csv")),
             levels: vec![0.5, -0.5],
             shard: Some(dataset::Shard { index: k, count: 2 }),
@@ -302,6 +303,7 @@ fn a_second_lock_is_refused_naming_the_holder_and_a_stale_one_is_not() {
 
 fn generate_options(out: &Path, resume: bool) -> GenerateOptions {
     GenerateOptions {
+        replace: false,
         out: out.to_path_buf(),
         levels: vec![0.5, -0.5],
         shard: None,
@@ -409,6 +411,7 @@ fn two_writers_of_one_dataset_at_once_one_is_refused() {
     assert_eq!(data.rows.len(), 729);
     let alone = dir.join("alone.csv");
     let options = GenerateOptions {
+        replace: false,
         levels: vec![0.5, 0.0, -0.5],
         ..generate_options(&alone, false)
     };
@@ -433,6 +436,7 @@ fn merge_refuses_to_write_over_a_shard() {
     for k in 0..2 {
         let out = dir.join(format!("s{k}.csv"));
         let options = GenerateOptions {
+            replace: false,
             shard: Some(dataset::Shard { index: k, count: 2 }),
             ..generate_options(&out, false)
         };

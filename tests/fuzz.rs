@@ -735,6 +735,7 @@ fn datasets() -> &'static Datasets {
         let make = |name: &str, shard: Option<Shard>| {
             let out = dir.join(name);
             let options = GenerateOptions {
+                replace: false,
                 out: out.clone(),
                 levels: vec![0.5, -0.5],
                 shard,

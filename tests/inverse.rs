@@ -29,6 +29,7 @@ fn trained() -> &'static (Dataset, PathBuf) {
         std::fs::create_dir_all(&dir).unwrap();
         let out = dir.join("grid.csv");
         let options = GenerateOptions {
+            replace: false,
             out: out.clone(),
             levels: vec![0.5, 0.17, -0.17, -0.5],
             shard: None,

@@ -404,3 +404,34 @@ impl ThreadsArg {
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
     }
 }
+
+/// `--force`: replace an existing long-lived output (a dataset, a model).
+#[derive(clap::Args, Debug, Clone)]
+pub struct ForceArg {
+    /// Replace the output if it exists already (it is never one of the inputs, whatever this)
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl ForceArg {
+    /// Refuses `out` when it is one of `inputs`, not a regular file, or (without --force) an
+    /// existing product that would be lost; `flag` names the output's flag.
+    pub fn check(
+        &self,
+        out: &std::path::Path,
+        inputs: &[&std::path::Path],
+        flag: &str,
+    ) -> Result<(), Failure> {
+        use elastoss::files::{check_output, Product};
+        check_output(out, inputs, Product::LongLived, self.force).map_err(|e| {
+            if e.kind() == elastoss::ErrorKind::Exists {
+                Failure::Library(elastoss::Error::of_kind(
+                    e.kind(),
+                    format!("{flag}: {e} (pass --force to replace it)"),
+                ))
+            } else {
+                Failure::usage(flag, e)
+            }
+        })
+    }
+}

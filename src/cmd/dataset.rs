@@ -1,7 +1,7 @@
 //! `elastoss dataset`: the grid of throws, resumable, one shard of it or all.
 
-use super::args::{JsonArg, ScenarioArg, ThreadsArg};
-use super::failure::{Fields, Outcome};
+use super::args::{ForceArg, JsonArg, ScenarioArg, ThreadsArg};
+use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::dataset::{self, GenerateOptions, Shard};
 use std::path::PathBuf;
@@ -34,6 +34,8 @@ pub struct Args {
     #[command(flatten)]
     pub threads: ThreadsArg,
     #[command(flatten)]
+    pub force: ForceArg,
+    #[command(flatten)]
     pub output: JsonArg,
 }
 
@@ -47,6 +49,7 @@ pub const FIELDS: Fields = &[
 pub fn run(args: Args) -> Outcome {
     let scenario = args.scenario.load()?;
     let options = GenerateOptions {
+        replace: args.force.force,
         out: args.out,
         levels: args.levels.0,
         shard: args.shard,
@@ -54,7 +57,17 @@ pub fn run(args: Args) -> Outcome {
         threads: args.threads.count(),
     };
     elastoss::interrupt::install_ctrl_c_handler();
-    let report = dataset::generate(&scenario, &options, elastoss::interrupt::stop_flag())?;
+    let report =
+        dataset::generate(&scenario, &options, elastoss::interrupt::stop_flag()).map_err(|e| {
+            if e.kind() == elastoss::ErrorKind::Exists {
+                Failure::Library(elastoss::Error::of_kind(
+                    e.kind(),
+                    format!("{e} (pass --force to replace it)"),
+                ))
+            } else {
+                Failure::from(e)
+            }
+        })?;
     if args.output.json {
         return output::json(&serde_json::json!({
             "rows": report.rows,

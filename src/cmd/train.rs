@@ -1,7 +1,7 @@
 //! `elastoss train`: the direct model (tau -> landing), the paper's sweep, an ensemble, or the
 //! amortised inverse (goal -> tau).
 
-use super::args::{JsonArg, ModelArg, NetworkArgs, ScenarioArg};
+use super::args::{ForceArg, JsonArg, ModelArg, NetworkArgs, ScenarioArg};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::dataset::Dataset;
@@ -63,12 +63,22 @@ pub struct Args {
     #[arg(long, value_name = "M", requires = "inverse", value_parser = parse::positive)]
     pub cell_m: Option<f64>,
     #[command(flatten)]
+    pub force: ForceArg,
+    #[command(flatten)]
     pub output: JsonArg,
 }
 
 pub const FIELDS: Fields = NetworkArgs::FIELDS;
 
 pub fn run(args: Args) -> Outcome {
+    // The model never replaces what it is trained from, nor (without --force) another model.
+    let sidecar = elastoss::dataset::sidecar_path(&args.data);
+    let mut inputs = vec![args.data.as_path(), sidecar.as_path()];
+    inputs.extend(args.model.as_deref());
+    args.force.check(&args.out, &inputs, "--out")?;
+    if let Some(split) = &args.split_out {
+        args.force.check(split, &inputs, "--split-out")?;
+    }
     let data = Dataset::load(&args.data)?;
     let config = TrainConfig {
         members: args.members,

@@ -29,6 +29,9 @@ pub struct GenerateOptions {
     pub shard: Option<Shard>,
     /// Continue an interrupted run of the same job.
     pub resume: bool,
+    /// Replace a complete dataset of another job at `out` (without it, refused: the dataset
+    /// took minutes of work; the same job's finished file is reported done with `resume`).
+    pub replace: bool,
     /// Worker threads (at least 1).
     pub threads: usize,
 }
@@ -91,6 +94,20 @@ pub fn generate(
                 seconds: start.elapsed().as_secs_f64(),
                 path: options.out.clone(),
             });
+        }
+        if options.out.exists() && !options.replace {
+            return Err(Error::of_kind(
+                crate::ErrorKind::Exists,
+                format!(
+                    "{}: a dataset exists already{}; it is not replaced",
+                    options.out.display(),
+                    if finished_same_job(&options.out, &job) {
+                        " (of this same job: `resume` reports it done)"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
         }
         let text = serde_json::to_string_pretty(&job).expect("a job serialises");
         write_atomically(&partial_job, text.as_bytes())?;

@@ -147,6 +147,8 @@ pub fn reproduce(
         },
         || {
             let generate_options = GenerateOptions {
+                // The run's own folder: a changed grid replaces its dataset.
+                replace: true,
                 out: data_path.clone(),
                 levels: options.levels.clone(),
                 shard: None,
