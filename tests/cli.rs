@@ -812,5 +812,12 @@ fn outputs_never_replace_inputs_or_earlier_products_without_force() {
     );
     let (ok, _, stderr) = train(&["--force"]);
     assert!(ok, "{stderr}");
+
+    // reproduce does not take over a folder of other files (an earlier run's folder resumes).
+    assert_refused(
+        &["reproduce", "--quick", "--out", dir.to_str().unwrap()],
+        "not an earlier run of reproduce; pass --force to use it",
+    );
+    assert!(dir.join("m.json").is_file(), "kept");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,7 +1,7 @@
 //! `elastoss reproduce`: the paper's experiment end to end, resumable stage by stage.
 
 use super::args::{JsonArg, ScenarioArg, ThreadsArg};
-use super::failure::{Fields, Outcome};
+use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::reproduce::{reproduce, ReproduceOptions};
 use std::path::PathBuf;
@@ -46,6 +46,9 @@ pub struct Args {
     pub members: Option<usize>,
     #[command(flatten)]
     pub threads: ThreadsArg,
+    /// Use a folder that holds other files (not an earlier run of `reproduce`)
+    #[arg(long)]
+    pub force: bool,
     #[command(flatten)]
     pub output: JsonArg,
 }
@@ -69,6 +72,22 @@ pub fn run(args: Args) -> Outcome {
         }
         .into()
     });
+    // An earlier run's folder resumes; a folder of other files is not taken over.
+    if !out.join("manifest.json").exists() {
+        elastoss::files::check_output(&out, &[], elastoss::files::Product::Folder, args.force)
+            .map_err(|e| {
+                if e.kind() == elastoss::ErrorKind::Exists {
+                    Failure::Library(elastoss::Error::of_kind(
+                        e.kind(),
+                        format!(
+                            "--out: {e} (not an earlier run of reproduce; pass --force to use it)"
+                        ),
+                    ))
+                } else {
+                    Failure::usage("--out", e)
+                }
+            })?;
+    }
     let threads = args.threads.count();
     let defaults = if args.quick {
         ReproduceOptions::quick(out, threads)
