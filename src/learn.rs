@@ -18,8 +18,7 @@
 //! (open loop 0.099 % of d against 0.068 % with four members; see the README).
 
 use crate::dataset::workspace::ReachableRegion;
-use crate::dataset::{self, Dataset, GenerateOptions};
-use crate::model::{self, Activation, InverseModel, InverseRows, Model, NormalizationKind};
+use crate::model::{self, Activation, NormalizationKind};
 use crate::model::{SweepResult, TrainConfig};
 use crate::scenario::Scenario;
 use crate::solve::aim::Thrower;
@@ -219,50 +218,10 @@ pub fn learn(
     let dir = options.out.as_path();
     claim_folder(scenario, options)?;
     let mut run = Run::open(dir, "learn", MANIFEST_FORMAT)?;
-    let interrupted = |stage: &str| {
-        Error::interrupted(format!(
-            "learn: interrupted during {stage}; run the same command again to resume"
-        ))
-    };
     let scenario_json = serde_json::to_string(scenario).expect("a scenario serialises");
 
     // 1. The grid of throws on the arm (the dataset resumes its partial file).
-    let data_path = dir.join("data.csv");
-    let rows = options.levels.len().pow(model::TAU as u32);
-    let (data, data_digest) = run.stage(
-        "dataset",
-        &format!("{rows} throws"),
-        &digest(
-            format!(
-                "{scenario_json}|{:?}|{}",
-                options.levels,
-                dataset::CRATE_VERSION
-            )
-            .as_bytes(),
-        ),
-        |record| {
-            let data = Dataset::load(&data_path).ok()?;
-            (data.checksum == record.digest).then_some(data)
-        },
-        || {
-            let generate = GenerateOptions {
-                // The run's own folder: a changed grid replaces its dataset.
-                replace: true,
-                out: data_path.clone(),
-                levels: options.levels.clone(),
-                shard: None,
-                resume: true,
-                threads: options.threads,
-            };
-            dataset::generate(scenario, &generate, stop)?;
-            if stop.load(Ordering::Relaxed) {
-                return Err(interrupted("the dataset"));
-            }
-            let data = Dataset::load(&data_path)?;
-            let checksum = data.checksum.clone();
-            Ok((data, checksum))
-        },
-    )?;
+    let (data, data_digest) = run.dataset(scenario, &options.levels, options.threads, stop)?;
     // The workspace must be something to aim at: refused here with the reason.
     let region = ReachableRegion::of_dataset(&data)?;
 
@@ -319,28 +278,15 @@ pub fn learn(
 
     // 3. The direct model: the thrower.
     let model_path = dir.join("model.json");
-    let (model, model_digest) = run.stage(
+    let (model, model_digest) = run.direct_model(
         "model",
         &model::label(&config),
         &digest(format!("{data_digest}|{config:?}").as_bytes()),
-        |record| {
-            let text = std::fs::read_to_string(&model_path).ok()?;
-            (digest(text.as_bytes()) == record.digest).then(|| Model::from_json(&text).ok())?
-        },
-        || {
-            let mut bar = model::EpochBar::new(
-                &format!("train {}", model::label(&config)),
-                config.members * config.max_epochs,
-            );
-            let model = model::fit(&data, &config, &mut |p| bar.update(p), stop)?;
-            bar.finish();
-            if stop.load(Ordering::Relaxed) {
-                return Err(interrupted("the model's training"));
-            }
-            let text = model.to_json()?;
-            crate::files::write_atomically(&model_path, text.as_bytes())?;
-            Ok((model, digest(text.as_bytes())))
-        },
+        "model.json",
+        &data,
+        &config,
+        options.threads,
+        stop,
     )?;
 
     // 4. The amortised inverse, the search's warm start.
@@ -353,34 +299,13 @@ pub fn learn(
         learning_rate: TrainConfig::default().learning_rate,
         ..base.clone()
     };
-    let (inverse, _) = run.stage(
-        "inverse",
-        "goal -> tau network",
-        &digest(format!("{data_digest}|{model_digest}|{inverse_config:?}").as_bytes()),
-        |record| {
-            let text = std::fs::read_to_string(&inverse_path).ok()?;
-            (digest(text.as_bytes()) == record.digest)
-                .then(|| InverseModel::from_json(&text).ok())?
-        },
-        || {
-            let mut bar = model::EpochBar::new("train inverse", inverse_config.max_epochs);
-            let inverse = model::fit_inverse(
-                &data,
-                &model,
-                scenario.actuation.tau_bound,
-                InverseRows::DEFAULT,
-                &inverse_config,
-                &mut |p| bar.update(p),
-                stop,
-            )?;
-            bar.finish();
-            if stop.load(Ordering::Relaxed) {
-                return Err(interrupted("the inverse's training"));
-            }
-            let text = inverse.to_json()?;
-            crate::files::write_atomically(&inverse_path, text.as_bytes())?;
-            Ok((inverse, digest(text.as_bytes())))
-        },
+    let (inverse, _) = run.inverse(
+        &data,
+        &model,
+        &model_digest,
+        scenario.actuation.tau_bound,
+        &inverse_config,
+        stop,
     )?;
 
     // 5. The check: Table 2 on this arm, open loop and refined.
@@ -396,6 +321,7 @@ pub fn learn(
         },
         ..EvaluateOptions::default()
     };
+    let interrupted = run.interrupted("the check");
     let (check, _) = run.stage(
         "check",
         &format!("{} goals, open loop and refined", options.check_goals),
@@ -416,7 +342,7 @@ pub fn learn(
                 Thrower::new(scenario.clone(), model.clone(), None, Some(region.clone()))?;
             let evaluation = evaluate(&thrower, &evaluate_options, stop).map_err(|e| {
                 if stop.load(Ordering::Relaxed) {
-                    interrupted("the check")
+                    interrupted
                 } else {
                     e
                 }

@@ -5,12 +5,18 @@
 //! A later run reuses a stage whose key is unchanged and whose outputs are still there and match
 //! the digest; anything downstream of a changed stage is computed again (its key contains the
 //! digests of what it read).
+//!
+//! The stages both runs make the same way live here too: the grid of throws, a direct model,
+//! the amortised inverse.
 
-use crate::dataset::Checksum;
+use crate::dataset::{self, Checksum, Dataset, GenerateOptions};
+use crate::model::{self, InverseModel, InverseRows, Model, TrainConfig};
+use crate::scenario::Scenario;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// One stage's entry in `manifest.json`.
@@ -134,5 +140,146 @@ impl<'a> Run<'a> {
             reused,
         });
         Ok((value, record.digest))
+    }
+}
+
+impl Run<'_> {
+    /// The error of a run stopped by the user during `during`; the same command resumes it.
+    pub fn interrupted(&self, during: &str) -> Error {
+        Error::interrupted(format!(
+            "{}: interrupted during {during}; run the same command again to resume",
+            self.name
+        ))
+    }
+
+    /// The stage "dataset": the grid of `levels` thrown on `scenario` into `dir/data.csv`,
+    /// resumed from its partial file. The folder is the run's own, so a changed grid replaces
+    /// its dataset. The digest is the rows' checksum.
+    pub fn dataset(
+        &mut self,
+        scenario: &Scenario,
+        levels: &[f64],
+        threads: usize,
+        stop: &AtomicBool,
+    ) -> Result<(Dataset, String)> {
+        let scenario_json = serde_json::to_string(scenario).expect("a scenario serialises");
+        let path = self.dir.join("data.csv");
+        let key =
+            digest(format!("{scenario_json}|{levels:?}|{}", dataset::CRATE_VERSION).as_bytes());
+        let interrupted = self.interrupted("the dataset");
+        let rows = levels.len().pow(model::TAU as u32);
+        self.stage(
+            "dataset",
+            &format!("{rows} throws"),
+            &key,
+            |record| {
+                let data = Dataset::load(&path).ok()?;
+                (data.checksum == record.digest).then_some(data)
+            },
+            || {
+                let options = GenerateOptions {
+                    replace: true,
+                    out: path.clone(),
+                    levels: levels.to_vec(),
+                    shard: None,
+                    resume: true,
+                    threads,
+                };
+                dataset::generate(scenario, &options, stop)?;
+                if stop.load(Ordering::Relaxed) {
+                    return Err(interrupted);
+                }
+                let data = Dataset::load(&path)?;
+                let checksum = data.checksum.clone();
+                Ok((data, checksum))
+            },
+        )
+    }
+
+    /// A stage `name` that trains the direct model `config` on `data` (on at most `threads`)
+    /// into `dir/file`; reused while `key` holds. The digest is the file's.
+    #[allow(clippy::too_many_arguments)]
+    pub fn direct_model(
+        &mut self,
+        name: &str,
+        what: &str,
+        key: &str,
+        file: &str,
+        data: &Dataset,
+        config: &TrainConfig,
+        threads: usize,
+        stop: &AtomicBool,
+    ) -> Result<(Model, String)> {
+        let path = self.dir.join(file);
+        let interrupted = self.interrupted(&format!("the {name}'s training"));
+        self.stage(
+            name,
+            what,
+            key,
+            |record| {
+                let text = std::fs::read_to_string(&path).ok()?;
+                (digest(text.as_bytes()) == record.digest).then(|| Model::from_json(&text).ok())?
+            },
+            || {
+                let mut bar = model::EpochBar::new(
+                    &format!("train {}", model::label(config)),
+                    config.members * config.max_epochs,
+                );
+                let model =
+                    model::fit_with_threads(data, config, threads, &mut |p| bar.update(p), stop)?;
+                bar.finish();
+                if stop.load(Ordering::Relaxed) {
+                    return Err(interrupted);
+                }
+                let text = model.to_json()?;
+                crate::files::write_atomically(&path, text.as_bytes())?;
+                Ok((model, digest(text.as_bytes())))
+            },
+        )
+    }
+
+    /// The stage "inverse": the amortised inverse of `config` on `data`'s canonical rows,
+    /// measured through `direct` (whose file digest is `direct_digest`), into
+    /// `dir/inverse.json`. The digest is the file's.
+    pub fn inverse(
+        &mut self,
+        data: &Dataset,
+        direct: &Model,
+        direct_digest: &str,
+        tau_bound: f64,
+        config: &TrainConfig,
+        stop: &AtomicBool,
+    ) -> Result<(InverseModel, String)> {
+        let path = self.dir.join("inverse.json");
+        let interrupted = self.interrupted("the inverse's training");
+        self.stage(
+            "inverse",
+            "goal -> tau network",
+            &digest(format!("{}|{direct_digest}|{config:?}", data.checksum).as_bytes()),
+            |record| {
+                let text = std::fs::read_to_string(&path).ok()?;
+                (digest(text.as_bytes()) == record.digest)
+                    .then(|| InverseModel::from_json(&text).ok())?
+            },
+            || {
+                let mut bar = model::EpochBar::new("train inverse", config.max_epochs);
+                let inverse = model::fit_inverse(
+                    data,
+                    direct,
+                    tau_bound,
+                    InverseRows::DEFAULT,
+                    config,
+                    &mut |p| bar.update(p),
+                    stop,
+                )?;
+                bar.finish();
+                if stop.load(Ordering::Relaxed) {
+                    return Err(interrupted);
+                }
+                let text = inverse.to_json()?;
+                crate::files::write_atomically(&path, text.as_bytes())?;
+                Ok((inverse, digest(text.as_bytes())))
+            },
+        )
     }
 }

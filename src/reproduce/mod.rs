@@ -11,9 +11,9 @@
 
 mod report;
 
+use crate::dataset;
 use crate::dataset::workspace::{self, ReachableRegion, WorkspaceStats};
-use crate::dataset::{self, Dataset, GenerateOptions};
-use crate::model::{self, InverseModel, InverseRows, Model, SweepResult, TrainConfig};
+use crate::model::{self, Model, SweepResult, TrainConfig};
 use crate::scenario::Scenario;
 
 use crate::solve::aim::Thrower;
@@ -121,49 +121,9 @@ pub fn reproduce(
     let mut run = Run::open(dir, "reproduce", MANIFEST_FORMAT)?;
     let scenario_json = serde_json::to_string(scenario).expect("a scenario serialises");
     let scenario_digest = digest(scenario_json.as_bytes());
-    let interrupted = |stage: &str| {
-        Error::interrupted(format!(
-            "reproduce: interrupted during {stage}; run the same command again to resume"
-        ))
-    };
 
     // 1. The grid of throws.
-    let data_path = dir.join("data.csv");
-    let key = digest(
-        format!(
-            "{scenario_json}|{:?}|{}",
-            options.levels,
-            dataset::CRATE_VERSION
-        )
-        .as_bytes(),
-    );
-    let (data, _) = run.stage(
-        "dataset",
-        &format!("{} throws", grid_rows(options)),
-        &key,
-        |record| {
-            let data = Dataset::load(&data_path).ok()?;
-            (data.checksum == record.digest).then_some(data)
-        },
-        || {
-            let generate_options = GenerateOptions {
-                // The run's own folder: a changed grid replaces its dataset.
-                replace: true,
-                out: data_path.clone(),
-                levels: options.levels.clone(),
-                shard: None,
-                resume: true,
-                threads: options.threads,
-            };
-            dataset::generate(scenario, &generate_options, stop)?;
-            if stop.load(Ordering::Relaxed) {
-                return Err(interrupted("the dataset"));
-            }
-            let data = Dataset::load(&data_path)?;
-            let checksum = data.checksum.clone();
-            Ok((data, checksum))
-        },
-    )?;
+    let (data, _) = run.dataset(scenario, &options.levels, options.threads, stop)?;
 
     // 2. The workspace (Figure 3c).
     let workspace_path = dir.join("workspace.json");
@@ -238,76 +198,34 @@ pub fn reproduce(
             learning_rate: ENSEMBLE_LEARNING_RATE,
             ..best_config.clone()
         };
-        let ensemble_path = dir.join("ensemble.json");
-        run.stage(
+        run.direct_model(
             "ensemble",
             &format!("{} x {}", options.members, model::label(&best_config)),
             &digest(format!("{}|{model_digest}|{ensemble_config:?}", data.checksum).as_bytes()),
-            |record| {
-                let text = std::fs::read_to_string(&ensemble_path).ok()?;
-                (digest(text.as_bytes()) == record.digest).then(|| Model::from_json(&text).ok())?
-            },
-            || {
-                let mut bar = model::EpochBar::new(
-                    &format!("train {}", model::label(&ensemble_config)),
-                    ensemble_config.members * ensemble_config.max_epochs,
-                );
-                let ensemble = model::fit_with_threads(
-                    &data,
-                    &ensemble_config,
-                    options.threads,
-                    &mut |p| bar.update(p),
-                    stop,
-                )?;
-                bar.finish();
-                if stop.load(Ordering::Relaxed) {
-                    return Err(interrupted("the ensemble's training"));
-                }
-                let text = ensemble.to_json()?;
-                crate::files::write_atomically(&ensemble_path, text.as_bytes())?;
-                Ok((ensemble, digest(text.as_bytes())))
-            },
+            "ensemble.json",
+            &data,
+            &ensemble_config,
+            options.threads,
+            stop,
         )?
     };
     let best_model = final_model;
 
     // 4. The amortised inverse (beyond the paper): goal -> tau, the paper's configuration on
     // the canonical rows (one per 2 cm ground cell).
-    let inverse_path = dir.join("inverse.json");
     let inverse_config = TrainConfig {
         units: 64,
         activation: model::Activation::Relu,
         normalization: model::NormalizationKind::Zscore,
         ..base.clone()
     };
-    let (inverse, inverse_digest) = run.stage(
-        "inverse",
-        "goal -> tau network",
-        &digest(format!("{}|{model_digest}|{inverse_config:?}", data.checksum).as_bytes()),
-        |record| {
-            let text = std::fs::read_to_string(&inverse_path).ok()?;
-            (digest(text.as_bytes()) == record.digest)
-                .then(|| InverseModel::from_json(&text).ok())?
-        },
-        || {
-            let mut bar = model::EpochBar::new("train inverse", inverse_config.max_epochs);
-            let inverse = model::fit_inverse(
-                &data,
-                &best_model,
-                scenario.actuation.tau_bound,
-                InverseRows::DEFAULT,
-                &inverse_config,
-                &mut |p| bar.update(p),
-                stop,
-            )?;
-            bar.finish();
-            if stop.load(Ordering::Relaxed) {
-                return Err(interrupted("the inverse's training"));
-            }
-            let text = inverse.to_json()?;
-            crate::files::write_atomically(&inverse_path, text.as_bytes())?;
-            Ok((inverse, digest(text.as_bytes())))
-        },
+    let (inverse, inverse_digest) = run.inverse(
+        &data,
+        &best_model,
+        &model_digest,
+        scenario.actuation.tau_bound,
+        &inverse_config,
+        stop,
     )?;
 
     // 5. Table 2: goals over the reachable workspace, open loop and refined (Figure 7), and the
@@ -324,6 +242,7 @@ pub fn reproduce(
         },
         ..EvaluateOptions::default()
     };
+    let interrupted = run.interrupted("the evaluation");
     let (evaluation, _) = run.stage(
         "evaluate",
         &format!("{} goals, open loop and refined", options.goals),
@@ -358,7 +277,7 @@ pub fn reproduce(
             )?;
             let evaluation = evaluate(&thrower, &evaluate_options, stop).map_err(|e| {
                 if stop.load(Ordering::Relaxed) {
-                    interrupted("the evaluation")
+                    interrupted
                 } else {
                     e
                 }
@@ -409,9 +328,4 @@ pub fn reproduce(
     };
     report.write(dir)?;
     Ok(report)
-}
-
-/// Rows of the run's grid.
-fn grid_rows(options: &ReproduceOptions) -> usize {
-    options.levels.len().pow(model::TAU as u32)
 }
