@@ -423,15 +423,9 @@ impl ForceArg {
         flag: &str,
     ) -> Result<(), Failure> {
         use elastoss::files::{check_output, Product};
-        check_output(out, inputs, Product::LongLived, self.force).map_err(|e| {
-            if e.kind() == elastoss::ErrorKind::Exists {
-                Failure::Library(elastoss::Error::of_kind(
-                    e.kind(),
-                    format!("{flag}: {e} (pass --force to replace it)"),
-                ))
-            } else {
-                Failure::usage(flag, e)
-            }
+        check_output(out, inputs, Product::LongLived, self.force).map_err(|e| match e.kind() {
+            elastoss::ErrorKind::Exists => Failure::forceable(e, &format!("{flag}: ")),
+            _ => Failure::usage(flag, e),
         })
     }
 }

@@ -57,17 +57,8 @@ pub fn run(args: Args) -> Outcome {
         threads: args.threads.count(),
     };
     elastoss::interrupt::install_ctrl_c_handler();
-    let report =
-        dataset::generate(&scenario, &options, elastoss::interrupt::stop_flag()).map_err(|e| {
-            if e.kind() == elastoss::ErrorKind::Exists {
-                Failure::Library(elastoss::Error::of_kind(
-                    e.kind(),
-                    format!("{e} (pass --force to replace it)"),
-                ))
-            } else {
-                Failure::from(e)
-            }
-        })?;
+    let report = dataset::generate(&scenario, &options, elastoss::interrupt::stop_flag())
+        .map_err(|e| Failure::forceable(e, ""))?;
     if args.output.json {
         return output::json(&serde_json::json!({
             "rows": report.rows,

@@ -81,6 +81,21 @@ impl Failure {
     }
 }
 
+impl Failure {
+    /// A library failure, with the `--force` hint when it refused to replace an existing
+    /// output (`ErrorKind::Exists`); `about` (e.g. "--out: ") goes before the message.
+    pub fn forceable(err: elastoss::Error, about: &str) -> Failure {
+        if err.kind() == elastoss::ErrorKind::Exists {
+            Failure::Library(elastoss::Error::of_kind(
+                err.kind(),
+                format!("{about}{err} (pass --force to replace it)"),
+            ))
+        } else {
+            Failure::Library(err)
+        }
+    }
+}
+
 impl From<elastoss::Error> for Failure {
     fn from(err: elastoss::Error) -> Failure {
         Failure::Library(err)

@@ -5,7 +5,6 @@ use super::args::{JsonArg, ScenarioArg, ThreadsArg};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::learn::{learn, LearnOptions};
-use elastoss::ErrorKind;
 use std::path::PathBuf;
 
 /// Learn a thrower for an arm: its grid of throws, the direct model, the amortised inverse and
@@ -69,16 +68,8 @@ pub fn run(args: Args) -> Outcome {
     options.resume = args.resume;
     options.force = args.force;
     elastoss::interrupt::install_ctrl_c_handler();
-    let report = learn(&scenario, &options, elastoss::interrupt::stop_flag()).map_err(|e| {
-        if e.kind() == ErrorKind::Exists {
-            Failure::Library(elastoss::Error::of_kind(
-                e.kind(),
-                format!("{e} (pass --force to replace it)"),
-            ))
-        } else {
-            Failure::Library(e)
-        }
-    })?;
+    let report = learn(&scenario, &options, elastoss::interrupt::stop_flag())
+        .map_err(|e| Failure::forceable(e, ""))?;
     if args.output.json {
         let stages: serde_json::Map<String, serde_json::Value> = report
             .stages
