@@ -84,7 +84,7 @@ pub fn run(args: Args) -> Outcome {
     if let Some(path) = &args.model.model {
         config.model = args.model.open(None)?;
         config.model_source = path.display().to_string();
-        config.inverse = args.model.inverse()?;
+        config.inverse = args.model.inverse(&config.model)?;
     }
     // The model's own arm unless another is named (shown, but not thrown, when it differs).
     let arm = ArmArg {

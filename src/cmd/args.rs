@@ -70,7 +70,8 @@ impl ModelArg {
     /// The amortised inverse that goes with the model: the shipped one with the shipped model;
     /// `inverse.json` beside a model file when it was trained on the same data (as `learn`
     /// leaves them); none otherwise.
-    pub fn inverse(&self) -> elastoss::Result<Option<InverseModel>> {
+    /// `model` is the model [`open`](Self::open) read (not read again here).
+    pub fn inverse(&self, model: &Model) -> elastoss::Result<Option<InverseModel>> {
         let Some(path) = &self.model else {
             return Ok(Some(InverseModel::shipped()));
         };
@@ -78,7 +79,7 @@ impl ModelArg {
         if !beside.is_file() {
             return Ok(None);
         }
-        let (model, inverse) = (Model::load(path)?, InverseModel::load(&beside)?);
+        let inverse = InverseModel::load(&beside)?;
         let data = |t: &Option<elastoss::model::TrainedOn>| t.as_ref().map(|t| t.checksum.clone());
         Ok((data(&model.trained_on) == data(&inverse.trained_on)).then_some(inverse))
     }
@@ -221,10 +222,14 @@ pub struct SolverArgs {
 impl SolverArgs {
     /// The inverse to warm-start from: the one given, else the one that goes with the model
     /// (see [`ModelArg::inverse`]); none with `--cold-start`.
-    pub fn inverse(&self, model: &ModelArg) -> elastoss::Result<Option<InverseModel>> {
+    pub fn inverse(
+        &self,
+        model_arg: &ModelArg,
+        model: &Model,
+    ) -> elastoss::Result<Option<InverseModel>> {
         match (&self.inverse, self.cold_start) {
             (Some(source), _) => source.load().map(Some),
-            (None, false) => model.inverse(),
+            (None, false) => model_arg.inverse(model),
             (None, true) => Ok(None),
         }
     }

@@ -109,7 +109,7 @@ pub fn run(args: Args) -> Outcome {
         (None, Some(target)) => {
             let model = args.model.open(None)?;
             let scenario = args.scenario.for_model(&model, None)?;
-            let inverse = args.solver.inverse(&args.model)?;
+            let inverse = args.solver.inverse(&args.model, &model)?;
             let thrower = Thrower::new(scenario.clone(), model, inverse, None)?;
             args.outside.check(&thrower, target, "--target")?;
             let aim = thrower.aim(target, &args.solver.aim_options(&args.outside))?;
@@ -174,7 +174,7 @@ fn record_options(args: &Args) -> (RecordOptions, &'static str) {
 fn session(args: &Args, targets: &[[f64; 2]]) -> Outcome {
     let model = args.model.open(None)?;
     let scenario = args.scenario.for_model(&model, None)?;
-    let inverse = args.solver.inverse(&args.model)?;
+    let inverse = args.solver.inverse(&args.model, &model)?;
     let thrower = Thrower::new(scenario.clone(), model, inverse, None)?;
     let aim_options = args.solver.aim_options(&args.outside);
     let mut throws = Vec::new();

@@ -53,7 +53,7 @@ pub fn run(args: Args) -> Outcome {
     let model = args.model.open(data.as_ref())?;
     let scenario = args.scenario.for_model(&model, data.as_ref())?;
     let region = reachable_region(data.as_ref(), &model)?;
-    let inverse = args.solver.inverse(&args.model)?;
+    let inverse = args.solver.inverse(&args.model, &model)?;
     let options = AimOptions {
         // An inverse asked for by name is also thrown alone, to compare.
         throw_inverse_alone: args.solver.inverse.is_some(),

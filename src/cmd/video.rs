@@ -102,7 +102,7 @@ pub fn run(args: Args) -> Outcome {
     }
     let model = args.model.open(None)?;
     let scenario = args.scenario.for_model(&model, None)?;
-    let inverse = args.solver.inverse(&args.model)?;
+    let inverse = args.solver.inverse(&args.model, &model)?;
     // Unreachable goals are refused before any frame is drawn, naming the flag.
     let thrower = Thrower::new(scenario.clone(), model.clone(), None, None)?;
     for &target in &args.targets.0 {
