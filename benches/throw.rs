@@ -1,10 +1,13 @@
 //! Simulator speed: one paper throw, to the release (the landing point) and to the end of
-//! the forward phase (a dataset row). Compare with `benches/pyelastica_throw.py`.
+//! the forward phase (a dataset row), alone and as one batch of [`RodBatch::THROWS`] throws
+//! (lanes across throws, as the dataset and evaluate run them). Compare with
+//! `benches/pyelastica_throw.py` (benches/compare_pyelastica.sh does, in one run).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use elastoss::actuation::Actuation;
+use elastoss::rod::RodBatch;
 use elastoss::scenario::Scenario;
-use elastoss::throw::{throw, Extent};
+use elastoss::throw::{throw, throw_many, Extent};
 use std::hint::black_box;
 
 fn paper_throw(c: &mut Criterion) {
@@ -25,6 +28,26 @@ fn paper_throw(c: &mut Criterion) {
     group.bench_function("to_end_8000_steps", |b| {
         b.iter(|| throw(black_box(&scenario), black_box(&actuation), Extent::ToEnd).unwrap())
     });
+    // A batch of different throws: the grid's corners around the single throw's tau.
+    let batch: Vec<Actuation> = (0..RodBatch::THROWS)
+        .map(|k| {
+            Actuation::mirrored(
+                [0.5, -0.3, 0.1, -0.1, 0.3, -0.5].map(|v| v * (1.0 - 0.2 * k as f64)),
+            )
+        })
+        .collect();
+    for (name, extent) in [
+        ("batch_to_release_4200_steps", Extent::ToRelease),
+        ("batch_to_end_8000_steps", Extent::ToEnd),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let outcomes = throw_many(black_box(&scenario), black_box(&batch), extent);
+                assert!(outcomes.iter().all(Result::is_ok));
+                outcomes
+            })
+        });
+    }
     group.finish();
 }
 

@@ -3,7 +3,7 @@
 //! the dataset, solver, recordings, workbench and videos all call [`throw`] or [`throw_observed`].
 
 use crate::actuation::{Actuation, ElementCouples, TimeProfile};
-use crate::rod::{Rod, RodModel};
+use crate::rod::{Rod, RodBatch, RodModel};
 use crate::scenario::Scenario;
 use crate::Result;
 use serde::Serialize;
@@ -99,6 +99,101 @@ impl Arm for SimulatedArm<'_> {
 /// Simulates one throw. The scenario must be valid ([`Scenario::validate`]).
 pub fn throw(scenario: &Scenario, actuation: &Actuation, extent: Extent) -> Result<ThrowOutcome> {
     run(scenario, actuation, extent, usize::MAX, |_| {})
+}
+
+/// Simulates throws of one scenario, [`RodBatch::THROWS`] at a time in one batched rod (the
+/// last batch padded with throws at rest). Each outcome equals [`throw`]'s for the same
+/// actuation bit for bit, errors included; a throw that diverges fails alone.
+pub fn throw_many(
+    scenario: &Scenario,
+    actuations: &[Actuation],
+    extent: Extent,
+) -> Vec<Result<ThrowOutcome>> {
+    actuations
+        .chunks(RodBatch::THROWS)
+        .flat_map(|batch| throw_batch(scenario, batch, extent))
+        .collect()
+}
+
+/// At most [`RodBatch::THROWS`] throws as one batch: the loop of [`run`], lane by lane.
+fn throw_batch(
+    scenario: &Scenario,
+    batch: &[Actuation],
+    extent: Extent,
+) -> Vec<Result<ThrowOutcome>> {
+    const K: usize = RodBatch::THROWS;
+    assert!(batch.len() <= K, "at most one batch");
+    let n = scenario.rod.elements;
+    let dt = scenario.time_step_s;
+    let profile = TimeProfile::new(scenario);
+    let couples: Vec<(ElementCouples, ElementCouples)> = batch
+        .iter()
+        .map(|a| {
+            (
+                ElementCouples::new(scenario, &a.run_up),
+                ElementCouples::new(scenario, &a.forward),
+            )
+        })
+        .collect();
+    let mut couple_d1 = vec![0.0; n * K];
+    let mut couple_d2 = vec![0.0; n * K];
+    let mut rods = RodBatch::new(RodModel::new(scenario));
+
+    let release_step = scenario.release_step();
+    let last_step = match extent {
+        Extent::ToRelease => release_step,
+        Extent::ToEnd => scenario.end_step().max(release_step),
+    };
+    let mut failed: [Option<crate::Error>; K] = Default::default();
+    let mut release: [Option<ReleaseState>; K] = [None; K];
+    let mut weights = (f64::NAN, f64::NAN);
+    for step in 0..=last_step {
+        if step == release_step {
+            for (lane, state) in release.iter_mut().enumerate().take(batch.len()) {
+                *state = Some(ReleaseState {
+                    time_s: rods.time_s(),
+                    position_m: rods.tip_position(lane),
+                    velocity_m_s: rods.tip_velocity(lane),
+                });
+            }
+        }
+        if step == last_step || failed[..batch.len()].iter().all(Option::is_some) {
+            break;
+        }
+        let now = profile.weights((step as f64 + 0.5) * dt);
+        if now != weights {
+            weights = now;
+            let (w_ru, w_fw) = now;
+            for (lane, (run_up, forward)) in couples.iter().enumerate() {
+                for e in 0..n {
+                    couple_d1[e * K + lane] = w_ru * run_up.d1[e] + w_fw * forward.d1[e];
+                    couple_d2[e * K + lane] = w_ru * run_up.d2[e] + w_fw * forward.d2[e];
+                }
+            }
+        }
+        for (lane, stepped) in rods.step(&couple_d1, &couple_d2).into_iter().enumerate() {
+            if let (Err(e), None) = (stepped, &failed[lane]) {
+                failed[lane] = Some(e);
+            }
+        }
+    }
+    (0..batch.len())
+        .map(|lane| {
+            if let Some(e) = failed[lane].take() {
+                return Err(e);
+            }
+            let release = release[lane].expect("the release step is within the simulated steps");
+            let (landing_point_m, flight_time_s) =
+                landing_point(&release, scenario.gravity_m_s2, scenario.ground_z_m);
+            Ok(ThrowOutcome {
+                release,
+                landing_point_m,
+                flight_time_s,
+                tip_end_m: (extent == Extent::ToEnd).then(|| rods.tip_position(lane)),
+                steps: last_step,
+            })
+        })
+        .collect()
 }
 
 /// Simulates one throw and shows the rod to `observer` at about `frame_rate_hz` of simulated

@@ -7,11 +7,12 @@
 //! the partial file renamed to `D.csv`.
 
 use super::{
-    format_row, publish, simulate_row, Checksum, Grid, Shard, Sidecar, CRATE_VERSION, HEADER,
+    format_row, publish, simulate_rows, Checksum, Grid, Shard, Sidecar, CRATE_VERSION, HEADER,
     SIDECAR_FORMAT,
 };
 use crate::files::{self, with_suffix, write_atomically};
 use crate::progress::Progress;
+use crate::rod::RodBatch;
 use crate::scenario::Scenario;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -210,34 +211,48 @@ fn compute_in_order(
     progress: &mut Progress,
     done_before: usize,
 ) -> std::result::Result<usize, RunError> {
-    let first = rows.start;
+    // Rows go to the workers a batch at a time: the throws of a batch share one batched rod.
+    let batch = RodBatch::THROWS;
+    let batch_rows =
+        |b: usize| rows.start + b * batch..(rows.start + (b + 1) * batch).min(rows.end);
     let mut last_flush = Instant::now();
+    let mut written = 0;
     crate::parallel::for_each_ordered(
-        rows,
+        0..rows.len().div_ceil(batch),
         threads,
         stop,
         || (),
-        |_, index| {
-            let tau = grid.tau(index);
-            simulate_row(scenario, tau)
-                .map(|row| {
-                    let mut line = String::with_capacity(480);
-                    format_row(&row, &mut line);
-                    line
+        |_, b| {
+            let taus: Vec<_> = batch_rows(b).map(|index| grid.tau(index)).collect();
+            let simulated = simulate_rows(scenario, &taus);
+            batch_rows(b)
+                .zip(taus)
+                .zip(simulated)
+                .map(|((index, tau), row)| {
+                    row.map(|row| {
+                        let mut line = String::with_capacity(480);
+                        format_row(&row, &mut line);
+                        line
+                    })
+                    .map_err(|e| Error::new(format!("row {index} (tau {tau:?}): {e}")))
                 })
-                .map_err(|e| Error::new(format!("row {index} (tau {tau:?}): {e}")))
+                .collect::<Vec<_>>()
         },
-        |index, line| {
-            out.write_all(line.map_err(RunError::Row)?.as_bytes())
-                .map_err(RunError::Io)?;
+        |_, lines| {
+            for line in lines {
+                out.write_all(line.map_err(RunError::Row)?.as_bytes())
+                    .map_err(RunError::Io)?;
+                written += 1;
+            }
             if last_flush.elapsed() > Duration::from_millis(100) {
                 out.flush().map_err(RunError::Io)?;
                 last_flush = Instant::now();
             }
-            progress.update((done_before + index + 1 - first) as u64);
+            progress.update((done_before + written) as u64);
             Ok(())
         },
     )
+    .map(|_| written)
 }
 
 /// Refuses to resume a partial file made by a different job.

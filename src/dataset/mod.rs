@@ -323,13 +323,29 @@ impl Checksum {
 pub fn simulate_row(scenario: &Scenario, tau: Tau) -> Result<Row> {
     let actuation = Actuation::mirrored(tau);
     let outcome = throw(scenario, &actuation, Extent::ToEnd)?;
+    Ok(row_of(&actuation, &outcome))
+}
+
+/// Simulates grid rows `taus` (tau_ru = -tau) in batches ([`crate::throw::throw_many`]): each
+/// equals [`simulate_row`]'s bit for bit.
+pub fn simulate_rows(scenario: &Scenario, taus: &[Tau]) -> Vec<Result<Row>> {
+    let actuations: Vec<Actuation> = taus.iter().map(|&tau| Actuation::mirrored(tau)).collect();
+    crate::throw::throw_many(scenario, &actuations, Extent::ToEnd)
+        .into_iter()
+        .zip(&actuations)
+        .map(|(outcome, actuation)| Ok(row_of(actuation, &outcome?)))
+        .collect()
+}
+
+/// A dataset row from a throw simulated to the end.
+fn row_of(actuation: &Actuation, outcome: &crate::throw::ThrowOutcome) -> Row {
     let mut row = [0.0; COLUMNS];
     row[..12].copy_from_slice(&actuation.inputs());
     row[12..15].copy_from_slice(&outcome.landing_point_m);
     row[15..18].copy_from_slice(&outcome.release.position_m);
     row[18..21].copy_from_slice(&outcome.release.velocity_m_s);
     row[21..24].copy_from_slice(&outcome.tip_end_m.expect("simulated to the end"));
-    Ok(row)
+    row
 }
 
 /// Appends a row as CSV text with its newline (shortest round-trip numbers).

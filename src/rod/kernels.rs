@@ -5,6 +5,12 @@
 //! remainder, and each operation is one vector instruction. Padding entries are kept inert
 //! (zero velocities, rest frames, zero loads, see [`super::Rod`]), so they never touch the
 //! real elements. The maths of each loop is documented on [`super::Rod::step`].
+//!
+//! Each loop takes the layout as `NEXT`, the entries from one node (or element) to the next:
+//! 1 for one rod, whose consecutive elements fill the lanes; [`LANES`] for a batch, where entry
+//! `LANES i + l` is node i of throw l, so that every lane is a throw of its own and a loop's
+//! neighbour is the next whole chunk. The formulas per entry are the same in both, so a throw
+//! computes the same bits in either.
 
 #![allow(clippy::too_many_arguments)]
 
@@ -77,12 +83,13 @@ pub struct ElementConstants {
 }
 
 /// Per element in `chunks` chunks: length, dilatation, the shear/stretch force f_e (lab
-/// frame, written at index e + 1 so that node i finds f_i - f_(i-1) at i + 1 and i) and the
-/// element-local torques (shear couple, Lagrangian transport, unsteady dilatation, external).
+/// frame, written one node on so that node i finds f_i - f_(i-1) at its own entry and the
+/// previous one) and the element-local torques (shear couple, Lagrangian transport, unsteady
+/// dilatation, external).
 /// Positions are those half a step ahead. Forces and torques of the padding (elements from
 /// `elements` on) are set to zero.
 #[inline(always)]
-pub fn element_loads(
+pub fn element_loads<const NEXT: usize>(
     c: &ElementConstants,
     chunks: usize,
     elements: usize,
@@ -109,23 +116,23 @@ pub fn element_loads(
     let q = lanes9(&q, 0, chunks);
     let (px, py, pz) = (lanes(p.x, chunks), lanes(p.y, chunks), lanes(p.z, chunks));
     let (px1, py1, pz1) = (
-        lanes(&p.x[1..], chunks),
-        lanes(&p.y[1..], chunks),
-        lanes(&p.z[1..], chunks),
+        lanes(&p.x[NEXT..], chunks),
+        lanes(&p.y[NEXT..], chunks),
+        lanes(&p.z[NEXT..], chunks),
     );
     let (vx, vy, vz) = (lanes(v.x, chunks), lanes(v.y, chunks), lanes(v.z, chunks));
     let (vx1, vy1, vz1) = (
-        lanes(&v.x[1..], chunks),
-        lanes(&v.y[1..], chunks),
-        lanes(&v.z[1..], chunks),
+        lanes(&v.x[NEXT..], chunks),
+        lanes(&v.y[NEXT..], chunks),
+        lanes(&v.z[NEXT..], chunks),
     );
     let (wx, wy, wz) = (lanes(w.x, chunks), lanes(w.y, chunks), lanes(w.z, chunks));
     let (couple_d1, couple_d2) = (lanes(couple_d1, chunks), lanes(couple_d2, chunks));
     let (length, dilatation) = (lanes_mut(length, chunks), lanes_mut(dilatation, chunks));
     let (fx, fy, fz) = (
-        lanes_mut(&mut f.x[1..], chunks),
-        lanes_mut(&mut f.y[1..], chunks),
-        lanes_mut(&mut f.z[1..], chunks),
+        lanes_mut(&mut f.x[NEXT..], chunks),
+        lanes_mut(&mut f.y[NEXT..], chunks),
+        lanes_mut(&mut f.z[NEXT..], chunks),
     );
     let (tx, ty, tz) = (
         lanes_mut(t.x, chunks),
@@ -179,10 +186,10 @@ pub fn element_loads(
         tz[e] = k2.mul_add(rate, t2).0;
     }
     for component in [f.x, f.y, f.z] {
-        component[elements + 1..].fill(0.0);
+        component[(elements + 1) * NEXT..].fill(0.0);
     }
     for component in [t.x, t.y, t.z] {
-        component[elements..].fill(0.0);
+        component[elements * NEXT..].fill(0.0);
     }
 }
 
@@ -232,14 +239,32 @@ impl BendConstants {
     }
 }
 
+/// The lanes of a step whose regions are redone exactly, given which accumulator lanes
+/// `flagged` a region too large for the series. One rod (`NEXT` = 1, its elements across the
+/// lanes): the whole rod, as lane 0, if any lane is flagged. A batch (`NEXT` = [`LANES`], one
+/// throw per lane): each flagged throw on its own, so a throw is redone exactly when it would
+/// be on its own.
+#[inline(always)]
+fn redo_lanes<const NEXT: usize>(flagged: impl Fn(usize) -> bool) -> impl Iterator<Item = usize> {
+    let one_rod = NEXT == 1 && (0..LANES).any(&flagged);
+    (0..LANES).filter(move |&l| {
+        if NEXT == 1 {
+            l == 0 && one_rod
+        } else {
+            flagged(l)
+        }
+    })
+}
+
 /// Per Voronoi region j in `chunks` chunks (between elements j and j + 1): the rotation
 /// vector phi_j with Q_(j+1) = exp(-[phi]x) Q_j, and from it the bending terms d and a (see
-/// [`bending_at`]), written at index j + 1 so that element e finds its two regions at e + 1
-/// and e. Branch-free by the series; if any of the `regions` real ones (those where
-/// `real_region` is nonzero) has too large an angle, they are all redone exactly. Regions
-/// from `regions` on are set to zero.
+/// [`bending_at`]), written one node on (at entry j + 1 of one rod) so that element e finds
+/// its two regions at its own entry and the next. Branch-free by the series; if any of the
+/// `regions` real ones of a rod (those where `real_region` is nonzero) has too large an angle,
+/// all of that rod's are redone exactly (see [`redo_lanes`]). Regions from `regions` on are
+/// set to zero.
 #[inline(always)]
-pub fn bending_terms(
+pub fn bending_terms<const NEXT: usize>(
     element_length_m: f64,
     bend_stiffness: [f64; 3],
     chunks: usize,
@@ -253,18 +278,18 @@ pub fn bending_terms(
     let constants = BendConstants::new(element_length_m, bend_stiffness);
     let half_over_l_hat = 0.5 / element_length_m;
     let prev_frames = lanes9(&q, 0, chunks);
-    let next_frames = lanes9(&q, 1, chunks);
-    let (length_prev, length_next) = (lanes(length, chunks), lanes(&length[1..], chunks));
+    let next_frames = lanes9(&q, NEXT, chunks);
+    let (length_prev, length_next) = (lanes(length, chunks), lanes(&length[NEXT..], chunks));
     let real_region = lanes(real_region, chunks);
     let (dx, dy, dz) = (
-        lanes_mut(&mut d.x[1..], chunks),
-        lanes_mut(&mut d.y[1..], chunks),
-        lanes_mut(&mut d.z[1..], chunks),
+        lanes_mut(&mut d.x[NEXT..], chunks),
+        lanes_mut(&mut d.y[NEXT..], chunks),
+        lanes_mut(&mut d.z[NEXT..], chunks),
     );
     let (ax, ay, az) = (
-        lanes_mut(&mut a.x[1..], chunks),
-        lanes_mut(&mut a.y[1..], chunks),
-        lanes_mut(&mut a.z[1..], chunks),
+        lanes_mut(&mut a.x[NEXT..], chunks),
+        lanes_mut(&mut a.y[NEXT..], chunks),
+        lanes_mut(&mut a.z[NEXT..], chunks),
     );
     let one = F4::splat(1.0);
     let half_over_l_hat_lanes = F4::splat(half_over_l_hat);
@@ -288,29 +313,34 @@ pub fn bending_terms(
         (dx[j], dy[j], dz[j]) = (dj[0].0, dj[1].0, dj[2].0);
         (ax[j], ay[j], az[j]) = (aj[0].0, aj[1].0, aj[2].0);
     }
-    let (dx, dy, dz) = (&mut d.x[1..], &mut d.y[1..], &mut d.z[1..]);
-    let (ax, ay, az) = (&mut a.x[1..], &mut a.y[1..], &mut a.z[1..]);
-    if largest_u.any_not_below(LOG_SERIES_LIMIT) || smallest_one_plus_cos.any_not_above(0.5) {
+    let (dx, dy, dz) = (&mut d.x[NEXT..], &mut d.y[NEXT..], &mut d.z[NEXT..]);
+    let (ax, ay, az) = (&mut a.x[NEXT..], &mut a.y[NEXT..], &mut a.z[NEXT..]);
+    let flagged = |l: usize| {
+        !below(largest_u.0[l], LOG_SERIES_LIMIT) || !below(0.5, smallest_one_plus_cos.0[l])
+    };
+    for lane in redo_lanes::<NEXT>(flagged) {
         for j in 0..regions {
-            let prev: [f64; 9] = std::array::from_fn(|k| q[k][j]);
-            let next: [f64; 9] = std::array::from_fn(|k| q[k][j + 1]);
-            let phi = relative_rotation_vector(&prev, &next);
-            let eps = (length[j] + length[j + 1]) * half_over_l_hat;
+            let (this, next) = (j * NEXT + lane, (j + 1) * NEXT + lane);
+            let prev: [f64; 9] = std::array::from_fn(|k| q[k][this]);
+            let next_frame: [f64; 9] = std::array::from_fn(|k| q[k][next]);
+            let phi = relative_rotation_vector(&prev, &next_frame);
+            let eps = (length[this] + length[next]) * half_over_l_hat;
             let (dj, aj) = bending_at(&constants, phi, 1.0 / (eps * eps * eps));
-            [dx[j], dy[j], dz[j]] = dj;
-            [ax[j], ay[j], az[j]] = aj;
+            [dx[this], dy[this], dz[this]] = dj;
+            [ax[this], ay[this], az[this]] = aj;
         }
     }
     for component in [dx, dy, dz, ax, ay, az] {
-        component[regions..].fill(0.0);
+        component[regions * NEXT..].fill(0.0);
     }
 }
 
 /// w += dt e J^-1 T with T the element torque plus the bending terms spread onto the element,
 /// (d_e - d_(e-1)) + (a_e + a_(e-1)) (zero beyond the ends), then damped; element 0 is
-/// clamped at rest. Returns whether all are finite.
+/// clamped at rest. Returns a sum that is finite in a lane while all of that lane's are: for a
+/// batch, per throw.
 #[inline(always)]
-pub fn kick_elements(
+pub fn kick_elements<const NEXT: usize>(
     step_over_inertia: [f64; 3],
     damping: f64,
     chunks: usize,
@@ -319,20 +349,20 @@ pub fn kick_elements(
     d: Vec3s<'_>,
     a: Vec3s<'_>,
     w: Vec3sMut<'_>,
-) -> bool {
+) -> F4 {
     let dilatation = lanes(dilatation, chunks);
     let (tx, ty, tz) = (lanes(t.x, chunks), lanes(t.y, chunks), lanes(t.z, chunks));
     let (dx, dy, dz) = (lanes(d.x, chunks), lanes(d.y, chunks), lanes(d.z, chunks));
     let (dx1, dy1, dz1) = (
-        lanes(&d.x[1..], chunks),
-        lanes(&d.y[1..], chunks),
-        lanes(&d.z[1..], chunks),
+        lanes(&d.x[NEXT..], chunks),
+        lanes(&d.y[NEXT..], chunks),
+        lanes(&d.z[NEXT..], chunks),
     );
     let (ax, ay, az) = (lanes(a.x, chunks), lanes(a.y, chunks), lanes(a.z, chunks));
     let (ax1, ay1, az1) = (
-        lanes(&a.x[1..], chunks),
-        lanes(&a.y[1..], chunks),
-        lanes(&a.z[1..], chunks),
+        lanes(&a.x[NEXT..], chunks),
+        lanes(&a.y[NEXT..], chunks),
+        lanes(&a.z[NEXT..], chunks),
     );
     let (wx, wy, wz) = (
         lanes_mut(w.x, chunks),
@@ -359,19 +389,19 @@ pub fn kick_elements(
         poison = (w0 + w1 + w2).mul_add(zero, poison);
         (wx[e], wy[e], wz[e]) = (w0.0, w1.0, w2.0);
     }
-    w.x[0] = 0.0;
-    w.y[0] = 0.0;
-    w.z[0] = 0.0;
-    poison.all_finite()
+    w.x[..NEXT].fill(0.0);
+    w.y[..NEXT].fill(0.0);
+    w.z[..NEXT].fill(0.0);
+    poison
 }
 
 /// Per node in `chunks` chunks: v += dt (F + gravity) / m with F_i = f_i - f_(i-1) (f stored
 /// one index up), then damped; then the positions drift a half step to the full step and on
 /// by another half step, ahead for the next step's loads. Node 0 (clamped) and the padding
-/// have zero `step_over_mass` and `gravity_step`, so they stay at rest. Returns whether all
-/// velocities are finite.
+/// have zero `step_over_mass` and `gravity_step`, so they stay at rest. Returns a sum finite
+/// in a lane while all of that lane's velocities are (as [`kick_elements`]).
 #[inline(always)]
-pub fn kick_and_drift_nodes(
+pub fn kick_and_drift_nodes<const NEXT: usize>(
     step_over_mass: &[f64],
     gravity_step: &[f64],
     damping: f64,
@@ -381,12 +411,12 @@ pub fn kick_and_drift_nodes(
     v: Vec3sMut<'_>,
     position: Vec3sMut<'_>,
     position_ahead: Vec3sMut<'_>,
-) -> bool {
+) -> F4 {
     let (fx, fy, fz) = (lanes(f.x, chunks), lanes(f.y, chunks), lanes(f.z, chunks));
     let (fx1, fy1, fz1) = (
-        lanes(&f.x[1..], chunks),
-        lanes(&f.y[1..], chunks),
-        lanes(&f.z[1..], chunks),
+        lanes(&f.x[NEXT..], chunks),
+        lanes(&f.y[NEXT..], chunks),
+        lanes(&f.z[NEXT..], chunks),
     );
     let (step, gravity_step) = (lanes(step_over_mass, chunks), lanes(gravity_step, chunks));
     let (vx, vy, vz) = (
@@ -426,7 +456,7 @@ pub fn kick_and_drift_nodes(
             h.mul_add(v2, x2).0,
         );
     }
-    poison.all_finite()
+    poison
 }
 
 /// Q_e = exp(-[w_e h]x) Q_e for the elements in `chunks` chunks (a zero w, as for the
@@ -536,7 +566,7 @@ mod tests {
                 z: az,
             },
         );
-        bending_terms(L_HAT, B, chunks, regions, &real, q, &length, d, a);
+        bending_terms::<1>(L_HAT, B, chunks, regions, &real, q, &length, d, a);
         for (c, component) in out.iter().enumerate() {
             assert!(
                 component[regions + 1..].iter().all(|&x| x == 0.0),

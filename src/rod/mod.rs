@@ -95,16 +95,21 @@ type Soa3 = [Vec<f64>; 3];
 
 /// A rod's state and the scratch space of one step.
 ///
-/// Every array has `width + 1` entries, `width` being the n + 1 nodes rounded up to whole
-/// vector lanes, so that the step's loops all run over `width` entries without a scalar
-/// remainder (and the `+ 1` lets a loop read its neighbour at index `width`). The padding
+/// Every array has `width + next` entries, `width` being the entries the step's loops run
+/// over in whole vector lanes without a scalar remainder, and `next` the entries from one node
+/// (or element) to the next (the `+ next` lets a loop read its neighbour past `width`). One
+/// rod: `next` = 1 and `width` the n + 1 nodes rounded up to whole lanes. A batch of
+/// [`lanes::LANES`] throws ([`RodBatch`]): `next` = LANES, entry `LANES i + l` is node i of
+/// throw l, and `width` is LANES (n + 1). The padding
 /// beyond node n and element n - 1 is inert: nodes at rest with zero mass factor and
 /// gravity, elements in the rest frame at zero angular velocity, loads zeroed.
 #[derive(Debug, Clone)]
 pub struct Rod {
     model: RodModel,
-    /// Entries per loop: n + 1 rounded up to a multiple of [`lanes::LANES`].
+    /// Entries per loop, a multiple of [`lanes::LANES`].
     width: usize,
+    /// Entries from one node to the next: 1, or [`lanes::LANES`] for a batch.
+    next: usize,
     /// dt / m_i per node; zero for the clamped node 0 and the padding.
     step_over_mass: Vec<f64>,
     /// dt g per node; zero for node 0 and the padding.
@@ -122,7 +127,7 @@ pub struct Rod {
     position_ahead: Soa3,
     velocity: Soa3,
     /// Directors half a step ahead of the positions (see the module docs): entry k of the
-    /// row-major frame of element e at `directors[k * (width + 1) + e]`.
+    /// row-major frame at entry j (element j of one rod) at `directors[k * (width + next) + j]`.
     directors: Vec<f64>,
     omega: Soa3,
     /// The external couples of the step, copied into padded arrays.
@@ -131,10 +136,10 @@ pub struct Rod {
     // Scratch, per element.
     length: Vec<f64>,
     dilatation: Vec<f64>,
-    /// f_e of element e at index e + 1 (index 0 stays zero).
+    /// f_e of element e one node on (node 0's entries stay zero).
     force: Soa3,
     torque: Soa3,
-    // Scratch, per Voronoi region j at index j + 1 (index 0 stays zero): the Delta and
+    // Scratch, per Voronoi region j one node on (node 0's entries stay zero): the Delta and
     // Average terms of the bending torque.
     bend_difference: Soa3,
     bend_average: Soa3,
@@ -143,17 +148,22 @@ pub struct Rod {
 impl Rod {
     /// A straight rod at rest, hanging from the origin along -z.
     pub fn new(model: RodModel) -> Rod {
+        let width = (model.elements + 1).div_ceil(lanes::LANES) * lanes::LANES;
+        Rod::laid_out(model, width, 1)
+    }
+
+    /// The rest state in a layout (see [`Rod`]).
+    fn laid_out(model: RodModel, width: usize, next: usize) -> Rod {
         let n = model.elements;
         let l_hat = model.element_length_m;
         let dt = model.time_step_s;
-        let width = (n + 1).div_ceil(lanes::LANES) * lanes::LANES;
-        let len = width + 1;
+        let len = width + next;
         let soa = || [vec![0.0; len], vec![0.0; len], vec![0.0; len]];
         // The padding nodes continue the straight line, so that padding elements keep a
         // finite nonzero length.
         let mut position = soa();
-        for (i, z) in position[2].iter_mut().enumerate() {
-            *z = -(i as f64) * l_hat;
+        for (entry, z) in position[2].iter_mut().enumerate() {
+            *z = -((entry / next) as f64) * l_hat;
         }
         let velocity = soa();
         let position_ahead =
@@ -165,8 +175,10 @@ impl Rod {
         let real_node = |i: usize| (1..=n).contains(&i);
         Rod {
             width,
+            next,
             step_over_mass: (0..len)
-                .map(|i| {
+                .map(|entry| {
+                    let i = entry / next;
                     if real_node(i) {
                         dt / model.node_mass_kg[i]
                     } else {
@@ -175,8 +187,8 @@ impl Rod {
                 })
                 .collect(),
             gravity_step: (0..len)
-                .map(|i| {
-                    if real_node(i) {
+                .map(|entry| {
+                    if real_node(entry / next) {
                         dt * model.gravity_m_s2
                     } else {
                         0.0
@@ -186,7 +198,7 @@ impl Rod {
             step_over_inertia: model.inertia.map(|j| dt / j),
             damping_factor: (-model.damping_per_s * dt).exp(),
             real_region: (0..len)
-                .map(|j| if j + 1 < n { 1.0 } else { 0.0 })
+                .map(|entry| if entry / next + 1 < n { 1.0 } else { 0.0 })
                 .collect(),
             model,
             steps_done: 0,
@@ -223,20 +235,12 @@ impl Rod {
 
     /// Position of node `i`.
     pub fn node_position(&self, i: usize) -> [f64; 3] {
-        [
-            self.position[0][i],
-            self.position[1][i],
-            self.position[2][i],
-        ]
+        self.position.each_ref().map(|c| c[i * self.next])
     }
 
     /// Velocity of node `i`.
     pub fn node_velocity(&self, i: usize) -> [f64; 3] {
-        [
-            self.velocity[0][i],
-            self.velocity[1][i],
-            self.velocity[2][i],
-        ]
+        self.velocity.each_ref().map(|c| c[i * self.next])
     }
 
     /// Position of the tip (node n).
@@ -264,11 +268,12 @@ impl Rod {
 
     /// Angular velocity of element `e`, in its own frame.
     pub fn angular_velocity(&self, e: usize) -> [f64; 3] {
-        [self.omega[0][e], self.omega[1][e], self.omega[2][e]]
+        self.omega.each_ref().map(|c| c[e * self.next])
     }
 
     fn leading_directors(&self, e: usize) -> [f64; 9] {
-        std::array::from_fn(|k| self.directors[k * (self.width + 1) + e])
+        let stride = self.width + self.next;
+        std::array::from_fn(|k| self.directors[k * stride + e * self.next])
     }
 
     /// The director frame of element `e` at the current step (rows d1, d2, d3).
@@ -283,6 +288,7 @@ impl Rod {
         if i == 0 {
             return;
         }
+        let i = i * self.next;
         let h = 0.5 * self.model.time_step_s;
         let components = self.velocity.iter_mut().zip(&mut self.position_ahead);
         for (((velocity, ahead), position), value) in components.zip(&self.position).zip(v) {
@@ -300,10 +306,10 @@ impl Rod {
         let current = self.directors(e);
         let h = 0.5 * self.model.time_step_s;
         let lead = turn([h * w[0], h * w[1], h * w[2]], &current);
+        let (stride, e) = (self.width + self.next, e * self.next);
         for (component, value) in self.omega.iter_mut().zip(w) {
             component[e] = value;
         }
-        let stride = self.width + 1;
         for (k, value) in lead.into_iter().enumerate() {
             self.directors[k * stride + e] = value;
         }
@@ -326,7 +332,7 @@ impl Rod {
         for i in 0..=n {
             let v = self.node_velocity(i);
             energy.translational += 0.5 * m.node_mass_kg[i] * dot(v, v);
-            energy.gravitational += m.node_mass_kg[i] * m.gravity_m_s2 * self.position[2][i];
+            energy.gravitational += m.node_mass_kg[i] * m.gravity_m_s2 * self.node_position(i)[2];
         }
         let frames: Vec<[f64; 9]> = (0..n).map(|e| self.directors(e)).collect();
         for (e, q) in frames.iter().enumerate() {
@@ -364,52 +370,78 @@ impl Rod {
             couple_d1.len() == n && couple_d2.len() == n,
             "one couple per element"
         );
-        #[cfg(target_arch = "x86_64")]
-        let finite = if std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA, checked just above.
-            unsafe { self.step_avx2_fma(couple_d1, couple_d2) }
-        } else {
-            self.step_kernel(couple_d1, couple_d2)
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        let finite = self.step_kernel(couple_d1, couple_d2);
-        self.steps_done += 1;
+        debug_assert_eq!(self.next, 1, "a batch steps through RodBatch::step");
+        let finite = self.advance::<1>(couple_d1, couple_d2).iter().all(|&f| f);
         if finite {
             Ok(())
         } else {
-            Err(Error::diverged(format!(
-                "the simulation diverged at step {} (t = {:.6} s): the rod's state is no longer finite",
-                self.steps_done,
-                self.time_s()
-            )))
+            Err(self.diverged())
         }
     }
 
-    /// The kernel compiled for AVX2 and FMA, so its loops run four elements at a time and
+    /// The error of a state that stopped being finite at this step.
+    fn diverged(&self) -> Error {
+        Error::diverged(format!(
+            "the simulation diverged at step {} (t = {:.6} s): the rod's state is no longer finite",
+            self.steps_done,
+            self.time_s()
+        ))
+    }
+
+    /// One step in the layout `NEXT` (see [`Rod`]) on the fastest path the CPU has; per lane,
+    /// whether the new velocities are all finite (for one rod, all lanes say the same).
+    fn advance<const NEXT: usize>(
+        &mut self,
+        couple_d1: &[f64],
+        couple_d2: &[f64],
+    ) -> [bool; lanes::LANES] {
+        #[cfg(target_arch = "x86_64")]
+        let finite = if !force_portable()
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+            unsafe { self.step_avx2_fma::<NEXT>(couple_d1, couple_d2) }
+        } else {
+            self.step_kernel::<NEXT>(couple_d1, couple_d2)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let finite = self.step_kernel::<NEXT>(couple_d1, couple_d2);
+        self.steps_done += 1;
+        finite
+    }
+
+    /// The kernel compiled for AVX2 and FMA, so its loops run four lanes at a time and
     /// each multiply-add is one instruction. (Without FMA hardware the kernel's fused
     /// multiply-adds are library calls: same results, slower.)
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn step_avx2_fma(&mut self, couple_d1: &[f64], couple_d2: &[f64]) -> bool {
-        self.step_kernel(couple_d1, couple_d2)
+    unsafe fn step_avx2_fma<const NEXT: usize>(
+        &mut self,
+        couple_d1: &[f64],
+        couple_d2: &[f64],
+    ) -> [bool; lanes::LANES] {
+        self.step_kernel::<NEXT>(couple_d1, couple_d2)
     }
 
-    /// The step itself; returns whether the new velocities are all finite.
+    /// The step itself; returns per lane whether the new velocities are all finite.
     #[inline(always)]
-    fn step_kernel(&mut self, couple_d1: &[f64], couple_d2: &[f64]) -> bool {
+    fn step_kernel<const NEXT: usize>(
+        &mut self,
+        couple_d1: &[f64],
+        couple_d2: &[f64],
+    ) -> [bool; lanes::LANES] {
         let model = &self.model;
         let n = model.elements;
         // Every array cut to exactly `len` entries once here, so that the kernels' own
         // slicing is checked against the same known length and folds away.
         let chunks = self.width / lanes::LANES;
         let width = chunks * lanes::LANES;
-        let len = width + 1;
+        let len = width + NEXT;
         let dt = model.time_step_s;
         let damping = self.damping_factor;
-        self.couple_d1[..n].copy_from_slice(couple_d1);
-        self.couple_d2[..n].copy_from_slice(couple_d2);
+        self.couple_d1[..n * NEXT].copy_from_slice(couple_d1);
+        self.couple_d2[..n * NEXT].copy_from_slice(couple_d2);
 
         // 1. The positions and directors already lead by half a step (the previous step's
         //    last drift): loads at t + dt/2, per element, then bending per Voronoi region.
@@ -419,7 +451,7 @@ impl Rod {
             inertia: model.inertia,
         };
         let frames = frames(&self.directors, len);
-        kernels::element_loads(
+        kernels::element_loads::<NEXT>(
             &constants,
             chunks,
             n,
@@ -434,7 +466,7 @@ impl Rod {
             soa3_mut(&mut self.force, len),
             soa3_mut(&mut self.torque, len),
         );
-        kernels::bending_terms(
+        kernels::bending_terms::<NEXT>(
             model.element_length_m,
             model.bend_stiffness,
             chunks,
@@ -447,7 +479,7 @@ impl Rod {
         );
 
         // 2. Kick, clamp and damp; the nodes drift to the full step and half a step on.
-        let finite_w = kernels::kick_elements(
+        let finite_w = kernels::kick_elements::<NEXT>(
             self.step_over_inertia,
             damping,
             chunks,
@@ -457,7 +489,7 @@ impl Rod {
             soa3(&self.bend_average, len),
             soa3_mut(&mut self.omega, len),
         );
-        let finite_v = kernels::kick_and_drift_nodes(
+        let finite_v = kernels::kick_and_drift_nodes::<NEXT>(
             &self.step_over_mass[..len],
             &self.gravity_step[..len],
             damping,
@@ -473,7 +505,84 @@ impl Rod {
         let mut columns = self.directors.chunks_exact_mut(len);
         let columns = std::array::from_fn(|_| columns.next().expect("nine director columns"));
         kernels::turn_directors(dt, chunks, soa3(&self.omega, len), columns);
-        finite_w && finite_v
+        std::array::from_fn(|l| finite_w.0[l].is_finite() && finite_v.0[l].is_finite())
+    }
+}
+
+/// The step this process runs: "avx2+fma" or "portable".
+pub fn step_kernel_name() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if !force_portable()
+        && std::arch::is_x86_feature_detected!("avx2")
+        && std::arch::is_x86_feature_detected!("fma")
+    {
+        return "avx2+fma";
+    }
+    "portable"
+}
+
+/// Whether `ELASTOSS_PORTABLE_STEP` asks for the portable step even where AVX2 and FMA exist
+/// (read once): how the tests check that both paths compute the same bits.
+#[cfg(target_arch = "x86_64")]
+fn force_portable() -> bool {
+    static PORTABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *PORTABLE.get_or_init(|| std::env::var_os("ELASTOSS_PORTABLE_STEP").is_some_and(|v| v == "1"))
+}
+
+/// [`lanes::LANES`] throws of one rod model stepped together, one per vector lane (see
+/// [`Rod`]): each of a step's operations works on the same element of every throw at once, so
+/// the lanes fill the register with no padding and no reduction across throws. A lane computes
+/// bit for bit what [`Rod`] computes for the same throw alone; a lane that stops being finite
+/// is reported alone and the others go on.
+#[derive(Debug, Clone)]
+pub struct RodBatch {
+    rod: Rod,
+}
+
+impl RodBatch {
+    /// Throws in a batch.
+    pub const THROWS: usize = lanes::LANES;
+
+    /// [`RodBatch::THROWS`] straight rods at rest, as [`Rod::new`].
+    pub fn new(model: RodModel) -> RodBatch {
+        let width = lanes::LANES * (model.elements + 1);
+        RodBatch {
+            rod: Rod::laid_out(model, width, lanes::LANES),
+        }
+    }
+
+    /// Steps taken since construction (by every throw).
+    pub fn steps_done(&self) -> usize {
+        self.rod.steps_done
+    }
+
+    /// Simulated time since construction.
+    pub fn time_s(&self) -> f64 {
+        self.rod.time_s()
+    }
+
+    /// Position of throw `lane`'s tip.
+    pub fn tip_position(&self, lane: usize) -> [f64; 3] {
+        let entry = self.rod.model.elements * lanes::LANES + lane;
+        self.rod.position.each_ref().map(|c| c[entry])
+    }
+
+    /// Velocity of throw `lane`'s tip.
+    pub fn tip_velocity(&self, lane: usize) -> [f64; 3] {
+        let entry = self.rod.model.elements * lanes::LANES + lane;
+        self.rod.velocity.each_ref().map(|c| c[entry])
+    }
+
+    /// One step of every throw, with the couples of element e of throw l at entry
+    /// `THROWS e + l`. Per throw: `Ok`, or the error [`Rod::step`] gives that throw alone.
+    pub fn step(&mut self, couple_d1: &[f64], couple_d2: &[f64]) -> [Result<()>; lanes::LANES] {
+        let n = self.rod.model.elements * lanes::LANES;
+        assert!(
+            couple_d1.len() == n && couple_d2.len() == n,
+            "one couple per element and throw"
+        );
+        let finite = self.rod.advance::<{ lanes::LANES }>(couple_d1, couple_d2);
+        finite.map(|ok| if ok { Ok(()) } else { Err(self.rod.diverged()) })
     }
 }
 
