@@ -1,5 +1,5 @@
 //! Simulator speed: one paper throw, to the release (the landing point) and to the end of
-//! the forward phase (a dataset row), alone and as one batch of [`RodBatch::THROWS`] throws
+//! the forward phase (a dataset row), alone and as one batch of [`RodBatch::throws`] throws
 //! (lanes across throws, as the dataset and evaluate run them). Compare with
 //! `benches/pyelastica_throw.py` (benches/compare_pyelastica.sh does, in one run).
 
@@ -29,7 +29,7 @@ fn paper_throw(c: &mut Criterion) {
         b.iter(|| throw(black_box(&scenario), black_box(&actuation), Extent::ToEnd).unwrap())
     });
     // A batch of different throws: the grid's corners around the single throw's tau.
-    let batch: Vec<Actuation> = (0..RodBatch::THROWS)
+    let batch: Vec<Actuation> = (0..RodBatch::throws())
         .map(|k| {
             Actuation::mirrored(
                 [0.5, -0.3, 0.1, -0.1, 0.3, -0.5].map(|v| v * (1.0 - 0.2 * k as f64)),

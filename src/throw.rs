@@ -101,7 +101,7 @@ pub fn throw(scenario: &Scenario, actuation: &Actuation, extent: Extent) -> Resu
     run(scenario, actuation, extent, usize::MAX, |_| {})
 }
 
-/// Simulates throws of one scenario, [`RodBatch::THROWS`] at a time in one batched rod (the
+/// Simulates throws of one scenario, [`RodBatch::throws`] at a time in one batched rod (the
 /// last batch padded with throws at rest). Each outcome equals [`throw`]'s for the same
 /// actuation bit for bit, errors included; a throw that diverges fails alone.
 pub fn throw_many(
@@ -110,33 +110,39 @@ pub fn throw_many(
     extent: Extent,
 ) -> Vec<Result<ThrowOutcome>> {
     actuations
-        .chunks(RodBatch::THROWS)
+        .chunks(RodBatch::throws())
         .flat_map(|batch| throw_batch(scenario, batch, extent))
         .collect()
 }
 
-/// At most [`RodBatch::THROWS`] throws as one batch: the loop of [`run`], lane by lane.
+/// At most [`RodBatch::throws`] throws as one batch: the loop of [`run`], lane by lane.
 fn throw_batch(
     scenario: &Scenario,
     batch: &[Actuation],
     extent: Extent,
 ) -> Vec<Result<ThrowOutcome>> {
-    const K: usize = RodBatch::THROWS;
-    assert!(batch.len() <= K, "at most one batch");
+    let k = RodBatch::throws();
+    assert!(batch.len() <= k, "at most one batch");
     let n = scenario.rod.elements;
     let dt = scenario.time_step_s;
     let profile = TimeProfile::new(scenario);
-    let couples: Vec<(ElementCouples, ElementCouples)> = batch
-        .iter()
-        .map(|a| {
-            (
-                ElementCouples::new(scenario, &a.run_up),
-                ElementCouples::new(scenario, &a.forward),
-            )
-        })
-        .collect();
-    let mut couple_d1 = vec![0.0; n * K];
-    let mut couple_d2 = vec![0.0; n * K];
+    // The two sets' couples in the batch's layout (element e of throw l at k e + l; zero for
+    // the lanes past the batch, which hold rods at rest).
+    let mut run_up = [vec![0.0; n * k], vec![0.0; n * k]];
+    let mut forward = [vec![0.0; n * k], vec![0.0; n * k]];
+    for (lane, actuation) in batch.iter().enumerate() {
+        let sets = [
+            (&mut run_up, &actuation.run_up),
+            (&mut forward, &actuation.forward),
+        ];
+        for (laid_out, tau) in sets {
+            let couples = ElementCouples::new(scenario, tau);
+            for e in 0..n {
+                laid_out[0][e * k + lane] = couples.d1[e];
+                laid_out[1][e * k + lane] = couples.d2[e];
+            }
+        }
+    }
     let mut rods = RodBatch::new(RodModel::new(scenario));
 
     let release_step = scenario.release_step();
@@ -144,12 +150,12 @@ fn throw_batch(
         Extent::ToRelease => release_step,
         Extent::ToEnd => scenario.end_step().max(release_step),
     };
-    let mut failed: [Option<crate::Error>; K] = Default::default();
-    let mut release: [Option<ReleaseState>; K] = [None; K];
+    let mut failed: Vec<Option<crate::Error>> = (0..batch.len()).map(|_| None).collect();
+    let mut release: Vec<Option<ReleaseState>> = vec![None; batch.len()];
     let mut weights = (f64::NAN, f64::NAN);
     for step in 0..=last_step {
         if step == release_step {
-            for (lane, state) in release.iter_mut().enumerate().take(batch.len()) {
+            for (lane, state) in release.iter_mut().enumerate() {
                 *state = Some(ReleaseState {
                     time_s: rods.time_s(),
                     position_m: rods.tip_position(lane),
@@ -157,22 +163,24 @@ fn throw_batch(
                 });
             }
         }
-        if step == last_step || failed[..batch.len()].iter().all(Option::is_some) {
+        if step == last_step || failed.iter().all(Option::is_some) {
             break;
         }
         let now = profile.weights((step as f64 + 0.5) * dt);
         if now != weights {
             weights = now;
             let (w_ru, w_fw) = now;
-            for (lane, (run_up, forward)) in couples.iter().enumerate() {
-                for e in 0..n {
-                    couple_d1[e * K + lane] = w_ru * run_up.d1[e] + w_fw * forward.d1[e];
-                    couple_d2[e * K + lane] = w_ru * run_up.d2[e] + w_fw * forward.d2[e];
+            let (d1, d2) = rods.couples_mut();
+            for (couple, axis) in [(d1, 0), (d2, 1)] {
+                let entries = couple.iter_mut().zip(&run_up[axis]).zip(&forward[axis]);
+                for ((couple, run_up), forward) in entries {
+                    // As `run` computes it, so that a lane equals its single throw.
+                    *couple = w_ru * run_up + w_fw * forward;
                 }
             }
         }
-        for (lane, stepped) in rods.step(&couple_d1, &couple_d2).into_iter().enumerate() {
-            if let (Err(e), None) = (stepped, &failed[lane]) {
+        for (lane, e) in rods.step() {
+            if lane < batch.len() && failed[lane].is_none() {
                 failed[lane] = Some(e);
             }
         }

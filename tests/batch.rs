@@ -1,5 +1,5 @@
-//! Batched throws (lanes across throws) against the single-throw path, bit for bit, on the
-//! vector (AVX2 + FMA) and the portable step.
+//! Batched throws (lanes across throws) against the single-throw path, bit for bit, on every
+//! step kernel the CPU has (AVX-512, AVX2 + FMA, portable).
 
 use elastoss::actuation::Actuation;
 use elastoss::scenario::Scenario;
@@ -98,39 +98,43 @@ fn a_diverging_throw_fails_alone() {
     }
 }
 
-/// Run by [`the_portable_step_computes_the_same_bits`] in a child process with the portable
-/// step forced: writes the throws' bits to the file it is given. Does nothing otherwise.
+/// Run by [`every_step_kernel_computes_the_same_bits`] in a child process with a kernel
+/// forced: writes the throws' bits to the file it is given. Does nothing otherwise.
 #[test]
 fn emit_throw_bits_for_the_parent() {
     let Some(out) = std::env::var_os("ELASTOSS_TEST_EMIT_BITS") else {
         return;
     };
-    assert_eq!(elastoss::rod::step_kernel_name(), "portable");
-    let text = serde_json::to_string(&batched_equal_single()).unwrap();
+    let text = serde_json::to_string(&(elastoss::rod::step_kernel_name(), batched_equal_single()))
+        .unwrap();
     std::fs::write(out, text).unwrap();
 }
 
-/// The portable step (forced with ELASTOSS_PORTABLE_STEP=1, in a child process since the
-/// choice is made once per process) batches bit for bit too, and computes the same bits as
-/// this process's step (the AVX2 + FMA one where the CPU has them).
+/// Each slower kernel (forced with ELASTOSS_STEP_KERNEL, in a child process since the choice
+/// is made once per process) batches bit for bit too, and computes the same bits as this
+/// process's fastest one.
 #[test]
-fn the_portable_step_computes_the_same_bits() {
+fn every_step_kernel_computes_the_same_bits() {
     let dir = std::env::temp_dir().join(format!("elastoss-batch-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let out = dir.join("portable.json");
-    let status = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "emit_throw_bits_for_the_parent", "--nocapture"])
-        .env("ELASTOSS_PORTABLE_STEP", "1")
-        .env("ELASTOSS_TEST_EMIT_BITS", &out)
-        .status()
-        .unwrap();
-    assert!(status.success(), "the portable run failed");
-    let portable: Vec<Vec<u64>> =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    eprintln!(
-        "this process: {}, child: portable",
-        elastoss::rod::step_kernel_name()
-    );
-    assert_eq!(portable, batched_equal_single());
+    let fastest = batched_equal_single();
+    eprintln!("this process: {}", elastoss::rod::step_kernel_name());
+    let mut kernels = vec![elastoss::rod::step_kernel_name().to_string()];
+    for asked in ["avx2", "portable"] {
+        let out = dir.join(format!("{asked}.json"));
+        let status = std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "emit_throw_bits_for_the_parent", "--nocapture"])
+            .env("ELASTOSS_STEP_KERNEL", asked)
+            .env("ELASTOSS_TEST_EMIT_BITS", &out)
+            .status()
+            .unwrap();
+        assert!(status.success(), "the run with {asked} failed");
+        let (kernel, bits): (String, Vec<Vec<u64>>) =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        eprintln!("asked {asked}: ran {kernel}");
+        assert_eq!(bits, fastest, "{kernel} against {}", kernels[0]);
+        kernels.push(kernel);
+    }
+    assert!(kernels.iter().any(|k| k == "portable"), "{kernels:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -212,7 +212,7 @@ fn compute_in_order(
     done_before: usize,
 ) -> std::result::Result<usize, RunError> {
     // Rows go to the workers a batch at a time: the throws of a batch share one batched rod.
-    let batch = RodBatch::THROWS;
+    let batch = RodBatch::throws();
     let batch_rows =
         |b: usize| rows.start + b * batch..(rows.start + (b + 1) * batch).min(rows.end);
     let mut last_flush = Instant::now();

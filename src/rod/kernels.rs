@@ -1,20 +1,20 @@
 //! The loops of one rod step, each a function of plain slices.
 //!
-//! Every loop runs over whole chunks of [`LANES`] entries (`chunks` of them, covering the
-//! n + 1 nodes) as [`F4`] values: the rod's arrays are padded so that no loop has a scalar
+//! Every loop runs over whole chunks of `W` entries (`chunks` of them, covering the
+//! n + 1 nodes) as [`Lanes<W>`] values: the rod's arrays are padded so that no loop has a scalar
 //! remainder, and each operation is one vector instruction. Padding entries are kept inert
 //! (zero velocities, rest frames, zero loads, see [`super::Rod`]), so they never touch the
 //! real elements. The maths of each loop is documented on [`super::Rod::step`].
 //!
 //! Each loop takes the layout as `NEXT`, the entries from one node (or element) to the next:
-//! 1 for one rod, whose consecutive elements fill the lanes; [`LANES`] for a batch, where entry
-//! `LANES i + l` is node i of throw l, so that every lane is a throw of its own and a loop's
+//! 1 for one rod, whose consecutive elements fill the lanes; `W` for a batch, where entry
+//! `W i + l` is node i of throw l, so that every lane is a throw of its own and a loop's
 //! neighbour is the next whole chunk. The formulas per entry are the same in both, so a throw
 //! computes the same bits in either.
 
 #![allow(clippy::too_many_arguments)]
 
-use super::lanes::{below, chunks as lanes, chunks_mut as lanes_mut, Real, F4, LANES};
+use super::lanes::{below, chunks as lanes, chunks_mut as lanes_mut, Lanes, Real};
 use super::rotation::{
     dot, exp_coefficients_series, relative_rotation_parts, relative_rotation_series,
     relative_rotation_vector, rotation_increment, turn, turned, EXP_SERIES_LIMIT, LOG_SERIES_LIMIT,
@@ -45,33 +45,36 @@ pub fn drifted(x: &[f64], v: &[f64], h: f64) -> Vec<f64> {
 /// The nine director columns from entry `offset` on, as `chunks` chunks. Written out (not
 /// `map`ped) so that the compiler sees every length and drops the loops' bounds checks.
 #[inline(always)]
-fn lanes9<'a>(q: &Frames<'a>, offset: usize, chunks: usize) -> [&'a [[f64; LANES]]; 9] {
+fn lanes9<'a, const W: usize>(q: &Frames<'a>, offset: usize, chunks: usize) -> [&'a [[f64; W]]; 9] {
     [
-        lanes(&q[0][offset..], chunks),
-        lanes(&q[1][offset..], chunks),
-        lanes(&q[2][offset..], chunks),
-        lanes(&q[3][offset..], chunks),
-        lanes(&q[4][offset..], chunks),
-        lanes(&q[5][offset..], chunks),
-        lanes(&q[6][offset..], chunks),
-        lanes(&q[7][offset..], chunks),
-        lanes(&q[8][offset..], chunks),
+        lanes::<W>(&q[0][offset..], chunks),
+        lanes::<W>(&q[1][offset..], chunks),
+        lanes::<W>(&q[2][offset..], chunks),
+        lanes::<W>(&q[3][offset..], chunks),
+        lanes::<W>(&q[4][offset..], chunks),
+        lanes::<W>(&q[5][offset..], chunks),
+        lanes::<W>(&q[6][offset..], chunks),
+        lanes::<W>(&q[7][offset..], chunks),
+        lanes::<W>(&q[8][offset..], chunks),
     ]
 }
 
 /// Chunk `i` of nine columns.
 #[inline(always)]
-fn load9<C: std::ops::Deref<Target = [[f64; LANES]]>>(columns: &[C; 9], i: usize) -> [F4; 9] {
+fn load9<const W: usize, C: std::ops::Deref<Target = [[f64; W]]>>(
+    columns: &[C; 9],
+    i: usize,
+) -> [Lanes<W>; 9] {
     [
-        F4(columns[0][i]),
-        F4(columns[1][i]),
-        F4(columns[2][i]),
-        F4(columns[3][i]),
-        F4(columns[4][i]),
-        F4(columns[5][i]),
-        F4(columns[6][i]),
-        F4(columns[7][i]),
-        F4(columns[8][i]),
+        Lanes(columns[0][i]),
+        Lanes(columns[1][i]),
+        Lanes(columns[2][i]),
+        Lanes(columns[3][i]),
+        Lanes(columns[4][i]),
+        Lanes(columns[5][i]),
+        Lanes(columns[6][i]),
+        Lanes(columns[7][i]),
+        Lanes(columns[8][i]),
     ]
 }
 
@@ -89,7 +92,7 @@ pub struct ElementConstants {
 /// Positions are those half a step ahead. Forces and torques of the padding (elements from
 /// `elements` on) are set to zero.
 #[inline(always)]
-pub fn element_loads<const NEXT: usize>(
+pub fn element_loads<const W: usize, const NEXT: usize>(
     c: &ElementConstants,
     chunks: usize,
     elements: usize,
@@ -104,7 +107,7 @@ pub fn element_loads<const NEXT: usize>(
     f: Vec3sMut<'_>,
     t: Vec3sMut<'_>,
 ) {
-    let k = F4::splat;
+    let k = Lanes::<W>::splat;
     let l_hat = c.element_length_m;
     let inv_l_hat = 1.0 / l_hat;
     let [s0, s1, s2] = c.shear_stiffness;
@@ -113,38 +116,53 @@ pub fn element_loads<const NEXT: usize>(
     let (one, minus_s2) = (k(1.0), k(-s2));
     let (l_hat, inv_l_hat) = (k(l_hat), k(inv_l_hat));
     let (j0, j1, j2) = (k(c.inertia[0]), k(c.inertia[1]), k(c.inertia[2]));
-    let q = lanes9(&q, 0, chunks);
-    let (px, py, pz) = (lanes(p.x, chunks), lanes(p.y, chunks), lanes(p.z, chunks));
+    let q = lanes9::<W>(&q, 0, chunks);
+    let (px, py, pz) = (
+        lanes::<W>(p.x, chunks),
+        lanes::<W>(p.y, chunks),
+        lanes::<W>(p.z, chunks),
+    );
     let (px1, py1, pz1) = (
-        lanes(&p.x[NEXT..], chunks),
-        lanes(&p.y[NEXT..], chunks),
-        lanes(&p.z[NEXT..], chunks),
+        lanes::<W>(&p.x[NEXT..], chunks),
+        lanes::<W>(&p.y[NEXT..], chunks),
+        lanes::<W>(&p.z[NEXT..], chunks),
     );
-    let (vx, vy, vz) = (lanes(v.x, chunks), lanes(v.y, chunks), lanes(v.z, chunks));
+    let (vx, vy, vz) = (
+        lanes::<W>(v.x, chunks),
+        lanes::<W>(v.y, chunks),
+        lanes::<W>(v.z, chunks),
+    );
     let (vx1, vy1, vz1) = (
-        lanes(&v.x[NEXT..], chunks),
-        lanes(&v.y[NEXT..], chunks),
-        lanes(&v.z[NEXT..], chunks),
+        lanes::<W>(&v.x[NEXT..], chunks),
+        lanes::<W>(&v.y[NEXT..], chunks),
+        lanes::<W>(&v.z[NEXT..], chunks),
     );
-    let (wx, wy, wz) = (lanes(w.x, chunks), lanes(w.y, chunks), lanes(w.z, chunks));
-    let (couple_d1, couple_d2) = (lanes(couple_d1, chunks), lanes(couple_d2, chunks));
-    let (length, dilatation) = (lanes_mut(length, chunks), lanes_mut(dilatation, chunks));
+    let (wx, wy, wz) = (
+        lanes::<W>(w.x, chunks),
+        lanes::<W>(w.y, chunks),
+        lanes::<W>(w.z, chunks),
+    );
+    let (couple_d1, couple_d2) = (lanes::<W>(couple_d1, chunks), lanes::<W>(couple_d2, chunks));
+    let (length, dilatation) = (
+        lanes_mut::<W>(length, chunks),
+        lanes_mut::<W>(dilatation, chunks),
+    );
     let (fx, fy, fz) = (
-        lanes_mut(&mut f.x[NEXT..], chunks),
-        lanes_mut(&mut f.y[NEXT..], chunks),
-        lanes_mut(&mut f.z[NEXT..], chunks),
+        lanes_mut::<W>(&mut f.x[NEXT..], chunks),
+        lanes_mut::<W>(&mut f.y[NEXT..], chunks),
+        lanes_mut::<W>(&mut f.z[NEXT..], chunks),
     );
     let (tx, ty, tz) = (
-        lanes_mut(t.x, chunks),
-        lanes_mut(t.y, chunks),
-        lanes_mut(t.z, chunks),
+        lanes_mut::<W>(t.x, chunks),
+        lanes_mut::<W>(t.y, chunks),
+        lanes_mut::<W>(t.z, chunks),
     );
     for e in 0..chunks {
         let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = load9(&q, e);
         let edge = [
-            F4(px1[e]) - F4(px[e]),
-            F4(py1[e]) - F4(py[e]),
-            F4(pz1[e]) - F4(pz[e]),
+            Lanes(px1[e]) - Lanes(px[e]),
+            Lanes(py1[e]) - Lanes(py[e]),
+            Lanes(pz1[e]) - Lanes(pz[e]),
         ];
         let l = dot(edge, edge).sqrt();
         // One division per element: 1 / e, l_hat / l and 1 / (l l_hat) all follow from 1 / l.
@@ -170,19 +188,19 @@ pub fn element_loads<const NEXT: usize>(
         let t1 = u2.mul_add(n0, -(u0 * n2));
         let t2 = u0.mul_add(n1, -(u1 * n0));
         // (J w / e) x w + (J w / e^2) de/dt, de/dt = t . (v_(e+1) - v_e) / (l l_hat).
-        let (w0, w1, w2) = (F4(wx[e]), F4(wy[e]), F4(wz[e]));
+        let (w0, w1, w2) = (Lanes(wx[e]), Lanes(wy[e]), Lanes(wz[e]));
         let (k0, k1, k2) = (j0 * w0 * inv_dil, j1 * w1 * inv_dil, j2 * w2 * inv_dil);
         let t0 = (-k2).mul_add(w1, k1.mul_add(w2, t0));
         let t1 = (-k0).mul_add(w2, k2.mul_add(w0, t1));
         let t2 = (-k1).mul_add(w0, k0.mul_add(w1, t2));
         let edge_rate = [
-            F4(vx1[e]) - F4(vx[e]),
-            F4(vy1[e]) - F4(vy[e]),
-            F4(vz1[e]) - F4(vz[e]),
+            Lanes(vx1[e]) - Lanes(vx[e]),
+            Lanes(vy1[e]) - Lanes(vy[e]),
+            Lanes(vz1[e]) - Lanes(vz[e]),
         ];
         let rate = dot(edge, edge_rate) * (inv_l * inv_l_hat) * inv_dil;
-        tx[e] = (k0.mul_add(rate, t0) + F4(couple_d1[e])).0;
-        ty[e] = (k1.mul_add(rate, t1) + F4(couple_d2[e])).0;
+        tx[e] = (k0.mul_add(rate, t0) + Lanes(couple_d1[e])).0;
+        ty[e] = (k1.mul_add(rate, t1) + Lanes(couple_d2[e])).0;
         tz[e] = k2.mul_add(rate, t2).0;
     }
     for component in [f.x, f.y, f.z] {
@@ -241,13 +259,15 @@ impl BendConstants {
 
 /// The lanes of a step whose regions are redone exactly, given which accumulator lanes
 /// `flagged` a region too large for the series. One rod (`NEXT` = 1, its elements across the
-/// lanes): the whole rod, as lane 0, if any lane is flagged. A batch (`NEXT` = [`LANES`], one
+/// lanes): the whole rod, as lane 0, if any lane is flagged. A batch (`NEXT` = `W`, one
 /// throw per lane): each flagged throw on its own, so a throw is redone exactly when it would
 /// be on its own.
 #[inline(always)]
-fn redo_lanes<const NEXT: usize>(flagged: impl Fn(usize) -> bool) -> impl Iterator<Item = usize> {
-    let one_rod = NEXT == 1 && (0..LANES).any(&flagged);
-    (0..LANES).filter(move |&l| {
+fn redo_lanes<const W: usize, const NEXT: usize>(
+    flagged: impl Fn(usize) -> bool,
+) -> impl Iterator<Item = usize> {
+    let one_rod = NEXT == 1 && (0..W).any(&flagged);
+    (0..W).filter(move |&l| {
         if NEXT == 1 {
             l == 0 && one_rod
         } else {
@@ -264,7 +284,7 @@ fn redo_lanes<const NEXT: usize>(flagged: impl Fn(usize) -> bool) -> impl Iterat
 /// all of that rod's are redone exactly (see [`redo_lanes`]). Regions from `regions` on are
 /// set to zero.
 #[inline(always)]
-pub fn bending_terms<const NEXT: usize>(
+pub fn bending_terms<const W: usize, const NEXT: usize>(
     element_length_m: f64,
     bend_stiffness: [f64; 3],
     chunks: usize,
@@ -277,23 +297,26 @@ pub fn bending_terms<const NEXT: usize>(
 ) {
     let constants = BendConstants::new(element_length_m, bend_stiffness);
     let half_over_l_hat = 0.5 / element_length_m;
-    let prev_frames = lanes9(&q, 0, chunks);
-    let next_frames = lanes9(&q, NEXT, chunks);
-    let (length_prev, length_next) = (lanes(length, chunks), lanes(&length[NEXT..], chunks));
-    let real_region = lanes(real_region, chunks);
+    let prev_frames = lanes9::<W>(&q, 0, chunks);
+    let next_frames = lanes9::<W>(&q, NEXT, chunks);
+    let (length_prev, length_next) = (
+        lanes::<W>(length, chunks),
+        lanes::<W>(&length[NEXT..], chunks),
+    );
+    let real_region = lanes::<W>(real_region, chunks);
     let (dx, dy, dz) = (
-        lanes_mut(&mut d.x[NEXT..], chunks),
-        lanes_mut(&mut d.y[NEXT..], chunks),
-        lanes_mut(&mut d.z[NEXT..], chunks),
+        lanes_mut::<W>(&mut d.x[NEXT..], chunks),
+        lanes_mut::<W>(&mut d.y[NEXT..], chunks),
+        lanes_mut::<W>(&mut d.z[NEXT..], chunks),
     );
     let (ax, ay, az) = (
-        lanes_mut(&mut a.x[NEXT..], chunks),
-        lanes_mut(&mut a.y[NEXT..], chunks),
-        lanes_mut(&mut a.z[NEXT..], chunks),
+        lanes_mut::<W>(&mut a.x[NEXT..], chunks),
+        lanes_mut::<W>(&mut a.y[NEXT..], chunks),
+        lanes_mut::<W>(&mut a.z[NEXT..], chunks),
     );
-    let one = F4::splat(1.0);
-    let half_over_l_hat_lanes = F4::splat(half_over_l_hat);
-    let zero = F4::splat(0.0);
+    let one = Lanes::<W>::splat(1.0);
+    let half_over_l_hat_lanes = Lanes::<W>::splat(half_over_l_hat);
+    let zero = Lanes::<W>::splat(0.0);
     // Over the real regions: the largest u and the smallest 1 + cos, tested after the loop.
     let (mut largest_u, mut smallest_one_plus_cos) = (zero, one);
     for j in 0..chunks {
@@ -301,11 +324,11 @@ pub fn bending_terms<const NEXT: usize>(
         let next = load9(&next_frames, j);
         let (s, one_plus_cos) = relative_rotation_parts(&prev, &next);
         // The Voronoi dilatation; one division gives both 1 / (1 + cos) and 1 / eps^3.
-        let eps = (F4(length_prev[j]) + F4(length_next[j])) * half_over_l_hat_lanes;
+        let eps = (Lanes(length_prev[j]) + Lanes(length_next[j])) * half_over_l_hat_lanes;
         let eps3 = eps * eps * eps;
         let inv_both = one / (one_plus_cos * eps3);
         let (phi, u) = relative_rotation_series(s, inv_both * eps3);
-        let real = F4(real_region[j]);
+        let real = Lanes(real_region[j]);
         largest_u = largest_u.max(real.select_below(0.5, zero, u));
         smallest_one_plus_cos =
             smallest_one_plus_cos.min(real.select_below(0.5, one, one_plus_cos));
@@ -318,7 +341,7 @@ pub fn bending_terms<const NEXT: usize>(
     let flagged = |l: usize| {
         !below(largest_u.0[l], LOG_SERIES_LIMIT) || !below(0.5, smallest_one_plus_cos.0[l])
     };
-    for lane in redo_lanes::<NEXT>(flagged) {
+    for lane in redo_lanes::<W, NEXT>(flagged) {
         for j in 0..regions {
             let (this, next) = (j * NEXT + lane, (j + 1) * NEXT + lane);
             let prev: [f64; 9] = std::array::from_fn(|k| q[k][this]);
@@ -340,7 +363,7 @@ pub fn bending_terms<const NEXT: usize>(
 /// clamped at rest. Returns a sum that is finite in a lane while all of that lane's are: for a
 /// batch, per throw.
 #[inline(always)]
-pub fn kick_elements<const NEXT: usize>(
+pub fn kick_elements<const W: usize, const NEXT: usize>(
     step_over_inertia: [f64; 3],
     damping: f64,
     chunks: usize,
@@ -349,43 +372,55 @@ pub fn kick_elements<const NEXT: usize>(
     d: Vec3s<'_>,
     a: Vec3s<'_>,
     w: Vec3sMut<'_>,
-) -> F4 {
-    let dilatation = lanes(dilatation, chunks);
-    let (tx, ty, tz) = (lanes(t.x, chunks), lanes(t.y, chunks), lanes(t.z, chunks));
-    let (dx, dy, dz) = (lanes(d.x, chunks), lanes(d.y, chunks), lanes(d.z, chunks));
-    let (dx1, dy1, dz1) = (
-        lanes(&d.x[NEXT..], chunks),
-        lanes(&d.y[NEXT..], chunks),
-        lanes(&d.z[NEXT..], chunks),
+) -> Lanes<W> {
+    let dilatation = lanes::<W>(dilatation, chunks);
+    let (tx, ty, tz) = (
+        lanes::<W>(t.x, chunks),
+        lanes::<W>(t.y, chunks),
+        lanes::<W>(t.z, chunks),
     );
-    let (ax, ay, az) = (lanes(a.x, chunks), lanes(a.y, chunks), lanes(a.z, chunks));
+    let (dx, dy, dz) = (
+        lanes::<W>(d.x, chunks),
+        lanes::<W>(d.y, chunks),
+        lanes::<W>(d.z, chunks),
+    );
+    let (dx1, dy1, dz1) = (
+        lanes::<W>(&d.x[NEXT..], chunks),
+        lanes::<W>(&d.y[NEXT..], chunks),
+        lanes::<W>(&d.z[NEXT..], chunks),
+    );
+    let (ax, ay, az) = (
+        lanes::<W>(a.x, chunks),
+        lanes::<W>(a.y, chunks),
+        lanes::<W>(a.z, chunks),
+    );
     let (ax1, ay1, az1) = (
-        lanes(&a.x[NEXT..], chunks),
-        lanes(&a.y[NEXT..], chunks),
-        lanes(&a.z[NEXT..], chunks),
+        lanes::<W>(&a.x[NEXT..], chunks),
+        lanes::<W>(&a.y[NEXT..], chunks),
+        lanes::<W>(&a.z[NEXT..], chunks),
     );
     let (wx, wy, wz) = (
-        lanes_mut(w.x, chunks),
-        lanes_mut(w.y, chunks),
-        lanes_mut(w.z, chunks),
+        lanes_mut::<W>(w.x, chunks),
+        lanes_mut::<W>(w.y, chunks),
+        lanes_mut::<W>(w.z, chunks),
     );
     let (i0, i1, i2) = (
-        F4::splat(step_over_inertia[0]),
-        F4::splat(step_over_inertia[1]),
-        F4::splat(step_over_inertia[2]),
+        Lanes::<W>::splat(step_over_inertia[0]),
+        Lanes::<W>::splat(step_over_inertia[1]),
+        Lanes::<W>::splat(step_over_inertia[2]),
     );
-    let damping = F4::splat(damping);
+    let damping = Lanes::<W>::splat(damping);
     // Stays zero while everything is finite (an inf or NaN times zero is NaN): a vector sum
     // instead of a per-lane test in the loop.
-    let (zero, mut poison) = (F4::splat(0.0), F4::splat(0.0));
+    let (zero, mut poison) = (Lanes::<W>::splat(0.0), Lanes::<W>::splat(0.0));
     for e in 0..chunks {
-        let dil = F4(dilatation[e]);
-        let t0 = F4(tx[e]) + ((F4(dx1[e]) - F4(dx[e])) + (F4(ax1[e]) + F4(ax[e])));
-        let t1 = F4(ty[e]) + ((F4(dy1[e]) - F4(dy[e])) + (F4(ay1[e]) + F4(ay[e])));
-        let t2 = F4(tz[e]) + ((F4(dz1[e]) - F4(dz[e])) + (F4(az1[e]) + F4(az[e])));
-        let w0 = (i0 * dil).mul_add(t0, F4(wx[e])) * damping;
-        let w1 = (i1 * dil).mul_add(t1, F4(wy[e])) * damping;
-        let w2 = (i2 * dil).mul_add(t2, F4(wz[e])) * damping;
+        let dil = Lanes(dilatation[e]);
+        let t0 = Lanes(tx[e]) + ((Lanes(dx1[e]) - Lanes(dx[e])) + (Lanes(ax1[e]) + Lanes(ax[e])));
+        let t1 = Lanes(ty[e]) + ((Lanes(dy1[e]) - Lanes(dy[e])) + (Lanes(ay1[e]) + Lanes(ay[e])));
+        let t2 = Lanes(tz[e]) + ((Lanes(dz1[e]) - Lanes(dz[e])) + (Lanes(az1[e]) + Lanes(az[e])));
+        let w0 = (i0 * dil).mul_add(t0, Lanes(wx[e])) * damping;
+        let w1 = (i1 * dil).mul_add(t1, Lanes(wy[e])) * damping;
+        let w2 = (i2 * dil).mul_add(t2, Lanes(wz[e])) * damping;
         poison = (w0 + w1 + w2).mul_add(zero, poison);
         (wx[e], wy[e], wz[e]) = (w0.0, w1.0, w2.0);
     }
@@ -401,7 +436,7 @@ pub fn kick_elements<const NEXT: usize>(
 /// have zero `step_over_mass` and `gravity_step`, so they stay at rest. Returns a sum finite
 /// in a lane while all of that lane's velocities are (as [`kick_elements`]).
 #[inline(always)]
-pub fn kick_and_drift_nodes<const NEXT: usize>(
+pub fn kick_and_drift_nodes<const W: usize, const NEXT: usize>(
     step_over_mass: &[f64],
     gravity_step: &[f64],
     damping: f64,
@@ -411,42 +446,50 @@ pub fn kick_and_drift_nodes<const NEXT: usize>(
     v: Vec3sMut<'_>,
     position: Vec3sMut<'_>,
     position_ahead: Vec3sMut<'_>,
-) -> F4 {
-    let (fx, fy, fz) = (lanes(f.x, chunks), lanes(f.y, chunks), lanes(f.z, chunks));
-    let (fx1, fy1, fz1) = (
-        lanes(&f.x[NEXT..], chunks),
-        lanes(&f.y[NEXT..], chunks),
-        lanes(&f.z[NEXT..], chunks),
+) -> Lanes<W> {
+    let (fx, fy, fz) = (
+        lanes::<W>(f.x, chunks),
+        lanes::<W>(f.y, chunks),
+        lanes::<W>(f.z, chunks),
     );
-    let (step, gravity_step) = (lanes(step_over_mass, chunks), lanes(gravity_step, chunks));
+    let (fx1, fy1, fz1) = (
+        lanes::<W>(&f.x[NEXT..], chunks),
+        lanes::<W>(&f.y[NEXT..], chunks),
+        lanes::<W>(&f.z[NEXT..], chunks),
+    );
+    let (step, gravity_step) = (
+        lanes::<W>(step_over_mass, chunks),
+        lanes::<W>(gravity_step, chunks),
+    );
     let (vx, vy, vz) = (
-        lanes_mut(v.x, chunks),
-        lanes_mut(v.y, chunks),
-        lanes_mut(v.z, chunks),
+        lanes_mut::<W>(v.x, chunks),
+        lanes_mut::<W>(v.y, chunks),
+        lanes_mut::<W>(v.z, chunks),
     );
     let (x, y, z) = (
-        lanes_mut(position.x, chunks),
-        lanes_mut(position.y, chunks),
-        lanes_mut(position.z, chunks),
+        lanes_mut::<W>(position.x, chunks),
+        lanes_mut::<W>(position.y, chunks),
+        lanes_mut::<W>(position.z, chunks),
     );
     let (xa, ya, za) = (
-        lanes_mut(position_ahead.x, chunks),
-        lanes_mut(position_ahead.y, chunks),
-        lanes_mut(position_ahead.z, chunks),
+        lanes_mut::<W>(position_ahead.x, chunks),
+        lanes_mut::<W>(position_ahead.y, chunks),
+        lanes_mut::<W>(position_ahead.z, chunks),
     );
-    let (damping, h) = (F4::splat(damping), F4::splat(half_dt));
+    let (damping, h) = (Lanes::<W>::splat(damping), Lanes::<W>::splat(half_dt));
     // As in kick_elements: zero while all is finite.
-    let (zero, mut poison) = (F4::splat(0.0), F4::splat(0.0));
+    let (zero, mut poison) = (Lanes::<W>::splat(0.0), Lanes::<W>::splat(0.0));
     for i in 0..chunks {
-        let s = F4(step[i]);
-        let v0 = s.mul_add(F4(fx1[i]) - F4(fx[i]), F4(vx[i])) * damping;
-        let v1 = s.mul_add(F4(fy1[i]) - F4(fy[i]), F4(vy[i])) * damping;
-        let v2 = (s.mul_add(F4(fz1[i]) - F4(fz[i]), F4(vz[i])) - F4(gravity_step[i])) * damping;
+        let s = Lanes(step[i]);
+        let v0 = s.mul_add(Lanes(fx1[i]) - Lanes(fx[i]), Lanes(vx[i])) * damping;
+        let v1 = s.mul_add(Lanes(fy1[i]) - Lanes(fy[i]), Lanes(vy[i])) * damping;
+        let v2 = (s.mul_add(Lanes(fz1[i]) - Lanes(fz[i]), Lanes(vz[i])) - Lanes(gravity_step[i]))
+            * damping;
         poison = (v0 + v1 + v2).mul_add(zero, poison);
         let (x0, x1, x2) = (
-            h.mul_add(v0, F4(xa[i])),
-            h.mul_add(v1, F4(ya[i])),
-            h.mul_add(v2, F4(za[i])),
+            h.mul_add(v0, Lanes(xa[i])),
+            h.mul_add(v1, Lanes(ya[i])),
+            h.mul_add(v2, Lanes(za[i])),
         );
         (vx[i], vy[i], vz[i]) = (v0.0, v1.0, v2.0);
         (x[i], y[i], z[i]) = (x0.0, x1.0, x2.0);
@@ -464,46 +507,54 @@ pub fn kick_and_drift_nodes<const NEXT: usize>(
 /// series; a turn too large for it (|w| h >= 0.0316, see [`EXP_SERIES_LIMIT`]) is redone
 /// exactly.
 #[inline(always)]
-pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
-    let (wx, wy, wz) = (lanes(w.x, chunks), lanes(w.y, chunks), lanes(w.z, chunks));
+pub fn turn_directors<const W: usize>(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
+    let (wx, wy, wz) = (
+        lanes::<W>(w.x, chunks),
+        lanes::<W>(w.y, chunks),
+        lanes::<W>(w.z, chunks),
+    );
     // Nine separate locals (not an array indexed in a loop), so the compiler keeps their
     // lengths and drops the bounds checks.
     let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = q;
     let (q0, q1, q2) = (
-        lanes_mut(q0, chunks),
-        lanes_mut(q1, chunks),
-        lanes_mut(q2, chunks),
+        lanes_mut::<W>(q0, chunks),
+        lanes_mut::<W>(q1, chunks),
+        lanes_mut::<W>(q2, chunks),
     );
     let (q3, q4, q5) = (
-        lanes_mut(q3, chunks),
-        lanes_mut(q4, chunks),
-        lanes_mut(q5, chunks),
+        lanes_mut::<W>(q3, chunks),
+        lanes_mut::<W>(q4, chunks),
+        lanes_mut::<W>(q5, chunks),
     );
     let (q6, q7, q8) = (
-        lanes_mut(q6, chunks),
-        lanes_mut(q7, chunks),
-        lanes_mut(q8, chunks),
+        lanes_mut::<W>(q6, chunks),
+        lanes_mut::<W>(q7, chunks),
+        lanes_mut::<W>(q8, chunks),
     );
-    let step = F4::splat(h);
+    let step = Lanes::<W>::splat(h);
     // The largest turn, tested after the loop. (A NaN w has already failed the kick's
     // finiteness check, so the step fails whatever its frames become.)
-    let mut largest = F4::splat(0.0);
+    let mut largest = Lanes::<W>::splat(0.0);
     for e in 0..chunks {
-        let phi = [step * F4(wx[e]), step * F4(wy[e]), step * F4(wz[e])];
+        let phi = [
+            step * Lanes(wx[e]),
+            step * Lanes(wy[e]),
+            step * Lanes(wz[e]),
+        ];
         let theta2 = dot(phi, phi);
         largest = largest.max(theta2);
         let (a, b) = exp_coefficients_series(theta2);
         let increment = rotation_increment(phi, theta2, a, b);
         let old = [
-            F4(q0[e]),
-            F4(q1[e]),
-            F4(q2[e]),
-            F4(q3[e]),
-            F4(q4[e]),
-            F4(q5[e]),
-            F4(q6[e]),
-            F4(q7[e]),
-            F4(q8[e]),
+            Lanes(q0[e]),
+            Lanes(q1[e]),
+            Lanes(q2[e]),
+            Lanes(q3[e]),
+            Lanes(q4[e]),
+            Lanes(q5[e]),
+            Lanes(q6[e]),
+            Lanes(q7[e]),
+            Lanes(q8[e]),
         ];
         // A large turn keeps the old frame here and is redone below.
         let new = turned(&increment, &old);
@@ -514,8 +565,8 @@ pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
     }
     if largest.any_not_below(EXP_SERIES_LIMIT) {
         let mut columns = [q0, q1, q2, q3, q4, q5, q6, q7, q8];
-        for e in 0..chunks * LANES {
-            let (c, lane) = (e / LANES, e % LANES);
+        for e in 0..chunks * W {
+            let (c, lane) = (e / W, e % W);
             let phi = [h * wx[c][lane], h * wy[c][lane], h * wz[c][lane]];
             if !below(dot(phi, phi), EXP_SERIES_LIMIT) {
                 let old: [f64; 9] = std::array::from_fn(|k| columns[k][c][lane]);
@@ -531,6 +582,7 @@ pub fn turn_directors(h: f64, chunks: usize, w: Vec3s<'_>, q: [&mut [f64]; 9]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rod::lanes::LANES;
     use crate::rod::rotation::exp_rotation;
 
     const L_HAT: f64 = 0.02;
@@ -566,7 +618,7 @@ mod tests {
                 z: az,
             },
         );
-        bending_terms::<1>(L_HAT, B, chunks, regions, &real, q, &length, d, a);
+        bending_terms::<LANES, 1>(L_HAT, B, chunks, regions, &real, q, &length, d, a);
         for (c, component) in out.iter().enumerate() {
             assert!(
                 component[regions + 1..].iter().all(|&x| x == 0.0),
@@ -682,7 +734,7 @@ mod tests {
             y: &wy,
             z: &wz,
         };
-        turn_directors(h, 1, w, [q0, q1, q2, q3, q4, q5, q6, q7, q8]);
+        turn_directors::<LANES>(h, 1, w, [q0, q1, q2, q3, q4, q5, q6, q7, q8]);
         for e in 0..4 {
             let phi = [h * wx[e], h * wy[e], h * wz[e]];
             let expected = super::turn(phi, &old[e]);

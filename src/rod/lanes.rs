@@ -1,6 +1,7 @@
-//! Four f64 lanes operated on together, so that the rod's element loops are written once and
-//! compile to one vector instruction per operation (AVX2: one ymm register) without relying
-//! on the loop vectoriser, which left scalar remainders and run-time overlap checks.
+//! f64 lanes operated on together, so that the rod's element loops are written once and
+//! compile to one vector instruction per operation (four lanes: one AVX2 ymm register; eight:
+//! one AVX-512 zmm register) without relying on the loop vectoriser, which left scalar
+//! remainders and run-time overlap checks.
 //!
 //! Every operation is lane by lane and IEEE-exact per lane, so a lane computes bit for bit what
 //! the same formula computes on a plain f64; [`Real`] lets the rotation formulas serve both.
@@ -9,10 +10,13 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// Lanes per [`F4`].
+/// Lanes of one rod's [`F4`] (its consecutive elements).
 pub const LANES: usize = 4;
 
-/// The arithmetic the rotation formulas need, for f64 and for [`F4`].
+/// Lanes of the widest register a step uses, [`F8`] (AVX-512).
+pub const WIDE: usize = 8;
+
+/// The arithmetic the rotation formulas need, for f64 and for [`Lanes`].
 pub trait Real:
     Copy
     + Add<Output = Self>
@@ -46,53 +50,57 @@ pub fn below(x: f64, limit: f64) -> bool {
     x < limit
 }
 
-/// Four f64 lanes.
+/// `W` f64 lanes, operated on lane by lane: one vector register (or two, or four) per value,
+/// depending on the instructions the step is compiled for.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct F4(pub [f64; LANES]);
+pub struct Lanes<const W: usize>(pub [f64; W]);
 
-impl F4 {
+/// Four lanes: one AVX2 register.
+pub type F4 = Lanes<LANES>;
+
+/// Eight lanes: one AVX-512 register (two AVX2 ones).
+pub type F8 = Lanes<WIDE>;
+
+impl<const W: usize> Lanes<W> {
     /// Lane by lane `f`.
     #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> F4 {
-        let [a, b, c, d] = self.0;
-        F4([f(a), f(b), f(c), f(d)])
+    fn map(self, f: impl Fn(f64) -> f64) -> Lanes<W> {
+        Lanes(std::array::from_fn(|l| f(self.0[l])))
     }
 
     /// Lane by lane `f` of two.
     #[inline(always)]
-    fn zip(self, other: F4, f: impl Fn(f64, f64) -> f64) -> F4 {
-        let ([a, b, c, d], [e, g, h, i]) = (self.0, other.0);
-        F4([f(a, e), f(b, g), f(c, h), f(d, i)])
+    fn zip(self, other: Lanes<W>, f: impl Fn(f64, f64) -> f64) -> Lanes<W> {
+        Lanes(std::array::from_fn(|l| f(self.0[l], other.0[l])))
     }
 
     /// The square root of every lane.
     #[inline(always)]
-    pub fn sqrt(self) -> F4 {
+    pub fn sqrt(self) -> Lanes<W> {
         self.map(f64::sqrt)
     }
 
     /// Per lane: `if_below` where self < limit (false for NaN), else `otherwise`.
     #[inline(always)]
-    pub fn select_below(self, limit: f64, if_below: F4, otherwise: F4) -> F4 {
-        let pick = |l: usize| {
+    pub fn select_below(self, limit: f64, if_below: Lanes<W>, otherwise: Lanes<W>) -> Lanes<W> {
+        Lanes(std::array::from_fn(|l| {
             if self.0[l] < limit {
                 if_below.0[l]
             } else {
                 otherwise.0[l]
             }
-        };
-        F4([pick(0), pick(1), pick(2), pick(3)])
+        }))
     }
 
     /// Per lane the larger of the two (the first where they compare false, as with NaN).
     #[inline(always)]
-    pub fn max(self, other: F4) -> F4 {
+    pub fn max(self, other: Lanes<W>) -> Lanes<W> {
         self.zip(other, |a, b| if b > a { b } else { a })
     }
 
     /// Per lane the smaller of the two (the first where they compare false, as with NaN).
     #[inline(always)]
-    pub fn min(self, other: F4) -> F4 {
+    pub fn min(self, other: Lanes<W>) -> Lanes<W> {
         self.zip(other, |a, b| if b < a { b } else { a })
     }
 
@@ -115,72 +123,66 @@ impl F4 {
     }
 }
 
-impl Real for F4 {
+impl<const W: usize> Real for Lanes<W> {
     #[inline(always)]
-    fn splat(value: f64) -> F4 {
-        F4([value; LANES])
+    fn splat(value: f64) -> Lanes<W> {
+        Lanes([value; W])
     }
 
     #[inline(always)]
-    fn mul_add(self, a: F4, b: F4) -> F4 {
-        let ([x0, x1, x2, x3], [a0, a1, a2, a3], [b0, b1, b2, b3]) = (self.0, a.0, b.0);
-        F4([
-            x0.mul_add(a0, b0),
-            x1.mul_add(a1, b1),
-            x2.mul_add(a2, b2),
-            x3.mul_add(a3, b3),
-        ])
+    fn mul_add(self, a: Lanes<W>, b: Lanes<W>) -> Lanes<W> {
+        Lanes(std::array::from_fn(|l| self.0[l].mul_add(a.0[l], b.0[l])))
     }
 }
 
-impl Add for F4 {
-    type Output = F4;
+impl<const W: usize> Add for Lanes<W> {
+    type Output = Lanes<W>;
     #[inline(always)]
-    fn add(self, other: F4) -> F4 {
+    fn add(self, other: Lanes<W>) -> Lanes<W> {
         self.zip(other, |a, b| a + b)
     }
 }
 
-impl Sub for F4 {
-    type Output = F4;
+impl<const W: usize> Sub for Lanes<W> {
+    type Output = Lanes<W>;
     #[inline(always)]
-    fn sub(self, other: F4) -> F4 {
+    fn sub(self, other: Lanes<W>) -> Lanes<W> {
         self.zip(other, |a, b| a - b)
     }
 }
 
-impl Mul for F4 {
-    type Output = F4;
+impl<const W: usize> Mul for Lanes<W> {
+    type Output = Lanes<W>;
     #[inline(always)]
-    fn mul(self, other: F4) -> F4 {
+    fn mul(self, other: Lanes<W>) -> Lanes<W> {
         self.zip(other, |a, b| a * b)
     }
 }
 
-impl Div for F4 {
-    type Output = F4;
+impl<const W: usize> Div for Lanes<W> {
+    type Output = Lanes<W>;
     #[inline(always)]
-    fn div(self, other: F4) -> F4 {
+    fn div(self, other: Lanes<W>) -> Lanes<W> {
         self.zip(other, |a, b| a / b)
     }
 }
 
-impl Neg for F4 {
-    type Output = F4;
+impl<const W: usize> Neg for Lanes<W> {
+    type Output = Lanes<W>;
     #[inline(always)]
-    fn neg(self) -> F4 {
+    fn neg(self) -> Lanes<W> {
         self.map(|a| -a)
     }
 }
 
-/// The first `chunks` groups of [`LANES`] entries of `x`.
+/// The first `chunks` groups of `W` entries of `x`.
 #[inline(always)]
-pub fn chunks(x: &[f64], chunks: usize) -> &[[f64; LANES]] {
-    x[..chunks * LANES].as_chunks::<LANES>().0
+pub fn chunks<const W: usize>(x: &[f64], chunks: usize) -> &[[f64; W]] {
+    x[..chunks * W].as_chunks::<W>().0
 }
 
-/// The first `chunks` groups of [`LANES`] entries of `x`, to write.
+/// The first `chunks` groups of `W` entries of `x`, to write.
 #[inline(always)]
-pub fn chunks_mut(x: &mut [f64], chunks: usize) -> &mut [[f64; LANES]] {
-    x[..chunks * LANES].as_chunks_mut::<LANES>().0
+pub fn chunks_mut<const W: usize>(x: &mut [f64], chunks: usize) -> &mut [[f64; W]] {
+    x[..chunks * W].as_chunks_mut::<W>().0
 }

@@ -98,17 +98,18 @@ type Soa3 = [Vec<f64>; 3];
 /// Every array has `width + next` entries, `width` being the entries the step's loops run
 /// over in whole vector lanes without a scalar remainder, and `next` the entries from one node
 /// (or element) to the next (the `+ next` lets a loop read its neighbour past `width`). One
-/// rod: `next` = 1 and `width` the n + 1 nodes rounded up to whole lanes. A batch of
-/// [`lanes::LANES`] throws ([`RodBatch`]): `next` = LANES, entry `LANES i + l` is node i of
-/// throw l, and `width` is LANES (n + 1). The padding
+/// rod: `next` = 1 and `width` the n + 1 nodes rounded up to a whole number of the widest
+/// registers ([`lanes::WIDE`] lanes). A batch of K throws ([`RodBatch`], K the lanes of the
+/// step kernel's register): `next` = K, entry `K i + l` is node i of throw l, and `width` is
+/// K (n + 1). The padding
 /// beyond node n and element n - 1 is inert: nodes at rest with zero mass factor and
 /// gravity, elements in the rest frame at zero angular velocity, loads zeroed.
 #[derive(Debug, Clone)]
 pub struct Rod {
     model: RodModel,
-    /// Entries per loop, a multiple of [`lanes::LANES`].
+    /// Entries per loop, a multiple of the lanes.
     width: usize,
-    /// Entries from one node to the next: 1, or [`lanes::LANES`] for a batch.
+    /// Entries from one node to the next: 1, or the throws of a batch.
     next: usize,
     /// dt / m_i per node; zero for the clamped node 0 and the padding.
     step_over_mass: Vec<f64>,
@@ -148,7 +149,7 @@ pub struct Rod {
 impl Rod {
     /// A straight rod at rest, hanging from the origin along -z.
     pub fn new(model: RodModel) -> Rod {
-        let width = (model.elements + 1).div_ceil(lanes::LANES) * lanes::LANES;
+        let width = (model.elements + 1).div_ceil(lanes::WIDE) * lanes::WIDE;
         Rod::laid_out(model, width, 1)
     }
 
@@ -371,8 +372,9 @@ impl Rod {
             "one couple per element"
         );
         debug_assert_eq!(self.next, 1, "a batch steps through RodBatch::step");
-        let finite = self.advance::<1>(couple_d1, couple_d2).iter().all(|&f| f);
-        if finite {
+        self.couple_d1[..n].copy_from_slice(couple_d1);
+        self.couple_d2[..n].copy_from_slice(couple_d2);
+        if self.advance()[0] {
             Ok(())
         } else {
             Err(self.diverged())
@@ -388,60 +390,63 @@ impl Rod {
         ))
     }
 
-    /// One step in the layout `NEXT` (see [`Rod`]) on the fastest path the CPU has; per lane,
-    /// whether the new velocities are all finite (for one rod, all lanes say the same).
-    fn advance<const NEXT: usize>(
-        &mut self,
-        couple_d1: &[f64],
-        couple_d2: &[f64],
-    ) -> [bool; lanes::LANES] {
-        #[cfg(target_arch = "x86_64")]
-        let finite = if !force_portable()
-            && std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA, checked just above.
-            unsafe { self.step_avx2_fma::<NEXT>(couple_d1, couple_d2) }
-        } else {
-            self.step_kernel::<NEXT>(couple_d1, couple_d2)
+    /// One step in this rod's layout on the fastest kernel the CPU has (every kernel computes
+    /// the same bits). Per lane l, whether the new velocities are all finite: of throw l in a
+    /// batch; for one rod, whether the whole rod's are, in every lane.
+    fn advance(&mut self) -> [bool; lanes::WIDE] {
+        let one_rod = self.next == 1;
+        let kernel = step_kernel();
+        debug_assert!(
+            one_rod || self.next == kernel.lanes(),
+            "a batch of the kernel's lanes"
+        );
+        let finite = match (kernel, one_rod) {
+            // SAFETY (both): step_kernel() found the CPU's AVX-512F (with its FMA).
+            #[cfg(target_arch = "x86_64")]
+            (StepKernel::Avx512, true) => widen(unsafe { self.step_avx512::<8, 1>() }, true),
+            #[cfg(target_arch = "x86_64")]
+            (StepKernel::Avx512, false) => unsafe { self.step_avx512::<8, 8>() },
+            // SAFETY (both): step_kernel() found the CPU's AVX2 and FMA.
+            #[cfg(target_arch = "x86_64")]
+            (StepKernel::Avx2Fma, true) => widen(unsafe { self.step_avx2_fma::<4, 1>() }, true),
+            #[cfg(target_arch = "x86_64")]
+            (StepKernel::Avx2Fma, false) => widen(unsafe { self.step_avx2_fma::<4, 4>() }, false),
+            (_, true) => widen(self.step_kernel::<4, 1>(), true),
+            (_, false) => widen(self.step_kernel::<4, 4>(), false),
         };
-        #[cfg(not(target_arch = "x86_64"))]
-        let finite = self.step_kernel::<NEXT>(couple_d1, couple_d2);
         self.steps_done += 1;
         finite
     }
 
-    /// The kernel compiled for AVX2 and FMA, so its loops run four lanes at a time and
-    /// each multiply-add is one instruction. (Without FMA hardware the kernel's fused
-    /// multiply-adds are library calls: same results, slower.)
+    /// The kernel compiled for AVX2 and FMA, so an [`lanes::F4`] is one register and each
+    /// multiply-add one instruction. (Without FMA hardware the kernel's fused multiply-adds
+    /// are library calls: same results, slower.)
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn step_avx2_fma<const NEXT: usize>(
-        &mut self,
-        couple_d1: &[f64],
-        couple_d2: &[f64],
-    ) -> [bool; lanes::LANES] {
-        self.step_kernel::<NEXT>(couple_d1, couple_d2)
+    unsafe fn step_avx2_fma<const W: usize, const NEXT: usize>(&mut self) -> [bool; W] {
+        self.step_kernel::<W, NEXT>()
     }
 
-    /// The step itself; returns per lane whether the new velocities are all finite.
+    /// The kernel compiled for AVX-512F (which has FMA), so an [`lanes::F8`] is one register.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn step_avx512<const W: usize, const NEXT: usize>(&mut self) -> [bool; W] {
+        self.step_kernel::<W, NEXT>()
+    }
+
+    /// The step itself, with the external couples already in place; returns per lane whether
+    /// the new velocities are all finite.
     #[inline(always)]
-    fn step_kernel<const NEXT: usize>(
-        &mut self,
-        couple_d1: &[f64],
-        couple_d2: &[f64],
-    ) -> [bool; lanes::LANES] {
+    fn step_kernel<const W: usize, const NEXT: usize>(&mut self) -> [bool; W] {
         let model = &self.model;
         let n = model.elements;
         // Every array cut to exactly `len` entries once here, so that the kernels' own
         // slicing is checked against the same known length and folds away.
-        let chunks = self.width / lanes::LANES;
-        let width = chunks * lanes::LANES;
+        let chunks = self.width / W;
+        let width = chunks * W;
         let len = width + NEXT;
         let dt = model.time_step_s;
         let damping = self.damping_factor;
-        self.couple_d1[..n * NEXT].copy_from_slice(couple_d1);
-        self.couple_d2[..n * NEXT].copy_from_slice(couple_d2);
 
         // 1. The positions and directors already lead by half a step (the previous step's
         //    last drift): loads at t + dt/2, per element, then bending per Voronoi region.
@@ -451,7 +456,7 @@ impl Rod {
             inertia: model.inertia,
         };
         let frames = frames(&self.directors, len);
-        kernels::element_loads::<NEXT>(
+        kernels::element_loads::<W, NEXT>(
             &constants,
             chunks,
             n,
@@ -466,7 +471,7 @@ impl Rod {
             soa3_mut(&mut self.force, len),
             soa3_mut(&mut self.torque, len),
         );
-        kernels::bending_terms::<NEXT>(
+        kernels::bending_terms::<W, NEXT>(
             model.element_length_m,
             model.bend_stiffness,
             chunks,
@@ -479,7 +484,7 @@ impl Rod {
         );
 
         // 2. Kick, clamp and damp; the nodes drift to the full step and half a step on.
-        let finite_w = kernels::kick_elements::<NEXT>(
+        let finite_w = kernels::kick_elements::<W, NEXT>(
             self.step_over_inertia,
             damping,
             chunks,
@@ -489,7 +494,7 @@ impl Rod {
             soa3(&self.bend_average, len),
             soa3_mut(&mut self.omega, len),
         );
-        let finite_v = kernels::kick_and_drift_nodes::<NEXT>(
+        let finite_v = kernels::kick_and_drift_nodes::<W, NEXT>(
             &self.step_over_mass[..len],
             &self.gravity_step[..len],
             damping,
@@ -504,33 +509,79 @@ impl Rod {
         // 3. The directors turn a full step: this step's second half and the next step's first.
         let mut columns = self.directors.chunks_exact_mut(len);
         let columns = std::array::from_fn(|_| columns.next().expect("nine director columns"));
-        kernels::turn_directors(dt, chunks, soa3(&self.omega, len), columns);
+        kernels::turn_directors::<W>(dt, chunks, soa3(&self.omega, len), columns);
         std::array::from_fn(|l| finite_w.0[l].is_finite() && finite_v.0[l].is_finite())
     }
 }
 
-/// The step this process runs: "avx2+fma" or "portable".
-pub fn step_kernel_name() -> &'static str {
-    #[cfg(target_arch = "x86_64")]
-    if !force_portable()
-        && std::arch::is_x86_feature_detected!("avx2")
-        && std::arch::is_x86_feature_detected!("fma")
-    {
-        return "avx2+fma";
+/// Finiteness per lane of a narrower step, in [`lanes::WIDE`] lanes: for one rod, whether all
+/// of its lanes are finite, in every lane; for a batch, lane by lane (the lanes past `W`, which
+/// hold no throw, true).
+fn widen<const W: usize>(finite: [bool; W], one_rod: bool) -> [bool; lanes::WIDE] {
+    if one_rod {
+        [finite.iter().all(|&f| f); lanes::WIDE]
+    } else {
+        std::array::from_fn(|l| l >= W || finite[l])
     }
-    "portable"
 }
 
-/// Whether `ELASTOSS_PORTABLE_STEP` asks for the portable step even where AVX2 and FMA exist
-/// (read once): how the tests check that both paths compute the same bits.
-#[cfg(target_arch = "x86_64")]
-fn force_portable() -> bool {
-    static PORTABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *PORTABLE.get_or_init(|| std::env::var_os("ELASTOSS_PORTABLE_STEP").is_some_and(|v| v == "1"))
+/// The instructions a step is compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum StepKernel {
+    /// AVX-512F: a batch's eight lanes in one register (one rod's four in a half).
+    Avx512,
+    /// AVX2 and FMA: one rod's four lanes in one register, a batch's eight in two.
+    Avx2Fma,
+    /// Whatever the target has by default (SSE2 on x86_64).
+    Portable,
 }
 
-/// [`lanes::LANES`] throws of one rod model stepped together, one per vector lane (see
-/// [`Rod`]): each of a step's operations works on the same element of every throw at once, so
+impl StepKernel {
+    /// The f64 lanes of the kernel's register: the throws of a batch.
+    fn lanes(self) -> usize {
+        match self {
+            StepKernel::Avx512 => lanes::WIDE,
+            StepKernel::Avx2Fma | StepKernel::Portable => lanes::LANES,
+        }
+    }
+}
+
+/// The fastest step this CPU has, found once; `ELASTOSS_STEP_KERNEL` (`avx2` or `portable`)
+/// asks for a slower one, which is how the tests check that every path computes the same bits.
+fn step_kernel() -> StepKernel {
+    static KERNEL: std::sync::OnceLock<StepKernel> = std::sync::OnceLock::new();
+    *KERNEL.get_or_init(|| {
+        let asked = std::env::var("ELASTOSS_STEP_KERNEL").unwrap_or_default();
+        #[cfg(target_arch = "x86_64")]
+        {
+            let avx2 = std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma");
+            if asked != "portable"
+                && asked != "avx2"
+                && std::arch::is_x86_feature_detected!("avx512f")
+            {
+                return StepKernel::Avx512;
+            }
+            if asked != "portable" && avx2 {
+                return StepKernel::Avx2Fma;
+            }
+        }
+        let _ = asked;
+        StepKernel::Portable
+    })
+}
+
+/// The step this process runs: "avx512", "avx2" (with FMA) or "portable".
+pub fn step_kernel_name() -> &'static str {
+    match step_kernel() {
+        StepKernel::Avx512 => "avx512",
+        StepKernel::Avx2Fma => "avx2",
+        StepKernel::Portable => "portable",
+    }
+}
+
+/// Throws of one rod model stepped together, one per vector lane (see [`Rod`]), as many as the
+/// step kernel's register holds ([`RodBatch::throws`]: 8 with AVX-512, 4 otherwise): each of a step's operations works on the same element of every throw at once, so
 /// the lanes fill the register with no padding and no reduction across throws. A lane computes
 /// bit for bit what [`Rod`] computes for the same throw alone; a lane that stops being finite
 /// is reported alone and the others go on.
@@ -540,14 +591,17 @@ pub struct RodBatch {
 }
 
 impl RodBatch {
-    /// Throws in a batch.
-    pub const THROWS: usize = lanes::LANES;
+    /// Throws in a batch on this CPU.
+    pub fn throws() -> usize {
+        step_kernel().lanes()
+    }
 
-    /// [`RodBatch::THROWS`] straight rods at rest, as [`Rod::new`].
+    /// [`RodBatch::throws`] straight rods at rest, as [`Rod::new`].
     pub fn new(model: RodModel) -> RodBatch {
-        let width = lanes::LANES * (model.elements + 1);
+        let throws = RodBatch::throws();
+        let width = throws * (model.elements + 1);
         RodBatch {
-            rod: Rod::laid_out(model, width, lanes::LANES),
+            rod: Rod::laid_out(model, width, throws),
         }
     }
 
@@ -563,26 +617,33 @@ impl RodBatch {
 
     /// Position of throw `lane`'s tip.
     pub fn tip_position(&self, lane: usize) -> [f64; 3] {
-        let entry = self.rod.model.elements * lanes::LANES + lane;
+        let entry = self.rod.model.elements * self.rod.next + lane;
         self.rod.position.each_ref().map(|c| c[entry])
     }
 
     /// Velocity of throw `lane`'s tip.
     pub fn tip_velocity(&self, lane: usize) -> [f64; 3] {
-        let entry = self.rod.model.elements * lanes::LANES + lane;
+        let entry = self.rod.model.elements * self.rod.next + lane;
         self.rod.velocity.each_ref().map(|c| c[entry])
     }
 
-    /// One step of every throw, with the couples of element e of throw l at entry
-    /// `THROWS e + l`. Per throw: `Ok`, or the error [`Rod::step`] gives that throw alone.
-    pub fn step(&mut self, couple_d1: &[f64], couple_d2: &[f64]) -> [Result<()>; lanes::LANES] {
-        let n = self.rod.model.elements * lanes::LANES;
-        assert!(
-            couple_d1.len() == n && couple_d2.len() == n,
-            "one couple per element and throw"
-        );
-        let finite = self.rod.advance::<{ lanes::LANES }>(couple_d1, couple_d2);
-        finite.map(|ok| if ok { Ok(()) } else { Err(self.rod.diverged()) })
+    /// The external couples of the next step (N*m, about d1 and d2 of the element), to set:
+    /// element e of throw l at entry `throws e + l`. They stay as set until set again.
+    pub fn couples_mut(&mut self) -> (&mut [f64], &mut [f64]) {
+        let n = self.rod.model.elements * self.rod.next;
+        (&mut self.rod.couple_d1[..n], &mut self.rod.couple_d2[..n])
+    }
+
+    /// One step of every throw with the couples set ([`RodBatch::couples_mut`]). Returns the
+    /// throws whose state stopped being finite at this step, each with the error [`Rod::step`]
+    /// gives that throw alone.
+    pub fn step(&mut self) -> Vec<(usize, Error)> {
+        let throws = self.rod.next;
+        let finite = self.rod.advance();
+        (0..throws)
+            .filter(|&lane| !finite[lane])
+            .map(|lane| (lane, self.rod.diverged()))
+            .collect()
     }
 }
 
