@@ -10,10 +10,12 @@
 //! 5. optionally the refinement corrects tau from the arm's own landings.
 //!
 //! The arm is an [`Arm`]: the scenario's simulator unless the caller passes another one, so
-//! the same pipeline streams frames to the workbench or throws on an observed arm.
+//! the same pipeline streams frames to the workbench or throws on an observed arm. Steps 1-3
+//! and 4-5 are also callable apart ([`Thrower::plan`], [`Thrower::finish`]), for a caller that
+//! makes the throws of many goals together (the evaluation, in batches).
 
 use super::goal::{
-    miss_m, refine, throw_inverse, GoalSolver, InverseThrow, Refinement, Solution, SolveOptions,
+    inverse_answer, miss_m, refine, GoalSolver, InverseThrow, Refinement, Solution, SolveOptions,
     REFINE_MAX_THROWS, REFINE_TOLERANCE_OF_D,
 };
 use crate::actuation::{Actuation, Tau};
@@ -248,7 +250,8 @@ impl Thrower {
     }
 
     /// Aims at `target` and throws on `arm`; `on_solved` sees the goal aimed at and the
-    /// solution before the first throw (the workbench shows them at once).
+    /// solution before the first throw (the workbench shows them at once). The inverse's
+    /// answer alone (when asked for) is thrown in the scenario's simulator.
     pub fn aim_on(
         &self,
         target: [f64; 2],
@@ -256,6 +259,21 @@ impl Thrower {
         arm: &mut dyn Arm,
         on_solved: &mut dyn FnMut([f64; 2], &Solution),
     ) -> Result<Aim> {
+        let planned = self.plan(target, options)?;
+        let inverse_alone = match planned.inverse_alone {
+            Some((tau, _)) => {
+                Some(SimulatedArm::new(&self.scenario).throw(&Actuation::mirrored(tau))?)
+            }
+            None => None,
+        };
+        on_solved(planned.goal, &planned.solution);
+        let open_loop = arm.throw(&Actuation::mirrored(planned.solution.tau))?;
+        self.finish(planned, inverse_alone, open_loop, options, arm)
+    }
+
+    /// Steps 1-3 of [`Thrower::aim_on`]: the goal checked, the inverse's answer found (when
+    /// asked to throw it alone) and the goal solved on the model; nothing thrown yet.
+    pub fn plan(&self, target: [f64; 2], options: &AimOptions) -> Result<Planned<'_>> {
         let (goal, moved_m) = match (self.reachability(target), options.outside) {
             (Reachability::Inside, _) => (target, None),
             (
@@ -279,7 +297,7 @@ impl Thrower {
             }
         };
         let inverse_alone = match (&self.inverse, options.throw_inverse_alone) {
-            (Some(inverse), true) => Some(throw_inverse(&self.scenario, inverse, goal)?),
+            (Some(inverse), true) => Some(inverse_answer(inverse, goal)),
             (None, true) => {
                 return Err(Error::invalid(
                     "inverse",
@@ -291,8 +309,44 @@ impl Thrower {
         let mut solver = self.solver(options)?;
         let warm_started = options.warm_start && self.inverse.is_some();
         let solution = solver.solve(goal, &[])?;
-        on_solved(goal, &solution);
-        let outcome = arm.throw(&Actuation::mirrored(solution.tau))?;
+        Ok(Planned {
+            target,
+            goal,
+            moved_m,
+            warm_started,
+            inverse_alone,
+            solver,
+            solution,
+        })
+    }
+
+    /// Steps 4-5 of [`Thrower::aim_on`], given the throws of a [`Planned`] goal: the inverse's
+    /// answer alone (`Some` exactly when the plan has one) and the solution's open-loop throw,
+    /// then the refinement on `arm` when asked for.
+    pub fn finish(
+        &self,
+        planned: Planned<'_>,
+        inverse_alone: Option<ThrowOutcome>,
+        outcome: ThrowOutcome,
+        options: &AimOptions,
+        arm: &mut dyn Arm,
+    ) -> Result<Aim> {
+        let Planned {
+            target,
+            goal,
+            moved_m,
+            warm_started,
+            inverse_alone: inverse_answer,
+            mut solver,
+            solution,
+        } = planned;
+        let inverse_alone = match (inverse_answer, inverse_alone) {
+            (Some((tau, inverse_ms)), Some(thrown)) => {
+                Some(InverseThrow::of(tau, inverse_ms, &thrown, goal))
+            }
+            (None, None) => None,
+            _ => panic!("the inverse's answer alone is thrown exactly when planned"),
+        };
         let open_loop = Thrown {
             tau: solution.tau,
             outcome,
@@ -325,6 +379,19 @@ impl Thrower {
             refined,
         })
     }
+}
+
+/// A goal solved on the model, not thrown yet ([`Thrower::plan`]).
+pub struct Planned<'a> {
+    target: [f64; 2],
+    /// What is aimed at: the target, or the nearest reachable point.
+    pub goal: [f64; 2],
+    moved_m: Option<f64>,
+    warm_started: bool,
+    /// The inverse's answer and the time it took, to be thrown alone.
+    pub inverse_alone: Option<(Tau, f64)>,
+    solver: GoalSolver<'a>,
+    pub solution: Solution,
 }
 
 /// Why a target is refused: "(x, y) is outside the reachable workspace; the nearest reachable

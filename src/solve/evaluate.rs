@@ -3,7 +3,10 @@
 
 use super::aim::{AimOptions, Outside, Thrower};
 use super::goal::SolveOptions;
+use crate::actuation::Actuation;
 use crate::progress::Progress;
+use crate::rod::RodBatch;
+use crate::throw::{throw_many, Extent, SimulatedArm};
 use crate::{Error, Result};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -215,22 +218,30 @@ pub fn evaluate(
     let goals = region.sample(options.goals, &mut rng);
     let mut progress = Progress::new("evaluate", "goals", goals.len() as u64, 0);
     let mut finished = 0;
+    // Goals go to the workers a group at a time, so that a group's open-loop throws share
+    // batched rods (as many goals as a batch has throws).
+    let group = RodBatch::throws();
+    let groups: Vec<&[[f64; 2]]> = goals.chunks(group).collect();
     let results = crate::parallel::map_with(
-        goals.len(),
+        groups.len(),
         options.threads,
         stop,
         || (),
-        |_, index| one_goal(thrower, goals[index], options),
+        |_, index| goal_group(thrower, groups[index], options),
         |done| {
-            finished = done;
-            progress.update(done as u64);
+            finished = (done * group).min(goals.len());
+            progress.update(finished as u64);
         },
     );
     progress.finish(finished as u64);
     if stop.load(Ordering::Relaxed) {
         return Err(Error::interrupted("evaluate: interrupted"));
     }
-    let goals: Vec<GoalResult> = results.into_iter().collect::<Result<_>>()?;
+    let mut all = Vec::with_capacity(goals.len());
+    for results in results {
+        all.extend(results?);
+    }
+    let goals: Vec<GoalResult> = all;
     let open: Vec<(char, f64)> = goals.iter().map(|g| (g.category, g.error_mm)).collect();
     let refined_categories = options.refine.then(|| {
         let refined: Vec<(char, f64)> = goals
@@ -319,9 +330,16 @@ fn rim_timing(
     })
 }
 
-/// One goal through the pipeline: the cold-started aim of Table 2, and with an inverse the
-/// inverse alone and the warm-started search.
-fn one_goal(thrower: &Thrower, goal: [f64; 2], options: &EvaluateOptions) -> Result<GoalResult> {
+/// Goals through the pipeline: per goal the cold-started aim of Table 2, and with an inverse
+/// the inverse alone and the warm-started search. Every goal is solved first
+/// ([`Thrower::plan`]), then all the group's open-loop throws are made together
+/// ([`throw_many`], bit for bit the single throws), then each goal is finished (refined when
+/// asked, goal by goal).
+fn goal_group(
+    thrower: &Thrower,
+    goals: &[[f64; 2]],
+    options: &EvaluateOptions,
+) -> Result<Vec<GoalResult>> {
     let cold = AimOptions {
         solve: options.solve.clone(),
         warm_start: false,
@@ -331,46 +349,73 @@ fn one_goal(thrower: &Thrower, goal: [f64; 2], options: &EvaluateOptions) -> Res
         outside: Outside::Refuse,
         throw_inverse_alone: false,
     };
-    let inverse = match &thrower.inverse {
-        None => None,
-        Some(_) => {
-            let warm = thrower.aim(
-                goal,
-                &AimOptions {
-                    warm_start: true,
-                    refine: false,
-                    throw_inverse_alone: true,
-                    ..cold.clone()
-                },
-            )?;
-            let alone = warm.inverse_alone.expect("asked for the inverse alone");
-            Some(InverseGoalResult {
-                tau: alone.tau,
-                landing: alone.landing,
-                error_mm: alone.error_mm,
-                inverse_ms: alone.inverse_ms,
-                warm_tau: warm.open_loop.tau,
-                warm_landing: warm.open_loop.outcome.landing_point_m,
-                warm_error_mm: warm.open_loop.error_mm,
-                warm_solve_ms: warm.solution.solve_ms,
-                warm_evaluations: warm.solution.evaluations,
-            })
-        }
+    let warm = AimOptions {
+        warm_start: true,
+        refine: false,
+        throw_inverse_alone: true,
+        ..cold.clone()
     };
-    let aim = thrower.aim(goal, &cold)?;
-    Ok(GoalResult {
-        goal,
-        category: aim.category,
-        tau: aim.open_loop.tau,
-        predicted: aim.solution.predicted,
-        landing: aim.open_loop.outcome.landing_point_m,
-        error_mm: aim.open_loop.error_mm,
-        solve_ms: aim.solution.solve_ms,
-        refined_error_mm: aim.refined.as_ref().map(|r| 1e3 * r.miss_m),
-        refined_throws: aim.refined.as_ref().map(|r| r.throws),
-        evaluations: aim.solution.evaluations,
-        inverse,
-    })
+    let mut plans = Vec::with_capacity(goals.len());
+    for &goal in goals {
+        let warm_plan = match &thrower.inverse {
+            Some(_) => Some(thrower.plan(goal, &warm)?),
+            None => None,
+        };
+        plans.push((thrower.plan(goal, &cold)?, warm_plan));
+    }
+    // Per goal, in this order: the inverse alone and the warm start (with an inverse), the
+    // cold start.
+    let mut actuations = Vec::with_capacity(3 * goals.len());
+    for (cold_plan, warm_plan) in &plans {
+        if let Some(warm_plan) = warm_plan {
+            let (alone, _) = warm_plan
+                .inverse_alone
+                .expect("asked for the inverse alone");
+            actuations.push(Actuation::mirrored(alone));
+            actuations.push(Actuation::mirrored(warm_plan.solution.tau));
+        }
+        actuations.push(Actuation::mirrored(cold_plan.solution.tau));
+    }
+    let mut outcomes = throw_many(&thrower.scenario, &actuations, Extent::ToRelease).into_iter();
+    let mut next = || outcomes.next().expect("one outcome per actuation");
+    let mut arm = SimulatedArm::new(&thrower.scenario);
+    let mut results = Vec::with_capacity(goals.len());
+    for (goal, (cold_plan, warm_plan)) in goals.iter().zip(plans) {
+        let inverse = match warm_plan {
+            None => None,
+            Some(warm_plan) => {
+                let (alone, open) = (next()?, next()?);
+                let warm = thrower.finish(warm_plan, Some(alone), open, &warm, &mut arm)?;
+                let alone = warm.inverse_alone.expect("asked for the inverse alone");
+                Some(InverseGoalResult {
+                    tau: alone.tau,
+                    landing: alone.landing,
+                    error_mm: alone.error_mm,
+                    inverse_ms: alone.inverse_ms,
+                    warm_tau: warm.open_loop.tau,
+                    warm_landing: warm.open_loop.outcome.landing_point_m,
+                    warm_error_mm: warm.open_loop.error_mm,
+                    warm_solve_ms: warm.solution.solve_ms,
+                    warm_evaluations: warm.solution.evaluations,
+                })
+            }
+        };
+        let aim = thrower.finish(cold_plan, None, next()?, &cold, &mut arm)?;
+        results.push(GoalResult {
+            goal: *goal,
+            category: aim.category,
+            tau: aim.open_loop.tau,
+            predicted: aim.solution.predicted,
+            landing: aim.open_loop.outcome.landing_point_m,
+            error_mm: aim.open_loop.error_mm,
+            solve_ms: aim.solution.solve_ms,
+            refined_error_mm: aim.refined.as_ref().map(|r| 1e3 * r.miss_m),
+            refined_throws: aim.refined.as_ref().map(|r| r.throws),
+            evaluations: aim.solution.evaluations,
+            inverse,
+        });
+    }
+    Ok(results)
 }
 
 /// The paper's Table 2 (for comparison columns only): category, throws, max mm, max %,

@@ -16,8 +16,7 @@ use super::{
 };
 use crate::actuation::{Actuation, Tau};
 use crate::model::{InverseModel, Predictor};
-use crate::scenario::Scenario;
-use crate::throw::{throw, Arm, Extent, ThrowOutcome};
+use crate::throw::{Arm, ThrowOutcome};
 use crate::Result;
 use serde::Serialize;
 use std::time::Instant;
@@ -104,22 +103,23 @@ pub struct InverseThrow {
     pub error_mm: f64,
 }
 
-/// Evaluates `inverse` for `goal` and throws its tau in the simulator (the inverse alone).
-pub fn throw_inverse(
-    scenario: &Scenario,
-    inverse: &InverseModel,
-    goal: [f64; 2],
-) -> Result<InverseThrow> {
+/// The amortised inverse's answer for `goal`, timed (to be thrown alone, [`InverseThrow::of`]).
+pub fn inverse_answer(inverse: &InverseModel, goal: [f64; 2]) -> (Tau, f64) {
     let started = Instant::now();
     let tau = warm_start_from_inverse(inverse, goal);
-    let inverse_ms = started.elapsed().as_secs_f64() * 1e3;
-    let outcome = throw(scenario, &Actuation::mirrored(tau), Extent::ToRelease)?;
-    Ok(InverseThrow {
-        tau,
-        inverse_ms,
-        landing: outcome.landing_point_m,
-        error_mm: 1e3 * miss_m(&outcome, goal),
-    })
+    (tau, started.elapsed().as_secs_f64() * 1e3)
+}
+
+impl InverseThrow {
+    /// The inverse's answer `tau` (found in `inverse_ms`) and where it landed, aimed at `goal`.
+    pub fn of(tau: Tau, inverse_ms: f64, outcome: &ThrowOutcome, goal: [f64; 2]) -> InverseThrow {
+        InverseThrow {
+            tau,
+            inverse_ms,
+            landing: outcome.landing_point_m,
+            error_mm: 1e3 * miss_m(outcome, goal),
+        }
+    }
 }
 
 /// Solves goals on one model; reusable (it allocates nothing per goal).
