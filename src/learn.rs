@@ -18,7 +18,7 @@
 //! (open loop 0.099 % of d against 0.068 % with four members; see the README).
 
 use crate::dataset::workspace::ReachableRegion;
-use crate::model::{self, Activation, NormalizationKind};
+use crate::model::{self, Activation, InverseModel, Model, NormalizationKind};
 use crate::model::{SweepResult, TrainConfig};
 use crate::scenario::Scenario;
 use crate::solve::aim::Thrower;
@@ -29,7 +29,7 @@ use crate::{Error, ErrorKind, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -171,6 +171,69 @@ fn claim_folder(scenario: &Scenario, options: &LearnOptions) -> Result<()> {
     crate::files::write_atomically(&arm_path, &text)
 }
 
+/// The folder of the thrower for `scenario`'s arm in a folder of throwers (the workbench's
+/// `throwers/`): `<name>-<the first 8 hex digits of the scenario's digest>`, the name kept to
+/// letters, digits, '-' and '_'. One folder per arm: a changed scenario file gets a folder of
+/// its own, so no thrower is ever replaced by another arm's.
+pub fn thrower_dir(throwers: &Path, scenario: &Scenario) -> PathBuf {
+    let name: String = scenario
+        .name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(40)
+        .collect();
+    let digest = scenario.digest();
+    let hex: String = digest
+        .rsplit(':')
+        .next()
+        .unwrap_or(&digest)
+        .chars()
+        .take(8)
+        .collect();
+    let name = if name.is_empty() {
+        "arm".to_string()
+    } else {
+        name
+    };
+    throwers.join(format!("{name}-{hex}"))
+}
+
+/// A thrower that `learn` finished: the direct model and the inverse beside it.
+#[derive(Debug, Clone)]
+pub struct FinishedThrower {
+    pub model: Model,
+    /// `inverse.json` when it goes with the model (see [`InverseModel::beside`]).
+    pub inverse: Option<InverseModel>,
+    /// `dir/model.json`.
+    pub model_path: PathBuf,
+}
+
+/// The thrower for `scenario`'s arm that a completed `learn` left in `dir` (its `report.json`
+/// is written last): `Ok(None)` when the folder holds no finished run, or a model of another
+/// arm; an error when its files are there but cannot be read.
+pub fn finished_thrower(dir: &Path, scenario: &Scenario) -> Result<Option<FinishedThrower>> {
+    let model_path = dir.join("model.json");
+    if !dir.join("report.json").is_file() || !model_path.is_file() {
+        return Ok(None);
+    }
+    let model = Model::load(&model_path)?;
+    if model.arm_for(Some(scenario.clone())).is_err() {
+        return Ok(None);
+    }
+    let inverse = InverseModel::beside(&model_path, &model)?;
+    Ok(Some(FinishedThrower {
+        model,
+        inverse,
+        model_path,
+    }))
+}
+
 /// What `learn` made.
 #[derive(Debug, Clone, Serialize)]
 pub struct LearnReport {
@@ -197,7 +260,22 @@ pub struct LearnReport {
     pub seconds: f64,
 }
 
+/// The stages [`learn`] runs with `options`, in order: their names in `manifest.json` and in
+/// the progress it reports ([`crate::progress::ProgressUpdate::stage`]).
+pub fn stages(options: &LearnOptions) -> Vec<&'static str> {
+    let mut stages = vec!["dataset"];
+    if options.sweep {
+        stages.push("sweep");
+    }
+    stages.extend(["model", "inverse", "check"]);
+    stages
+}
+
 /// Learns (or resumes, or reuses) a thrower for `scenario`'s arm in `options.out`.
+///
+/// Each stage's start and its progress go to stderr, or to the calling thread's sink of
+/// [`crate::progress::reporting_to`]; `stop` ends the run at the next safe point with an
+/// interrupted error, and the same call then continues where it stopped.
 pub fn learn(
     scenario: &Scenario,
     options: &LearnOptions,

@@ -1,12 +1,126 @@
-//! A progress bar on stderr: count, rate and time left; redrawn at most ten times a second.
+//! Progress of long work: count, rate and time left, as a bar on stderr or, inside
+//! [`reporting_to`], as [`ProgressUpdate`]s to a sink (the workbench shows them in its panel).
 //!
-//! On a terminal it redraws one line in place; otherwise (logs, CI) it prints a plain line
-//! every ten seconds, so long jobs stay visible without flooding the log.
+//! On a terminal the bar redraws one line in place at most ten times a second; otherwise
+//! (logs, CI) it prints a plain line every ten seconds, so long jobs stay visible without
+//! flooding the log. A sink gets at most ten updates a second, and the last one.
+//!
+//! The sink belongs to the thread that installs it: the long jobs (dataset, training,
+//! evaluation) report on their calling thread ([`crate::parallel`] hands progress back to it),
+//! so everything a call such as [`crate::learn::learn`] does reaches the sink of the thread
+//! that called it, and nothing of another thread's work does.
 
+use std::cell::RefCell;
 use std::io::{IsTerminal, Write};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// A progress bar for `total` units of work.
+/// One report of a piece of work's progress.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProgressUpdate {
+    /// The stage of a run ([`crate::stages::Run::stage`]'s name, e.g. "dataset", "model"), or
+    /// "" outside one.
+    pub stage: String,
+    /// What is being counted: the bar's label ("dataset", "train inverse", ...), or for the
+    /// start of a stage the stage's description.
+    pub label: String,
+    /// The unit counted ("rows", "epochs", "goals"); "" at the start of a stage.
+    pub unit: String,
+    /// Units finished in all, resumed ones included.
+    pub done: u64,
+    /// Units in all (0 at the start of a stage, before any count is known).
+    pub total: u64,
+    /// Units that were finished by an earlier, interrupted run and taken over.
+    pub resumed: u64,
+    /// Seconds left at this run's rate so far; `None` until a rate is known.
+    pub eta_s: Option<f64>,
+    /// The last update of this piece of work.
+    pub finished: bool,
+}
+
+impl ProgressUpdate {
+    /// The share done, in [0, 1] (0 while the total is unknown).
+    pub fn fraction(&self) -> f64 {
+        if self.total == 0 {
+            0.0
+        } else {
+            (self.done.min(self.total) as f64) / self.total as f64
+        }
+    }
+}
+
+/// Where progress goes instead of stderr.
+pub type ProgressSink = Arc<dyn Fn(&ProgressUpdate) + Send + Sync>;
+
+/// The sink of this thread and the stage being run.
+struct Reporting {
+    sink: ProgressSink,
+    stage: String,
+}
+
+thread_local! {
+    static REPORTING: RefCell<Option<Reporting>> = const { RefCell::new(None) };
+}
+
+/// Restores the thread's previous sink when `reporting_to` ends, unwinding included.
+struct Restore(Option<Reporting>);
+
+impl Drop for Restore {
+    fn drop(&mut self) {
+        let previous = self.0.take();
+        REPORTING.with(|r| *r.borrow_mut() = previous);
+    }
+}
+
+/// Runs `work` with every progress of this thread (bars and stage starts) reported to `sink`
+/// instead of stderr.
+pub fn reporting_to<T>(sink: ProgressSink, work: impl FnOnce() -> T) -> T {
+    let previous = REPORTING.with(|r| {
+        r.borrow_mut().replace(Reporting {
+            sink,
+            stage: String::new(),
+        })
+    });
+    let _restore = Restore(previous);
+    work()
+}
+
+/// The start of stage `stage` of a run, described by `line` (e.g. "learn: model: computing
+/// (...)"), with `what` the stage's own description: reported to this thread's sink (done 0
+/// of 0), or printed as `line` on stderr without one. Later updates carry the stage's name.
+pub fn start_stage(stage: &str, what: &str, line: &str) {
+    let sink = REPORTING.with(|r| {
+        r.borrow_mut().as_mut().map(|reporting| {
+            reporting.stage = stage.to_string();
+            reporting.sink.clone()
+        })
+    });
+    match sink {
+        Some(sink) => sink(&ProgressUpdate {
+            stage: stage.to_string(),
+            label: what.to_string(),
+            unit: String::new(),
+            done: 0,
+            total: 0,
+            resumed: 0,
+            eta_s: None,
+            finished: false,
+        }),
+        None => eprintln!("{line}"),
+    }
+}
+
+/// This thread's sink and stage, if one is installed.
+fn current_sink() -> Option<(ProgressSink, String)> {
+    REPORTING.with(|r| {
+        r.borrow()
+            .as_ref()
+            .map(|reporting| (reporting.sink.clone(), reporting.stage.clone()))
+    })
+}
+
+/// A progress bar for `total` units of work: drawn on stderr, or reported to the sink of the
+/// thread that made it (see [`reporting_to`]).
 pub struct Progress {
     label: String,
     unit: String,
@@ -16,6 +130,8 @@ pub struct Progress {
     terminal: bool,
     enabled: bool,
     done_before: u64,
+    /// The sink and stage of the thread that made the bar, if any.
+    sink: Option<(ProgressSink, String)>,
     /// Extra text after the counts (e.g. the current loss).
     pub note: String,
 }
@@ -32,13 +148,14 @@ impl Progress {
             terminal: std::io::stderr().is_terminal(),
             enabled: std::env::var_os("ELASTOSS_QUIET").is_none(),
             done_before,
+            sink: current_sink(),
             note: String::new(),
         }
     }
 
     /// Reports `done` units finished in all; draws if it is time to.
     pub fn update(&mut self, done: u64) {
-        let interval = if self.terminal {
+        let interval = if self.terminal || self.sink.is_some() {
             Duration::from_millis(100)
         } else {
             Duration::from_secs(10)
@@ -55,19 +172,43 @@ impl Progress {
         self.draw(done, true);
     }
 
+    /// Units per second in this run (resumed units not counted).
+    fn rate(&self, done: u64) -> f64 {
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let fresh = done.saturating_sub(self.done_before) as f64;
+        if elapsed > 0.0 {
+            fresh / elapsed
+        } else {
+            0.0
+        }
+    }
+
+    /// Seconds left at this run's rate, once it is known.
+    fn eta_s(&self, done: u64) -> Option<f64> {
+        let rate = self.rate(done);
+        (rate > 0.0).then(|| self.total.saturating_sub(done) as f64 / rate)
+    }
+
     fn draw(&self, done: u64, last: bool) {
+        if let Some((sink, stage)) = &self.sink {
+            sink(&ProgressUpdate {
+                stage: stage.clone(),
+                label: self.label.clone(),
+                unit: self.unit.clone(),
+                done,
+                total: self.total,
+                resumed: self.done_before,
+                eta_s: if last { Some(0.0) } else { self.eta_s(done) },
+                finished: last,
+            });
+            return;
+        }
         if !self.enabled {
             return;
         }
         let elapsed = self.start.elapsed().as_secs_f64();
-        let fresh = done.saturating_sub(self.done_before) as f64;
-        let rate = if elapsed > 0.0 { fresh / elapsed } else { 0.0 };
-        let left = self.total.saturating_sub(done) as f64;
-        let eta = if rate > 0.0 {
-            format_duration(left / rate)
-        } else {
-            "?".to_string()
-        };
+        let rate = self.rate(done);
+        let eta = self.eta_s(done).map_or("?".to_string(), format_duration);
         let width = 30;
         let filled = (width as u64 * done.min(self.total))
             .checked_div(self.total)

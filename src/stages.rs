@@ -8,6 +8,9 @@
 //!
 //! The stages both runs make the same way live here too: the grid of throws, a direct model,
 //! the amortised inverse.
+//!
+//! Each stage's start and its work's progress go to stderr, or to the sink of
+//! [`crate::progress::reporting_to`] (the workbench's panel).
 
 use crate::dataset::{self, Checksum, Dataset, GenerateOptions};
 use crate::model::{self, InverseModel, InverseRows, Model, TrainConfig};
@@ -111,11 +114,19 @@ impl<'a> Run<'a> {
         let reused = known.and_then(|record| Some((reuse(record)?, record.clone())));
         let (value, record, reused) = match reused {
             Some((value, record)) => {
-                eprintln!("{}: {name}: reused ({what})", self.name);
+                crate::progress::start_stage(
+                    name,
+                    what,
+                    &format!("{}: {name}: reused ({what})", self.name),
+                );
                 (value, record, true)
             }
             None => {
-                eprintln!("{}: {name}: computing ({what})", self.name);
+                crate::progress::start_stage(
+                    name,
+                    what,
+                    &format!("{}: {name}: computing ({what})", self.name),
+                );
                 let start = Instant::now();
                 let (value, digest) = compute()?;
                 let record = StageRecord {

@@ -466,3 +466,251 @@ fn refinement_replaces_the_throw_with_a_closer_one() {
         entry.refinement.as_ref().unwrap().landing
     );
 }
+
+/// How long a tiny learn run may take in wall time: about 6 s on one thread of a quiet
+/// machine (729 throws, then a small training and a 20-goal check); the CI machine is shared.
+const LEARN_TIMEOUT: Duration = Duration::from_secs(300);
+
+/// Steps until `done`, like [`step_until`] but with the learn run's timeout; returns the longest
+/// frame (a frame that waited on the learning thread would take seconds).
+fn step_learning(
+    harness: &mut Harness<'_, Workbench>,
+    mut done: impl FnMut(&Workbench) -> bool,
+) -> Duration {
+    let started = Instant::now();
+    let mut longest = Duration::ZERO;
+    while !done(harness.state()) {
+        assert!(
+            started.elapsed() < LEARN_TIMEOUT,
+            "timed out; learn status: {}",
+            harness.state().learn_status()
+        );
+        std::thread::sleep(Duration::from_millis(2));
+        let frame = Instant::now();
+        harness.step();
+        longest = longest.max(frame.elapsed());
+    }
+    longest
+}
+
+/// A workbench on the shipped model whose "Learn" runs a tiny configuration into `throwers`:
+/// 3 levels per actuation value (729 throws), one 128-unit network, a 20-goal check, on one
+/// thread (slow enough for the test to cancel the dataset midway).
+fn tiny_learning_workbench(throwers: &std::path::Path, scenario: Option<&str>) -> Workbench {
+    let arm = elastoss::scenario::Scenario::load(SHORT_STIFF.as_ref()).unwrap();
+    let mut options = elastoss::learn::LearnOptions::new(&arm, std::path::PathBuf::new(), 1);
+    let b = arm.actuation.tau_bound;
+    options.levels = vec![-b, 0.0, b];
+    options.config.members = 1;
+    options.config.max_epochs = 1000;
+    options.check_goals = 20;
+    let mut config = WorkbenchConfig::shipped(None);
+    config.throwers_dir = throwers.to_path_buf();
+    config.learn_options = Some(options);
+    if let Some(path) = scenario {
+        config.scenario = elastoss::scenario::Scenario::load(path.as_ref()).unwrap();
+        config.scenario_source = path.to_string();
+    }
+    Workbench::new(config)
+}
+
+const SHORT_STIFF: &str = "assets/scenarios/short-stiff.json";
+
+/// The open-loop tolerance of the tiny thrower's throws, as a fraction of d (see the test).
+const OPEN_LOOP_TOLERANCE_OF_D: f64 = 0.10;
+
+/// The workbench learns a loaded arm: the panel says what is missing, Learn runs the stages
+/// in the background (the frames go on), Cancel stops it in the dataset and Learn again
+/// continues from the rows kept, and then a click throws with the new thrower on the new arm.
+/// Later, the arm loaded again (or given at start, or to `elastoss app --scenario`) takes its
+/// finished thrower at once.
+#[test]
+fn the_workbench_learns_a_loaded_arm_cancels_resumes_and_throws_with_it() {
+    let dir = scratch("learn");
+    let throwers = dir.join("throwers");
+    let mut harness = Harness::builder()
+        .with_size([1440.0, 1400.0])
+        .with_step_dt(STEP_S)
+        .build_ui_state(
+            |ui, wb: &mut Workbench| wb.ui(ui),
+            tiny_learning_workbench(&throwers, None),
+        );
+    harness.step();
+    harness.step();
+    harness
+        .state_mut()
+        .load_scenario(SHORT_STIFF.as_ref())
+        .unwrap();
+    harness.step();
+    assert!(harness.state().arm_mismatch().is_err());
+    harness.get_by_label_contains("missing: a thrower for the arm 'short-stiff'");
+    let folder = harness.state().thrower_dir();
+    assert!(folder.starts_with(&throwers), "{}", folder.display());
+
+    // Learn, and cancel once the dataset is under way (100 of its 729 rows, about 0.6 s).
+    harness.get_by_label("Learn to throw with this arm").click();
+    harness.step();
+    assert!(harness.state().is_learning());
+    let longest = step_learning(&mut harness, |wb| {
+        wb.learn_progress()
+            .is_some_and(|p| p.stage == "dataset" && p.unit == "rows" && p.done >= 100)
+    });
+    let p = harness.state().learn_progress().unwrap().clone();
+    assert_eq!(p.total, 729);
+    harness.get_by_label_contains("stage 1 of 4: dataset");
+    harness.get_by_label_contains("left;");
+    harness.get_by_label("Cancel").click();
+    harness.step();
+    let longer = step_learning(&mut harness, |wb| !wb.is_learning());
+    let status = harness.state().learn_status().to_string();
+    assert!(status.contains("cancelled during dataset"), "{status}");
+    assert!(harness.state().arm_mismatch().is_err(), "no thrower yet");
+    assert!(!folder.join("model.json").exists());
+
+    // Learn again: the dataset continues from the rows kept, then the other stages run.
+    harness.get_by_label("Learn to throw with this arm").click();
+    harness.step();
+    let mut resumed = None;
+    let mut stages = Vec::new();
+    let longest_again = step_learning(&mut harness, |wb| {
+        if let Some(p) = wb.learn_progress() {
+            if p.stage == "dataset" && p.unit == "rows" {
+                resumed = Some(p.resumed);
+            }
+            if stages.last() != Some(&p.stage) {
+                stages.push(p.stage.clone());
+            }
+        }
+        !wb.is_learning()
+    });
+    let resumed = resumed.expect("the dataset's progress was seen");
+    // Every row reported before Cancel was kept and taken over, not thrown again.
+    assert!(
+        resumed >= p.done && resumed < 729,
+        "the resumed run took over {resumed} rows; {} were done at Cancel",
+        p.done
+    );
+    assert_eq!(stages, ["dataset", "model", "inverse", "check"]);
+    let status = harness.state().learn_status().to_string();
+    assert!(
+        status.starts_with("learnt a thrower for 'short-stiff'"),
+        "{status}"
+    );
+    // The UI thread never waited on the learning thread: the dataset alone takes seconds.
+    let longest = longest.max(longer).max(longest_again);
+    assert!(longest < Duration::from_secs(2), "a frame took {longest:?}");
+
+    // The model panel names the new model's arm, and the workbench throws with it.
+    let wb = harness.state();
+    assert!(wb.arm_mismatch().is_ok(), "{}", wb.status());
+    assert_eq!(wb.model().arm().unwrap().name, "short-stiff");
+    assert_eq!(
+        std::path::Path::new(wb.model_source()),
+        folder.join("model.json")
+    );
+    harness.step();
+    assert!(harness
+        .get_all_by_label_contains("short-stiff (")
+        .next()
+        .is_some());
+    let d_m = harness.state().region().unwrap().d_m;
+    let goal = [[0.3, 0.2], [0.2, 0.1], [0.1, 0.3], [0.0, 0.2]]
+        .into_iter()
+        .find(|&g| harness.state().region().unwrap().contains(g))
+        .expect("a reachable goal near the base");
+    harness.state_mut().settings_mut().refine = true;
+    let pos = harness.state().screen_point_of(goal).unwrap();
+    click(&mut harness, pos);
+    step_learning(&mut harness, |wb| {
+        wb.history().first().is_some_and(|e| e.refinement.is_some())
+    });
+    let entry = harness.state().history()[0].clone();
+    assert_eq!(entry.scenario.name, "short-stiff");
+    assert!((entry.goal[0] - goal[0]).hypot(entry.goal[1] - goal[1]) < PICK_TOLERANCE_M);
+    // Open loop, the tiny thrower is coarse: with 3 levels per value its training throws are
+    // a whole level (0.6) apart, and its 20-goal check missed by up to 2.9 % of d (this goal:
+    // 3.2 %, 24 mm). 10 % of d (75 mm) is that resolution with room for another CPU's
+    // rounding; a solve that failed, or aimed with another arm's model, lands farther.
+    let open_loop_mm = 1e3 * elastoss::solve::goal::miss_m(&entry.open_loop, entry.goal);
+    assert!(
+        open_loop_mm < OPEN_LOOP_TOLERANCE_OF_D * 1e3 * d_m,
+        "open loop {open_loop_mm} mm, d = {d_m} m"
+    );
+    // Refined on this arm's simulator, the throw lands within the refinement's tolerance,
+    // 0.01 % of d (0.075 mm for d = 0.748 m), whatever the model's own error.
+    assert!(
+        entry.error_mm() < 1e-4 * 1e3 * d_m,
+        "refined {} mm",
+        entry.error_mm()
+    );
+
+    eprintln!(
+        "learnt: resumed {resumed} of 729 rows; throw at {goal:?}: open loop {open_loop_mm:.3} mm, refined {:.4} mm (d = {d_m:.4} m)",
+        entry.error_mm()
+    );
+
+    // The paper preset: the shipped model again. The short arm again: its thrower at once.
+    harness
+        .state_mut()
+        .load_scenario("assets/scenarios/paper.json".as_ref())
+        .unwrap();
+    assert!(harness.state().arm_mismatch().is_ok());
+    assert!(
+        harness.state().model_source().starts_with("shipped model"),
+        "{}",
+        harness.state().model_source()
+    );
+    harness
+        .state_mut()
+        .load_scenario(SHORT_STIFF.as_ref())
+        .unwrap();
+    assert!(harness.state().arm_mismatch().is_ok());
+    assert_eq!(harness.state().model().arm().unwrap().name, "short-stiff");
+    // A third arm has no thrower: shown, not thrown, and the status says why.
+    let mut stiffer = elastoss::scenario::Scenario::paper();
+    stiffer.name = "stiffer".into();
+    stiffer.rod.youngs_modulus_pa *= 1.08;
+    let path = dir.join("stiffer.json");
+    std::fs::write(&path, serde_json::to_string(&stiffer).unwrap()).unwrap();
+    harness.state_mut().load_scenario(&path).unwrap();
+    assert!(harness.state().arm_mismatch().is_err());
+    let ctx = harness.ctx.clone();
+    let throws = harness.state().history().len();
+    harness.state_mut().throw_at(&ctx, goal);
+    assert!(harness.state().pending_targets().is_empty(), "no throw");
+    assert_eq!(harness.state().history().len(), throws);
+    assert!(harness.state().status().contains("no thrower for this arm"));
+    drop(harness);
+
+    // A new workbench started on the short arm finds its finished thrower in the folder.
+    let wb = tiny_learning_workbench(&throwers, Some(SHORT_STIFF));
+    assert!(wb.arm_mismatch().is_ok(), "{}", wb.status());
+    assert_eq!(
+        std::path::Path::new(wb.model_source()),
+        folder.join("model.json")
+    );
+    drop(wb);
+    // So does `elastoss app --scenario F` without --model.
+    let out = elastoss()
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["app", "--headless", "--no-record", "--json", "--scenario"])
+        .arg(SHORT_STIFF)
+        .arg("--throwers")
+        .arg(&throwers)
+        .arg("--target")
+        .arg(format!("{},{}", goal[0], goal[1]))
+        .args(["--size", "800x600"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let error_mm = report["throws"][0]["error_mm"].as_f64().unwrap();
+    assert!(
+        error_mm < OPEN_LOOP_TOLERANCE_OF_D * 1e3 * d_m,
+        "open loop {error_mm} mm"
+    );
+}

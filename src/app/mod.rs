@@ -6,7 +6,14 @@
 //! the same clicks. The solver and the simulator run on a background thread
 //! (`worker`); results stream back over a channel. The playback clock is egui's input time,
 //! so a headless run that feeds fixed times is deterministic.
+//!
+//! A model throws only for its own arm. When the scenario in use is another arm, the
+//! workbench takes a thrower it knows for that arm (the model it started with, the shipped
+//! one for the paper arm, or one that `learn` finished in `throwers/<arm>-<digest>/`), and
+//! otherwise says what is missing and offers to learn it (`learning`: the stages of
+//! `elastoss learn` on a thread of their own, with progress, time left and Cancel).
 
+mod learning;
 mod panels;
 mod worker;
 
@@ -18,7 +25,9 @@ pub use worker::SolverSettings;
 
 use crate::actuation::Tau;
 use crate::dataset::workspace::{category, ReachableRegion};
-use crate::model::Model;
+use crate::learn::LearnOptions;
+use crate::model::{InverseModel, Model};
+use crate::progress::ProgressUpdate;
 use crate::record::{Capture, RodFrame};
 use crate::render::camera::Camera;
 use crate::render::scene::{draw_scene, rod_between_frames, SceneAt, ThrowAnimation};
@@ -51,6 +60,12 @@ pub struct WorkbenchConfig {
     pub inverse: Option<crate::model::InverseModel>,
     /// Where the session's recording is written (`recordings/`); `None`: not recorded.
     pub recordings_dir: Option<PathBuf>,
+    /// The folder of learnt throwers (`throwers/`): the thrower of an arm is learnt into, and
+    /// found in, `<throwers_dir>/<arm name>-<digest>/` ([`crate::learn::thrower_dir`]).
+    pub throwers_dir: PathBuf,
+    /// How "Learn to throw with this arm" learns (its `out` is replaced by the arm's folder);
+    /// `None`: `elastoss learn`'s defaults ([`LearnOptions::new`]) on every core.
+    pub learn_options: Option<LearnOptions>,
 }
 
 impl WorkbenchConfig {
@@ -63,6 +78,8 @@ impl WorkbenchConfig {
             model_source: "shipped model (assets/model.json)".to_string(),
             inverse: Some(crate::model::InverseModel::shipped()),
             recordings_dir,
+            throwers_dir: PathBuf::from("throwers"),
+            learn_options: None,
         }
     }
 }
@@ -139,6 +156,14 @@ struct Pending {
     click_to_first_frame_ms: Option<f64>,
 }
 
+/// A thrower the workbench can switch to when its arm is loaded.
+#[derive(Clone)]
+struct KnownThrower {
+    model: Arc<Model>,
+    inverse: Option<InverseModel>,
+    source: String,
+}
+
 /// The workbench's state; draw it with [`Workbench::ui`].
 pub struct Workbench {
     scenario: Arc<Scenario>,
@@ -147,6 +172,15 @@ pub struct Workbench {
     scenario_path_text: String,
     model: Arc<Model>,
     model_source: String,
+    /// The throwers of this session (the model it started with, those learnt since), looked
+    /// at first when another arm is loaded.
+    known: Vec<KnownThrower>,
+    throwers_dir: PathBuf,
+    learn_options: Option<LearnOptions>,
+    /// The learn run in the background, if any.
+    learning: Option<learning::Learning>,
+    /// The last message about learning (finished, cancelled, failed).
+    learn_status: String,
     region: Option<Arc<ReachableRegion>>,
     settings: SolverSettings,
     camera: Camera,
@@ -185,6 +219,11 @@ impl Workbench {
         });
         let (jobs, job_rx) = mpsc::channel();
         let (update_tx, updates) = mpsc::channel();
+        let known = vec![KnownThrower {
+            model: model.clone(),
+            inverse: config.inverse.clone(),
+            source: config.model_source.clone(),
+        }];
         let worker = {
             let (model, region, path) = (model.clone(), region.clone(), recording_path.clone());
             let inverse = config.inverse;
@@ -193,12 +232,17 @@ impl Workbench {
                 .spawn(move || worker::run(model, inverse, region, path, job_rx, update_tx))
                 .expect("the workbench thread starts")
         };
-        Workbench {
+        let mut workbench = Workbench {
             scenario: Arc::new(config.scenario),
             scenario_path_text: String::new(),
             scenario_source: config.scenario_source,
             model,
             model_source: config.model_source,
+            known,
+            throwers_dir: config.throwers_dir,
+            learn_options: config.learn_options,
+            learning: None,
+            learn_status: String::new(),
             region,
             settings: SolverSettings::default(),
             camera: Camera::orbit(),
@@ -222,12 +266,18 @@ impl Workbench {
             recording_status: String::new(),
             status: "click on the ground to throw".to_string(),
             viewport_rect: None,
+        };
+        // The arm asked for may have a thrower of its own already.
+        if workbench.arm_mismatch().is_err() {
+            workbench.arm_changed();
         }
+        workbench
     }
 
     /// Draws the whole window and handles its input.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         self.receive();
+        self.receive_learning();
         self.advance_playback(ui.ctx());
         panels::side_panels(self, ui);
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui));
@@ -438,13 +488,30 @@ impl Workbench {
             .map(|_| ())
             .map_err(|e| {
                 format!(
-                    "no thrower for this arm: {e} (`elastoss learn --scenario F --out DIR`, then `elastoss app --model DIR/model.json`)"
+                    "no thrower for this arm: {e} (press \"Learn to throw with this arm\" in the model panel, or `elastoss learn --scenario F --out DIR`, then `elastoss app --model DIR/model.json`)"
                 )
             })
     }
 
+    /// The model in use.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Where the model in use came from (a path, or "shipped model").
+    pub fn model_source(&self) -> &str {
+        &self.model_source
+    }
+
+    /// The folder the thrower of the scenario in use is learnt into and found in.
+    pub fn thrower_dir(&self) -> PathBuf {
+        crate::learn::thrower_dir(&self.throwers_dir, &self.scenario)
+    }
+
     /// Loads the scenario file at `path` for the next throws. A scenario that is not the
-    /// model's arm is loaded (its values can be read) but not thrown: the status says why.
+    /// model's arm is loaded (its values can be read) and thrown with its own thrower when
+    /// the workbench knows one (see [`Workbench::arm_changed`]); otherwise it is not thrown,
+    /// and the status says why and what to learn.
     pub fn load_scenario(&mut self, path: &std::path::Path) -> crate::Result<()> {
         let scenario = Scenario::load(path)?;
         self.status = format!(
@@ -454,9 +521,7 @@ impl Workbench {
         );
         self.scenario = Arc::new(scenario);
         self.scenario_source = path.display().to_string();
-        if let Err(why) = self.arm_mismatch() {
-            self.status = why;
-        }
+        self.arm_changed();
         Ok(())
     }
 
@@ -464,6 +529,197 @@ impl Workbench {
         self.scenario = Arc::new(Scenario::paper());
         self.scenario_source = "paper preset".to_string();
         self.status = "scenario: the paper preset".to_string();
+        self.arm_changed();
+    }
+
+    /// After the scenario changed: when it is not the model's arm, switches to a thrower of
+    /// its arm, looked for in this order: the session's (the one it started with, those
+    /// learnt since), the shipped model for the paper arm, a finished one in the arm's
+    /// folder of `throwers_dir`. Without one, the status says what is missing.
+    fn arm_changed(&mut self) {
+        if self.arm_mismatch().is_ok() {
+            return;
+        }
+        let fits = |model: &Model| model.arm_for(Some((*self.scenario).clone())).is_ok();
+        let mut found = self.known.iter().find(|k| fits(&k.model)).cloned();
+        if found.is_none() {
+            let shipped = Model::shipped();
+            if fits(&shipped) {
+                found = Some(KnownThrower {
+                    model: Arc::new(shipped),
+                    inverse: Some(InverseModel::shipped()),
+                    source: WorkbenchConfig::shipped(None).model_source,
+                });
+            }
+        }
+        if found.is_none() {
+            let dir = self.thrower_dir();
+            match crate::learn::finished_thrower(&dir, &self.scenario) {
+                Ok(Some(t)) => {
+                    found = Some(KnownThrower {
+                        model: Arc::new(t.model),
+                        inverse: t.inverse,
+                        source: t.model_path.display().to_string(),
+                    });
+                }
+                Ok(None) => {}
+                Err(e) => self.learn_status = format!("the thrower in {}: {e}", dir.display()),
+            }
+        }
+        match found {
+            Some(thrower) => {
+                self.status = format!(
+                    "scenario '{}': throwing with its own thrower ({})",
+                    self.scenario.name, thrower.source
+                );
+                self.use_thrower(thrower);
+            }
+            None => {
+                if let Err(why) = self.arm_mismatch() {
+                    self.status = why;
+                }
+            }
+        }
+    }
+
+    /// Throws with `thrower` from the next click on (the worker takes it before any later
+    /// throw, so no throw is made with a model of another arm).
+    fn use_thrower(&mut self, thrower: KnownThrower) {
+        if !self
+            .known
+            .iter()
+            .any(|k| Arc::ptr_eq(&k.model, &thrower.model))
+        {
+            self.known.push(thrower.clone());
+        }
+        self.region = thrower.model.workspace.clone().map(Arc::new);
+        self.model = thrower.model.clone();
+        self.model_source = thrower.source;
+        self.send(Job::UseModel {
+            model: thrower.model,
+            inverse: thrower.inverse,
+        });
+    }
+
+    /// Starts learning a thrower for the scenario in use in [`Workbench::thrower_dir`] (what
+    /// "Learn to throw with this arm" does): the stages of `elastoss learn`, in the
+    /// background; a folder left by a cancelled run is continued. Refused while another run
+    /// is learning.
+    pub fn learn(&mut self, ctx: &egui::Context) {
+        if let Some(running) = &self.learning {
+            self.learn_status = format!(
+                "already learning the arm '{}': cancel it first",
+                running.scenario.name
+            );
+            return;
+        }
+        let dir = self.thrower_dir();
+        let options = learning::options_for(&self.scenario, dir, self.learn_options.as_ref());
+        match learning::Learning::start(self.scenario.clone(), options, ctx.clone()) {
+            Ok(run) => {
+                self.learn_status = format!(
+                    "learning a thrower for '{}' into {}",
+                    self.scenario.name,
+                    run.dir.display()
+                );
+                self.learning = Some(run);
+            }
+            Err(e) => self.learn_status = format!("cannot start learning: {e}"),
+        }
+    }
+
+    /// Cancels the learn run (at its next safe point); Learn again continues it.
+    pub fn cancel_learning(&mut self) {
+        if let Some(run) = &self.learning {
+            run.cancel();
+            self.learn_status = "cancelling...".to_string();
+        }
+    }
+
+    /// Whether a learn run is going on.
+    pub fn is_learning(&self) -> bool {
+        self.learning.is_some()
+    }
+
+    /// The latest progress of the learn run, while one is going on.
+    pub fn learn_progress(&self) -> Option<&ProgressUpdate> {
+        self.learning.as_ref()?.progress.as_ref()
+    }
+
+    /// The last message about learning (started, finished, cancelled, failed).
+    pub fn learn_status(&self) -> &str {
+        &self.learn_status
+    }
+
+    /// Takes in the learn run's progress; at its end, uses the new thrower when its arm is
+    /// still the one in use.
+    fn receive_learning(&mut self) {
+        let Some(run) = &mut self.learning else {
+            return;
+        };
+        let Some(result) = run.receive() else {
+            return;
+        };
+        let run = self.learning.take().expect("a learn run");
+        let report = match result {
+            Ok(report) => report,
+            Err(e) if e.is_interrupted() => {
+                let stage = run.progress.as_ref().map_or("", |p| p.stage.as_str());
+                self.learn_status = format!(
+                    "cancelled during {stage}; what is done is kept in {}: Learn again continues from there",
+                    run.dir.display()
+                );
+                return;
+            }
+            Err(e) => {
+                self.learn_status = format!("learning failed: {e}");
+                return;
+            }
+        };
+        let thrower = match crate::learn::finished_thrower(&report.dir, &run.scenario) {
+            Ok(Some(t)) => KnownThrower {
+                model: Arc::new(t.model),
+                inverse: t.inverse,
+                source: t.model_path.display().to_string(),
+            },
+            Ok(None) => {
+                self.learn_status = format!(
+                    "learning ended but {} holds no thrower for this arm",
+                    report.dir.display()
+                );
+                return;
+            }
+            Err(e) => {
+                self.learn_status = format!("learning ended but the thrower cannot be read: {e}");
+                return;
+            }
+        };
+        let open = report.open_loop_categories.get("all");
+        self.learn_status = format!(
+            "learnt a thrower for '{}' in {:.1} s: {} ({}){}",
+            run.scenario.name,
+            report.seconds,
+            report.model.display(),
+            report.configuration,
+            open.map_or(String::new(), |c| format!(
+                "; check on {} goals: open loop mean {:.3} % of d, max {:.3} %",
+                report.check_goals, c.mean_percent, c.max_percent
+            )),
+        );
+        if thrower
+            .model
+            .arm_for(Some((*self.scenario).clone()))
+            .is_ok()
+        {
+            self.use_thrower(thrower);
+            self.status = format!(
+                "throwing with the new thrower of '{}': click on the ground",
+                self.scenario.name
+            );
+        } else {
+            // Another arm is in use now: the thrower waits until its arm is loaded again.
+            self.known.push(thrower);
+        }
     }
 
     /// Completes the recording file; with `open_viewer`, opens it in the Rerun viewer after.
@@ -714,6 +970,8 @@ impl Workbench {
 impl Drop for Workbench {
     /// Stops the worker after its last job, which completes the recording file.
     fn drop(&mut self) {
+        // A learn run stops at its next safe point; its folder keeps what is done.
+        self.learning = None;
         self.jobs = None;
         if let Some(worker) = self.worker.take() {
             let _ = worker.join();

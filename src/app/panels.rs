@@ -245,6 +245,61 @@ fn model_section(wb: &mut Workbench, ui: &mut egui::Ui) {
             None => grid_row(ui, "workspace", "not recorded in the model file"),
         }
     });
+    learn_section(wb, ui, mismatch);
+}
+
+/// What is missing for the arm in use and the way to it: "Learn to throw with this arm", or
+/// the learn run's stage, progress bar, time left and Cancel. Nothing when the model is the
+/// arm's and nothing is being learnt.
+fn learn_section(wb: &mut Workbench, ui: &mut egui::Ui, mismatch: bool) {
+    let warning = Color32::from_rgb(240, 120, 90);
+    if let Some(run) = &wb.learning {
+        ui.label(format!(
+            "learning a thrower for '{}' into {}",
+            run.scenario.name,
+            run.dir.display()
+        ));
+        let stage = match (run.progress.as_ref(), run.stage_index()) {
+            (Some(p), Some((k, n))) => format!("stage {k} of {n}: {} ({})", p.stage, p.label),
+            (Some(p), None) => p.label.clone(),
+            (None, _) => "starting".to_string(),
+        };
+        ui.label(stage);
+        let (fraction, text, left) = match &run.progress {
+            Some(p) if p.total > 0 => (
+                p.fraction() as f32,
+                format!("{}/{} {}", p.done, p.total, p.unit),
+                p.eta_s
+                    .map_or("?".to_string(), crate::progress::format_duration),
+            ),
+            _ => (0.0, String::new(), "?".to_string()),
+        };
+        ui.add(egui::ProgressBar::new(fraction).text(text));
+        ui.label(format!(
+            "this stage: {left} left; {} so far",
+            crate::progress::format_duration(run.started.elapsed().as_secs_f64())
+        ));
+        if run.cancelling() {
+            ui.label("cancelling at the next safe point...");
+        } else if ui.button("Cancel").clicked() {
+            wb.cancel_learning();
+        }
+    } else if mismatch {
+        ui.label(
+            RichText::new(format!(
+                "missing: a thrower for the arm '{}' (no model of this arm, none finished in {})",
+                wb.scenario.name,
+                wb.thrower_dir().display()
+            ))
+            .color(warning),
+        );
+        if ui.button("Learn to throw with this arm").clicked() {
+            wb.learn(ui.ctx());
+        }
+    }
+    if !wb.learn_status.is_empty() {
+        ui.label(RichText::new(wb.learn_status.clone()).small());
+    }
 }
 
 fn recording_section(wb: &mut Workbench, ui: &mut egui::Ui) {

@@ -53,6 +53,12 @@ pub(crate) enum Job {
         /// Woken after each result.
         repaint: egui::Context,
     },
+    /// Throw with another model from the next job on (the workbench learnt or found the
+    /// thrower of the arm in use).
+    UseModel {
+        model: Arc<Model>,
+        inverse: Option<InverseModel>,
+    },
     /// Complete the session's recording file (it goes on recording afterwards).
     Save {
         open_viewer: bool,
@@ -229,6 +235,10 @@ pub(crate) fn run(
                     }
                     Err(message) => send(Update::Failed { id, message }),
                 }
+            }
+            Job::UseModel { model, inverse } => {
+                let region = model.workspace.clone();
+                thrower = Thrower::new(Scenario::paper(), (*model).clone(), inverse, region);
             }
             Job::Save {
                 open_viewer,

@@ -38,10 +38,15 @@ pub struct Args {
     pub pause_at: Option<f64>,
     #[command(flatten)]
     pub model: ModelArg,
-    /// The arm: a scenario file, or `paper`. Another arm than the model's is shown but not
-    /// thrown (the workbench says what to learn) [default: the model's arm]
+    /// The arm: a scenario file, or `paper`. Another arm than the model's is thrown with its
+    /// own thrower when one was learnt (in --throwers); otherwise it is shown, not thrown,
+    /// and the workbench offers to learn it [default: the model's arm]
     #[arg(long, value_name = "F")]
     pub scenario: Option<String>,
+    /// The folder of learnt throwers: the workbench learns the thrower of an arm into, and
+    /// finds it in, DIR/<arm name>-<digest>/
+    #[arg(long, value_name = "DIR", default_value = "throwers")]
+    pub throwers: PathBuf,
     /// Correct each throw on the simulator after the open-loop throw
     #[arg(long)]
     pub refine: bool,
@@ -103,6 +108,7 @@ pub fn run(args: Args) -> Outcome {
             };
         }
     }
+    config.throwers_dir = args.throwers.clone();
     let settings = SolverSettings {
         refine: args.refine,
         iterations: args.iterations,

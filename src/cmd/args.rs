@@ -75,13 +75,7 @@ impl ModelArg {
         let Some(path) = &self.model else {
             return Ok(Some(InverseModel::shipped()));
         };
-        let beside = path.with_file_name("inverse.json");
-        if !beside.is_file() {
-            return Ok(None);
-        }
-        let inverse = InverseModel::load(&beside)?;
-        let data = |t: &Option<elastoss::model::TrainedOn>| t.as_ref().map(|t| t.checksum.clone());
-        Ok((data(&model.trained_on) == data(&inverse.trained_on)).then_some(inverse))
+        InverseModel::beside(path, model)
     }
 }
 

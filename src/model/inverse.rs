@@ -151,6 +151,19 @@ impl InverseModel {
         crate::files::read_parsed(path, InverseModel::from_json)
     }
 
+    /// The inverse that goes with the direct model file `model_path` (already read as
+    /// `model`): `inverse.json` beside it when it was trained on the same data (as `learn`
+    /// leaves them); `None` when there is none or it is of other data.
+    pub fn beside(model_path: &Path, model: &Model) -> Result<Option<InverseModel>> {
+        let beside = model_path.with_file_name("inverse.json");
+        if !beside.is_file() {
+            return Ok(None);
+        }
+        let inverse = InverseModel::load(&beside)?;
+        let data = |t: &Option<TrainedOn>| t.as_ref().map(|t| t.checksum.clone());
+        Ok((data(&model.trained_on) == data(&inverse.trained_on)).then_some(inverse))
+    }
+
     /// The file's text: `elastoss-mlp/1` with `"direction": "inverse"`, 2 inputs, 6 outputs,
     /// `output_bound` and `rows`.
     pub fn to_json(&self) -> Result<String> {
