@@ -250,3 +250,60 @@ pub fn format_duration(seconds: f64) -> String {
         format!("{seconds:.1}s")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Mutex;
+
+    /// Inside `reporting_to`, the stage start and the bar's counts go to the sink with the
+    /// stage's name; after it, the thread reports to stderr again, and another thread's bars
+    /// never reach the sink.
+    #[test]
+    fn a_sink_gets_the_stage_and_the_counts_of_its_own_thread_only() {
+        let seen: Arc<Mutex<Vec<ProgressUpdate>>> = Arc::default();
+        let sink: ProgressSink = {
+            let seen = seen.clone();
+            Arc::new(move |u: &ProgressUpdate| seen.lock().unwrap().push(u.clone()))
+        };
+        reporting_to(sink, || {
+            start_stage(
+                "dataset",
+                "729 throws",
+                "learn: dataset: computing (729 throws)",
+            );
+            let mut bar = Progress::new("dataset", "rows", 10, 4);
+            bar.update(5);
+            std::thread::spawn(|| Progress::new("other", "rows", 3, 0).finish(3))
+                .join()
+                .unwrap();
+            bar.finish(10);
+        });
+        assert!(current_sink().is_none(), "the sink is removed afterwards");
+        let seen = seen.lock().unwrap();
+        let counts: Vec<(&str, &str, u64, u64, u64, bool)> = seen
+            .iter()
+            .map(|u| {
+                (
+                    u.stage.as_str(),
+                    u.unit.as_str(),
+                    u.done,
+                    u.total,
+                    u.resumed,
+                    u.finished,
+                )
+            })
+            .collect();
+        assert_eq!(
+            counts,
+            [
+                ("dataset", "", 0, 0, 0, false),
+                ("dataset", "rows", 5, 10, 4, false),
+                ("dataset", "rows", 10, 10, 4, true),
+            ]
+        );
+        assert_eq!(seen[0].label, "729 throws");
+        assert_eq!(seen[2].eta_s, Some(0.0));
+        assert!((seen[1].fraction() - 0.5).abs() < 1e-12);
+    }
+}

@@ -597,7 +597,7 @@ impl Workbench {
         self.model_source = thrower.source;
         self.send(Job::UseModel {
             model: thrower.model,
-            inverse: thrower.inverse,
+            inverse: thrower.inverse.map(Box::new),
         });
     }
 

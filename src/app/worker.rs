@@ -57,7 +57,8 @@ pub(crate) enum Job {
     /// thrower of the arm in use).
     UseModel {
         model: Arc<Model>,
-        inverse: Option<InverseModel>,
+        /// Boxed: an inverse is far larger than the other jobs.
+        inverse: Option<Box<InverseModel>>,
     },
     /// Complete the session's recording file (it goes on recording afterwards).
     Save {
@@ -238,6 +239,7 @@ pub(crate) fn run(
             }
             Job::UseModel { model, inverse } => {
                 let region = model.workspace.clone();
+                let inverse = inverse.map(|inverse| *inverse);
                 thrower = Thrower::new(Scenario::paper(), (*model).clone(), inverse, region);
             }
             Job::Save {
