@@ -47,6 +47,9 @@ pub const SLOWEST_SPEED: f64 = 0.05;
 /// The playback speed the workbench opens with (a 0.7 s throw then takes about 3 s).
 pub const DEFAULT_SPEED: f64 = 0.25;
 
+/// The model source shown for the shipped model.
+const SHIPPED_MODEL_SOURCE: &str = "shipped model (assets/model.json)";
+
 /// What the workbench starts with.
 #[derive(Debug, Clone)]
 pub struct WorkbenchConfig {
@@ -75,7 +78,7 @@ impl WorkbenchConfig {
             scenario: Scenario::paper(),
             scenario_source: "paper preset".to_string(),
             model: Model::shipped(),
-            model_source: "shipped model (assets/model.json)".to_string(),
+            model_source: SHIPPED_MODEL_SOURCE.to_string(),
             inverse: Some(crate::model::InverseModel::shipped()),
             recordings_dir,
             throwers_dir: PathBuf::from("throwers"),
@@ -393,7 +396,11 @@ impl Workbench {
                 scene
             }
             (None, Some(entry)) => entry.animation.at(self.playback.time_s),
-            (None, None) => SceneAt::idle(&self.scenario, self.region.clone()),
+            // The workspace drawn is the model's: not shown on an arm the model is not for.
+            (None, None) => SceneAt::idle(
+                &self.scenario,
+                self.region.clone().filter(|_| self.arm_mismatch().is_ok()),
+            ),
         };
         let shown = self.streaming.or(self.selected().map(|e| e.id));
         scene.targets = self
@@ -548,7 +555,7 @@ impl Workbench {
                 found = Some(KnownThrower {
                     model: Arc::new(shipped),
                     inverse: Some(InverseModel::shipped()),
-                    source: WorkbenchConfig::shipped(None).model_source,
+                    source: SHIPPED_MODEL_SOURCE.to_string(),
                 });
             }
         }
@@ -617,11 +624,8 @@ impl Workbench {
         let options = learning::options_for(&self.scenario, dir, self.learn_options.as_ref());
         match learning::Learning::start(self.scenario.clone(), options, ctx.clone()) {
             Ok(run) => {
-                self.learn_status = format!(
-                    "learning a thrower for '{}' into {}",
-                    self.scenario.name,
-                    run.dir.display()
-                );
+                // The panel shows the run itself.
+                self.learn_status.clear();
                 self.learning = Some(run);
             }
             Err(e) => self.learn_status = format!("cannot start learning: {e}"),

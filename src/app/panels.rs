@@ -260,6 +260,9 @@ fn learn_section(wb: &mut Workbench, ui: &mut egui::Ui, mismatch: bool) {
             run.dir.display()
         ));
         let stage = match (run.progress.as_ref(), run.stage_index()) {
+            (Some(p), Some((k, n))) if p.label == p.stage => {
+                format!("stage {k} of {n}: {}", p.stage)
+            }
             (Some(p), Some((k, n))) => format!("stage {k} of {n}: {} ({})", p.stage, p.label),
             (Some(p), None) => p.label.clone(),
             (None, _) => "starting".to_string(),
@@ -274,7 +277,11 @@ fn learn_section(wb: &mut Workbench, ui: &mut egui::Ui, mismatch: bool) {
             ),
             _ => (0.0, String::new(), "?".to_string()),
         };
-        ui.add(egui::ProgressBar::new(fraction).text(text));
+        ui.add(
+            egui::ProgressBar::new(fraction)
+                .desired_width(SIDE_PANEL_WIDTH - 30.0)
+                .text(text),
+        );
         ui.label(format!(
             "this stage: {left} left; {} so far",
             crate::progress::format_duration(run.started.elapsed().as_secs_f64())
