@@ -36,10 +36,13 @@ fn paper_throw(c: &mut Criterion) {
             )
         })
         .collect();
-    for (name, extent) in [
-        ("batch_to_release_4200_steps", Extent::ToRelease),
-        ("batch_to_end_8000_steps", Extent::ToEnd),
+    // Named with the batch's size and the kernel, for benches/compare_pyelastica.sh.
+    let kernel = elastoss::rod::step_kernel_name();
+    for (steps, extent) in [
+        ("to_release_4200_steps", Extent::ToRelease),
+        ("to_end_8000_steps", Extent::ToEnd),
     ] {
+        let name = format!("batch_of_{}_{kernel}_{steps}", batch.len());
         group.bench_function(name, |b| {
             b.iter(|| {
                 let outcomes = throw_many(black_box(&scenario), black_box(&batch), extent);
