@@ -331,13 +331,38 @@ impl Thrower {
         options: &AimOptions,
         arm: &mut dyn Arm,
     ) -> Result<Aim> {
+        let (mut aim, mut solver) = self.open_loop(planned, inverse_alone, outcome);
+        if options.refine {
+            let open = aim.open_loop;
+            aim.refined = Some(refine(
+                arm,
+                &mut solver,
+                aim.goal,
+                open.tau,
+                &open.outcome,
+                options.refine_tolerance_of_d * aim.d_m,
+                options.refine_max_throws,
+            )?);
+        }
+        Ok(aim)
+    }
+
+    /// Step 4 of [`Thrower::aim_on`] alone: the aim at a [`Planned`] goal from its throws (as
+    /// [`Thrower::finish`]), not refined, and the goal's solver, with which a refinement
+    /// continues (for a caller that refines many goals together).
+    pub fn open_loop<'a>(
+        &'a self,
+        planned: Planned<'a>,
+        inverse_alone: Option<ThrowOutcome>,
+        outcome: ThrowOutcome,
+    ) -> (Aim, GoalSolver<'a>) {
         let Planned {
             target,
             goal,
             moved_m,
             warm_started,
             inverse_alone: inverse_answer,
-            mut solver,
+            solver,
             solution,
         } = planned;
         let inverse_alone = match (inverse_answer, inverse_alone) {
@@ -353,20 +378,7 @@ impl Thrower {
             error_mm: 1e3 * miss_m(&outcome, goal),
         };
         let d_m = self.region.d_m;
-        let refined = if options.refine {
-            Some(refine(
-                arm,
-                &mut solver,
-                goal,
-                solution.tau,
-                &outcome,
-                options.refine_tolerance_of_d * d_m,
-                options.refine_max_throws,
-            )?)
-        } else {
-            None
-        };
-        Ok(Aim {
+        let aim = Aim {
             target,
             goal,
             moved_m,
@@ -376,8 +388,9 @@ impl Thrower {
             inverse_alone,
             solution,
             open_loop,
-            refined,
-        })
+            refined: None,
+        };
+        (aim, solver)
     }
 }
 

@@ -1,8 +1,8 @@
 //! The paper's Table 2: many goals drawn over the reachable workspace, each solved on the
 //! model, thrown in the simulator and measured; errors by category of distance.
 
-use super::aim::{AimOptions, Outside, Thrower};
-use super::goal::SolveOptions;
+use super::aim::{Aim, AimOptions, Outside, Thrower};
+use super::goal::{GoalSolver, Refining, SolveOptions};
 use crate::actuation::Actuation;
 use crate::progress::Progress;
 use crate::rod::RodBatch;
@@ -333,8 +333,8 @@ fn rim_timing(
 /// Goals through the pipeline: per goal the cold-started aim of Table 2, and with an inverse
 /// the inverse alone and the warm-started search. Every goal is solved first
 /// ([`Thrower::plan`]), then all the group's open-loop throws are made together
-/// ([`throw_many`], bit for bit the single throws), then each goal is finished (refined when
-/// asked, goal by goal).
+/// ([`throw_many`], bit for bit the single throws), then the goals are refined together when
+/// asked ([`refine_together`]).
 fn goal_group(
     thrower: &Thrower,
     goals: &[[f64; 2]],
@@ -379,8 +379,8 @@ fn goal_group(
     let mut outcomes = throw_many(&thrower.scenario, &actuations, Extent::ToRelease).into_iter();
     let mut next = || outcomes.next().expect("one outcome per actuation");
     let mut arm = SimulatedArm::new(&thrower.scenario);
-    let mut results = Vec::with_capacity(goals.len());
-    for (goal, (cold_plan, warm_plan)) in goals.iter().zip(plans) {
+    let mut aims = Vec::with_capacity(goals.len());
+    for (cold_plan, warm_plan) in plans {
         let inverse = match warm_plan {
             None => None,
             Some(warm_plan) => {
@@ -400,9 +400,16 @@ fn goal_group(
                 })
             }
         };
-        let aim = thrower.finish(cold_plan, None, next()?, &cold, &mut arm)?;
+        let (aim, solver) = thrower.open_loop(cold_plan, None, next()?);
+        aims.push((aim, solver, inverse));
+    }
+    if cold.refine {
+        refine_together(thrower, &mut aims, &cold)?;
+    }
+    let mut results = Vec::with_capacity(goals.len());
+    for (aim, _, inverse) in aims {
         results.push(GoalResult {
-            goal: *goal,
+            goal: aim.goal,
             category: aim.category,
             tau: aim.open_loop.tau,
             predicted: aim.solution.predicted,
@@ -416,6 +423,52 @@ fn goal_group(
         });
     }
     Ok(results)
+}
+
+/// Refines the open-loop aims of a group together: each round, every goal not yet done gives
+/// its next trial ([`Refining`]) and all the trials are thrown as batches; each goal goes
+/// through the very steps [`crate::solve::goal::refine`] takes alone.
+fn refine_together<T>(
+    thrower: &Thrower,
+    aims: &mut [(Aim, GoalSolver<'_>, T)],
+    options: &AimOptions,
+) -> Result<()> {
+    let mut refining: Vec<Option<Refining>> = aims
+        .iter()
+        .map(|(aim, solver, _)| {
+            let open = &aim.open_loop;
+            Some(Refining::start(
+                solver,
+                aim.goal,
+                open.tau,
+                &open.outcome,
+                options.refine_tolerance_of_d * aim.d_m,
+                options.refine_max_throws,
+            ))
+        })
+        .collect();
+    loop {
+        let mut trials = Vec::new();
+        for (index, ((aim, solver, _), state)) in aims.iter_mut().zip(&mut refining).enumerate() {
+            let Some(refinement) = state else { continue };
+            match refinement.next_trial(solver)? {
+                Some(trial) => trials.push((index, trial)),
+                None => aim.refined = state.take().map(Refining::finish),
+            }
+        }
+        if trials.is_empty() {
+            return Ok(());
+        }
+        let actuations: Vec<Actuation> = trials
+            .iter()
+            .map(|&(_, t)| Actuation::mirrored(t))
+            .collect();
+        let landed = throw_many(&thrower.scenario, &actuations, Extent::ToRelease);
+        for ((index, trial), landed) in trials.into_iter().zip(landed) {
+            let state = refining[index].as_mut().expect("a goal still refining");
+            state.observe(trial, &landed?);
+        }
+    }
 }
 
 /// The paper's Table 2 (for comparison columns only): category, throws, max mm, max %,

@@ -231,6 +231,7 @@ pub struct Refinement {
 /// is below `tolerance_m` or `max_throws` more throws are spent. Never returns a worse throw.
 /// Local Gauss-Newton/Broyden steps first; when they stall, the model is re-solved for an aim
 /// point shifted by the remaining miss (the solver's model is the network the steps start from).
+/// The steps are [`Refining`]'s, thrown one by one on `arm`.
 pub fn refine(
     arm: &mut dyn Arm,
     solver: &mut GoalSolver<'_>,
@@ -240,63 +241,125 @@ pub fn refine(
     tolerance_m: f64,
     max_throws: usize,
 ) -> Result<Refinement> {
-    let predictor = solver.predictor;
-    let bound = solver.tau_bound;
-    let (_, network_jacobian) = predictor.predict_with_jacobian(&tau);
-    let mut jacobian = [network_jacobian[0], network_jacobian[1]];
-    let mut best_tau = tau;
-    let mut best_landing = outcome.landing_point_m;
-    let mut best_miss = miss_m(outcome, goal);
-    let mut misses = Vec::new();
-    let mut throws = 0;
-    let mut scale = 1.0;
-    // Where the model is aimed: the goal, shifted by the simulator's misses when local steps stall.
-    let mut aim = goal;
-    while best_miss > tolerance_m && throws < max_throws {
-        let r = [goal[0] - best_landing[0], goal[1] - best_landing[1]];
-        let stalled = scale < 0.1;
-        let trial: [f64; 6] = if stalled {
-            // Local steps are stuck (often against the bounds): aim the model past the goal by
-            // the remaining miss and search globally again, from the best tau so far.
-            aim = [aim[0] + r[0], aim[1] + r[1]];
-            let (_, fresh) = predictor.predict_with_jacobian(&best_tau);
-            jacobian = [fresh[0], fresh[1]];
-            scale = 1.0;
-            solver.solve(aim, &[best_tau])?.tau
-        } else {
-            let Some(step) = bounded_min_norm_step(&jacobian, r, &best_tau, scale, bound) else {
-                scale = 0.0;
-                continue;
-            };
-            std::array::from_fn(|k| (best_tau[k] + step[k]).clamp(-bound, bound))
-        };
+    let mut refining = Refining::start(solver, goal, tau, outcome, tolerance_m, max_throws);
+    while let Some(trial) = refining.next_trial(solver)? {
         let landed = arm.throw(&Actuation::mirrored(trial))?;
-        throws += 1;
-        let delta: [f64; 6] = std::array::from_fn(|k| trial[k] - best_tau[k]);
-        let moved = [
-            landed.landing_point_m[0] - best_landing[0],
-            landed.landing_point_m[1] - best_landing[1],
-        ];
-        broyden_update(&mut jacobian, &delta, moved);
-        let miss = miss_m(&landed, goal);
-        if miss < best_miss {
-            best_tau = trial;
-            best_landing = landed.landing_point_m;
-            best_miss = miss;
-            misses.push(miss);
-            scale = 1.0;
-        } else {
-            // A step that made things worse: the Jacobian has learned from it; try shorter.
-            scale *= 0.5;
+        refining.observe(trial, &landed);
+    }
+    Ok(refining.finish())
+}
+
+/// A refinement between its throws ([`refine`]): asked for its next trial, told where that
+/// landed, until it has no more to try. A caller refining many goals at once asks each for its
+/// trial, throws them together and reports each landing: every goal goes through the same
+/// steps as when refined alone.
+#[derive(Debug, Clone)]
+pub struct Refining {
+    goal: [f64; 2],
+    tolerance_m: f64,
+    max_throws: usize,
+    jacobian: [[f64; 6]; 2],
+    best_tau: Tau,
+    best_landing: [f64; 3],
+    best_miss: f64,
+    misses: Vec<f64>,
+    throws: usize,
+    scale: f64,
+    /// Where the model is aimed: the goal, shifted by the simulator's misses when local steps
+    /// stall.
+    aim: [f64; 2],
+}
+
+impl Refining {
+    /// The start of [`refine`]: `tau` landed `outcome` when aimed at `goal`.
+    pub fn start(
+        solver: &GoalSolver<'_>,
+        goal: [f64; 2],
+        tau: Tau,
+        outcome: &ThrowOutcome,
+        tolerance_m: f64,
+        max_throws: usize,
+    ) -> Refining {
+        let (_, network_jacobian) = solver.predictor.predict_with_jacobian(&tau);
+        Refining {
+            goal,
+            tolerance_m,
+            max_throws,
+            jacobian: [network_jacobian[0], network_jacobian[1]],
+            best_tau: tau,
+            best_landing: outcome.landing_point_m,
+            best_miss: miss_m(outcome, goal),
+            misses: Vec::new(),
+            throws: 0,
+            scale: 1.0,
+            aim: goal,
         }
     }
-    Ok(Refinement {
-        tau: best_tau,
-        landing: best_landing,
-        miss_m: best_miss,
-        throws,
-        misses_m: misses,
-    })
+
+    /// The next actuation to throw, or `None` once the miss is within the tolerance or the
+    /// throws are spent.
+    pub fn next_trial(&mut self, solver: &mut GoalSolver<'_>) -> Result<Option<Tau>> {
+        let bound = solver.tau_bound;
+        loop {
+            // Written as refine's loop condition, so that a NaN miss stops it too.
+            if !(self.best_miss > self.tolerance_m && self.throws < self.max_throws) {
+                return Ok(None);
+            }
+            let (goal, best) = (self.goal, self.best_landing);
+            let r = [goal[0] - best[0], goal[1] - best[1]];
+            if self.scale < 0.1 {
+                // Local steps are stuck (often against the bounds): aim the model past the goal
+                // by the remaining miss and search globally again, from the best tau so far.
+                self.aim = [self.aim[0] + r[0], self.aim[1] + r[1]];
+                let (_, fresh) = solver.predictor.predict_with_jacobian(&self.best_tau);
+                self.jacobian = [fresh[0], fresh[1]];
+                self.scale = 1.0;
+                return Ok(Some(solver.solve(self.aim, &[self.best_tau])?.tau));
+            }
+            let step = bounded_min_norm_step(&self.jacobian, r, &self.best_tau, self.scale, bound);
+            let Some(step) = step else {
+                self.scale = 0.0;
+                continue;
+            };
+            let best_tau = self.best_tau;
+            return Ok(Some(std::array::from_fn(|k| {
+                (best_tau[k] + step[k]).clamp(-bound, bound)
+            })));
+        }
+    }
+
+    /// Where `trial` (the last [`Refining::next_trial`]) landed.
+    pub fn observe(&mut self, trial: Tau, landed: &ThrowOutcome) {
+        self.throws += 1;
+        let delta: [f64; 6] = std::array::from_fn(|k| trial[k] - self.best_tau[k]);
+        let moved = [
+            landed.landing_point_m[0] - self.best_landing[0],
+            landed.landing_point_m[1] - self.best_landing[1],
+        ];
+        broyden_update(&mut self.jacobian, &delta, moved);
+        let miss = miss_m(landed, self.goal);
+        if miss < self.best_miss {
+            self.best_tau = trial;
+            self.best_landing = landed.landing_point_m;
+            self.best_miss = miss;
+            self.misses.push(miss);
+            self.scale = 1.0;
+        } else {
+            // A step that made things worse: the Jacobian has learned from it; try shorter.
+            self.scale *= 0.5;
+        }
+    }
+
+    /// What the refinement did.
+    pub fn finish(self) -> Refinement {
+        Refinement {
+            tau: self.best_tau,
+            landing: self.best_landing,
+            miss_m: self.best_miss,
+            throws: self.throws,
+            misses_m: self.misses,
+        }
+    }
 }
 
 /// The smallest step that the linear model says lands on the goal, scaled by `scale`, among
