@@ -240,7 +240,7 @@ most_cpus=$(sinfo -h -N -o %c | tr -dc '0-9\n' | sort -n | tail -n 1)
 array_start=$(now)
 job=$(sbatch --parsable "$workdir/dataset.sbatch") || die "sbatch refused the job array"
 job=${job%%;*}
-echo "submitted job array $job: $shards shards x $threads threads, in $workdir" >&2
+echo "submitted job array $job: $shards shards, $threads thread(s) each, in $workdir" >&2
 
 in_queue() { [ -n "$(squeue -h -j "$job" -o %i 2>/dev/null)" ]; }
 # Pending reasons that no amount of waiting resolves.
@@ -296,4 +296,4 @@ if ! cmp "$workdir/merged.csv" "$workdir/single.csv"; then
     die "MISMATCH: the merged shards ($workdir/merged.csv) differ from the one-machine run ($workdir/single.csv)"
 fi
 echo "identical: $rows rows, merged from $shards shards = one-machine run ($workdir)"
-echo "wall time: job array ${array_s} s ($shards tasks x $threads threads, submission to the last task's end); one machine ${single_s} s ($(nproc) threads)"
+echo "wall time: job array ${array_s} s ($shards tasks, $threads thread(s) each, from submission to the last task's end); one machine ${single_s} s ($(nproc) threads)"
