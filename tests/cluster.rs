@@ -1,5 +1,6 @@
 //! The cluster path, run for real: `scripts/cluster/slurm-dataset.sh` submits the dataset as a
-//! Slurm job array, merges the shards and checks them byte-identical to the one-machine run.
+//! Slurm job array, merges the shards and checks them byte-identical to the one-machine run;
+//! and a task requeued mid-shard resumes it (`--resume`) to the bytes of an uninterrupted run.
 //!
 //! The runs are `#[ignore]`d: they need a Slurm controller, or root and apt-get so that the
 //! script can install and start a single-node one (packages, munged, slurmctld, slurmd), which
@@ -9,6 +10,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 const SCRIPT: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -183,4 +185,117 @@ fn slurm_script_refuses_bad_flags_before_touching_slurm() {
         assert!(stderr.contains(field), "{args:?}: {stderr}");
         assert!(!stderr.contains("Slurm up"), "{args:?}: {stderr}");
     }
+}
+
+fn scontrol(args: &[&str]) {
+    let out = Command::new("scontrol").args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "scontrol {args:?}: {}",
+        text(&out.stderr)
+    );
+}
+
+/// What `--resume` is for: a task that Slurm requeues mid-shard (preemption, a lost node)
+/// continues from the rows it had written, to the bytes of an uninterrupted run.
+#[test]
+#[ignore = "needs Slurm (sbatch), or root and apt-get to install it; .ci/run runs it with --ignored"]
+fn a_requeued_slurm_task_resumes_its_shard() {
+    let _one = SLURM
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    let setup = Command::new("bash")
+        .args([SCRIPT, "--setup-only"])
+        .output()
+        .unwrap();
+    assert!(setup.status.success(), "{}", text(&setup.stderr));
+    let dir = scratch("slurm-requeue");
+    // 4 levels, shard 0 of 2: 2048 throws, long enough (about 15 s on one core) to requeue.
+    let levels = "0.5,0.3,0.1,-0.3";
+    let batch = dir.join("shard.sbatch");
+    std::fs::write(
+        &batch,
+        format!(
+            "#!/bin/bash\n#SBATCH --array=0-0 --cpus-per-task=1 --chdir={dir} --output={dir}/task.out\n\
+             exec \"{BIN}\" dataset --out part$SLURM_ARRAY_TASK_ID.csv --shard $SLURM_ARRAY_TASK_ID/2 \
+             --threads 1 --resume --levels {levels}\n",
+            dir = dir.display()
+        ),
+    )
+    .unwrap();
+    let submitted = Command::new("sbatch")
+        .arg("--parsable")
+        .arg(&batch)
+        .output()
+        .unwrap();
+    assert!(submitted.status.success(), "{}", text(&submitted.stderr));
+    let job = text(&submitted.stdout).trim().to_string();
+    let task = format!("{job}_0");
+    let deadline = Instant::now() + Duration::from_secs(600);
+    let partial = dir.join("part0.csv.partial");
+    // Requeued once some rows are written (the header is the first line).
+    while std::fs::read_to_string(&partial).map_or(0, |t| t.lines().count()) < 50 {
+        assert!(Instant::now() < deadline, "task {task} wrote no rows");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    scontrol(&["requeue", &task]);
+    // Slurm holds a requeued job for about 2 minutes (its begin time); start it now instead,
+    // once it is pending again (an update while it is still completing is overwritten).
+    let state = || {
+        let out = Command::new("squeue")
+            .args(["-h", "-j", &task, "-o", "%T"])
+            .output()
+            .unwrap();
+        text(&out.stdout).trim().to_string()
+    };
+    while state() != "PENDING" {
+        assert!(
+            Instant::now() < deadline,
+            "task {task} not pending after the requeue"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    scontrol(&["update", &format!("jobid={task}"), "StartTime=now"]);
+    loop {
+        let queue = Command::new("squeue")
+            .args(["-h", "-j", &job])
+            .output()
+            .unwrap();
+        if text(&queue.stdout).trim().is_empty() {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "task {task} still queued after 600 s"
+        );
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    // The second run's log: it finished the shard, computing only what the first had not.
+    let log = std::fs::read_to_string(dir.join("task.out")).unwrap();
+    let computed: usize = log
+        .split("2048 rows in part0.csv (")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no end line in the task's log: {log}"));
+    assert!(computed < 2048, "the requeued task started over: {log}");
+    let direct = dir.join("direct.csv");
+    let out = Command::new(BIN)
+        .args([
+            "dataset",
+            "--out",
+            direct.to_str().unwrap(),
+            "--shard",
+            "0/2",
+        ])
+        .args(["--threads", "2", "--levels", levels])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let resumed = std::fs::read(dir.join("part0.csv")).unwrap();
+    assert!(
+        resumed == std::fs::read(&direct).unwrap(),
+        "the resumed shard differs"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
