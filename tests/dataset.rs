@@ -420,3 +420,24 @@ fn bad_dataset_flags_are_refused() {
         assert!(stderr.contains(expected), "expected {expected}: {stderr}");
     }
 }
+
+/// A shard's folder is made when missing (a job array writes `shards/partK.csv` from a fresh
+/// working directory), and the shard equals the same rows of the whole grid.
+#[test]
+fn a_missing_output_folder_is_made() {
+    let dir = scratch("missing-folder");
+    let shard = Shard::new(1, 3).unwrap();
+    let part = generate(&dir.join("shards/deeper/part1.csv"), &LEVELS, Some(shard));
+    let whole = generate(&dir.join("whole.csv"), &LEVELS, None);
+    let rows = |path: &Path| -> Vec<String> {
+        std::fs::read_to_string(path)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(str::to_string)
+            .collect()
+    };
+    let range = shard.range(whole.rows);
+    assert_eq!(rows(&part.path), rows(&whole.path)[range].to_vec());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -73,6 +73,10 @@ pub fn generate(
     };
     let partial = with_suffix(&options.out, ".partial");
     let partial_job = with_suffix(&options.out, ".partial.json");
+    // The folder of a shard (`shards/part3.csv`) need not exist yet.
+    if let Some(parent) = options.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| Error::io("create", parent, e))?;
+    }
     // One writer for the whole run (a second one is refused at once, naming this process).
     files::check_replaceable(&options.out)?;
     let _lock = files::Lock::exclusive(&options.out)?;
