@@ -1,12 +1,90 @@
 //! Where a recording goes: an .rrd file (written under a temporary name and renamed once its
 //! footer is written), a running viewer, or both.
 
-use crate::files::{self, with_suffix};
+use crate::files::AtomicFile;
 use crate::{Error, Result};
-use re_sdk::sink::{FileSink, GrpcSink, LogSink};
+use re_log_encoding::{CrateVersion, EncodingOptions};
+use re_sdk::log::LogMsg;
+use re_sdk::sink::{GrpcSink, LogSink, SinkFlushError};
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
+
+/// The .rrd file being written: each message encoded (as re_sdk's `FileSink` does, same
+/// header, compression and footer) straight into an [`AtomicFile`], on the caller's thread.
+///
+/// Not `FileSink`: its writer thread reports a failed write only in a log line, so on a full
+/// disk `record` reported success and left a truncated recording, and its temporary file had
+/// one fixed name (`R.rrd.tmp`), left behind by a kill and shared by two runs at once. Here
+/// the first failure is kept and returned by [`Stream::finish`], and the file appears only
+/// complete and synced.
+struct RrdFile {
+    encoder: Option<re_log_encoding::Encoder<AtomicFile>>,
+    /// The first failure; later messages are dropped.
+    error: Option<String>,
+}
+
+impl RrdFile {
+    fn create(out: &Path) -> Result<RrdFile> {
+        let file = AtomicFile::create(out)?;
+        let encoder = re_log_encoding::Encoder::new_eager(
+            CrateVersion::LOCAL,
+            EncodingOptions::PROTOBUF_COMPRESSED,
+            file,
+        )
+        .map_err(|e| Error::new(format!("cannot write {}: {}", out.display(), one_line(e))))?;
+        Ok(RrdFile {
+            encoder: Some(encoder),
+            error: None,
+        })
+    }
+
+    fn append(&mut self, msg: &LogMsg) {
+        if self.error.is_some() {
+            return;
+        }
+        if let Some(encoder) = self.encoder.as_mut() {
+            if let Err(e) = encoder.append(msg) {
+                self.error = Some(one_line(e));
+            }
+        }
+    }
+
+    /// Writes the footer, syncs the file and renames it onto its name.
+    fn commit(&mut self, out: &Path) -> Result<()> {
+        let failed =
+            |reason: String| Error::new(format!("cannot write {}: {reason}", out.display()));
+        if let Some(reason) = self.error.take() {
+            return Err(failed(reason));
+        }
+        let mut encoder = self.encoder.take().ok_or_else(|| failed("closed".into()))?;
+        encoder.finish().map_err(|e| failed(one_line(e)))?;
+        let file = encoder.into_inner().map_err(|e| failed(one_line(e)))?;
+        file.commit()
+    }
+}
+
+/// The sink of an [`RrdFile`] shared with the [`Stream`] that commits it.
+struct RrdSink(Arc<Mutex<RrdFile>>);
+
+impl LogSink for RrdSink {
+    fn send(&self, msg: LogMsg) {
+        if let Ok(mut file) = self.0.lock() {
+            file.append(&msg);
+        }
+    }
+
+    fn flush_blocking(&self, _timeout: Duration) -> std::result::Result<(), SinkFlushError> {
+        match self.0.lock() {
+            Ok(file) => match &file.error {
+                Some(reason) => Err(SinkFlushError::failed(reason.clone())),
+                None => Ok(()),
+            },
+            Err(_) => Err(SinkFlushError::failed("the file's writer panicked")),
+        }
+    }
+}
 
 /// A live viewer to stream to, besides (or instead of) the file.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -27,8 +105,8 @@ const FLUSH_TIMEOUT: Duration = Duration::from_secs(20);
 /// An open recording stream.
 pub struct Stream {
     rec: Option<RecordingStream>,
-    /// (temporary name, final name) of the file, if any.
-    file: Option<(PathBuf, PathBuf)>,
+    /// The file being written and its name, if any.
+    file: Option<(Arc<Mutex<RrdFile>>, PathBuf)>,
     live: Option<String>,
 }
 
@@ -75,18 +153,11 @@ impl Stream {
         }
         let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
         let mut file = None;
-        // Removes the temporary file on any failure below (FileSink::new creates it before
-        // writing its header, which fails on a full disk).
-        let mut cleanup = files::RemoveOnDrop::default();
+        // The temporary file goes with the RrdFile on any failure below.
         if let Some(out) = out {
-            files::check_replaceable(out)?;
-            let tmp = with_suffix(out, ".tmp");
-            cleanup = files::RemoveOnDrop::new(&tmp);
-            let sink = FileSink::new(&tmp).map_err(|e| {
-                Error::new(format!("cannot write {}: {}", tmp.display(), one_line(e)))
-            })?;
-            sinks.push(Box::new(sink));
-            file = Some((tmp, out.to_path_buf()));
+            let rrd = Arc::new(Mutex::new(RrdFile::create(out)?));
+            sinks.push(Box::new(RrdSink(Arc::clone(&rrd))));
+            file = Some((rrd, out.to_path_buf()));
         }
         let live_url = match live {
             None => None,
@@ -117,7 +188,6 @@ impl Stream {
             .recording_name(name)
             .set_sinks(sinks)
             .map_err(|e| Error::new(format!("cannot open the recording: {}", one_line(e))))?;
-        cleanup.keep();
         Ok(Stream {
             rec: Some(rec),
             file,
@@ -131,31 +201,27 @@ impl Stream {
     }
 
     /// Flushes every sink, writes the file's footer, and moves the file to its name.
-    /// Returns the file's path, if there is one.
+    /// Returns the file's path, if there is one. On failure no file is left (the previous
+    /// one, if any, stays).
     pub fn finish(mut self) -> Result<Option<PathBuf>> {
         let rec = self.rec.take().expect("finish is called once");
         rec.flush_with_timeout(FLUSH_TIMEOUT).map_err(|e| {
             let target = match (&self.live, &self.file) {
                 (Some(url), _) => format!("the viewer at {url}"),
-                (None, Some((tmp, _))) => tmp.display().to_string(),
+                (None, Some((_, out))) => out.display().to_string(),
                 (None, None) => "the recording".to_string(),
             };
             Error::new(format!("cannot write to {target}: {}", one_line(e)))
         })?;
-        // Drops the file sink, whose writer thread then writes the footer and exits: the
-        // file is complete once this returns.
-        rec.finalize_deferred_sinks();
+        // Every message is in the sinks once flushed; the live one ends with the stream.
         drop(rec);
         match self.file.take() {
             None => Ok(None),
-            Some((tmp, out)) => {
-                let renamed = files::check_replaceable(&out).and_then(|()| {
-                    std::fs::rename(&tmp, &out).map_err(|e| Error::io("rename into", &out, e))
-                });
-                if renamed.is_err() {
-                    let _ = std::fs::remove_file(&tmp);
-                }
-                renamed?;
+            Some((rrd, out)) => {
+                let mut rrd = rrd.lock().map_err(|_| {
+                    Error::new(format!("cannot write {}: a writer panicked", out.display()))
+                })?;
+                rrd.commit(&out)?;
                 Ok(Some(out))
             }
         }
@@ -163,13 +229,14 @@ impl Stream {
 }
 
 impl Drop for Stream {
-    /// A recording given up half-way leaves no file behind.
+    /// A recording given up half-way leaves no file behind (the RrdFile's temporary file is
+    /// removed when it is dropped, with the stream's sink).
     fn drop(&mut self) {
-        if let Some(rec) = self.rec.take() {
-            rec.finalize_deferred_sinks();
-        }
-        if let Some((tmp, _)) = self.file.take() {
-            let _ = std::fs::remove_file(tmp);
+        drop(self.rec.take());
+        if let Some((rrd, _)) = self.file.take() {
+            if let Ok(mut rrd) = rrd.lock() {
+                drop(rrd.encoder.take().and_then(|e| e.into_inner().ok()));
+            }
         }
     }
 }
