@@ -33,6 +33,12 @@ pub struct Args {
     /// Networks averaged into the direct model [default: 4]
     #[arg(long, value_name = "K", value_parser = parse::at_least_one)]
     pub members: Option<usize>,
+    /// Epochs at most of the direct model's and the inverse's training [default: 2500]
+    #[arg(long, value_name = "N", value_parser = parse::number::<usize>)]
+    pub max_epochs: Option<usize>,
+    /// Early-stopping patience in epochs [default: 100]
+    #[arg(long, value_name = "N", value_parser = parse::number::<usize>)]
+    pub patience: Option<usize>,
     /// Run the paper's 12-configuration sweep first and train the ensemble of its best
     #[arg(long)]
     pub sweep: bool,
@@ -52,6 +58,8 @@ pub const FIELDS: Fields = &[
     ("levels", "--levels"),
     ("goals", "--goals"),
     ("members", "--members"),
+    ("max_epochs", "--max-epochs"),
+    ("patience", "--patience"),
     ("threads", "--threads"),
 ];
 
@@ -64,6 +72,8 @@ pub fn run(args: Args) -> Outcome {
     options.check_goals = args.goals.unwrap_or(options.check_goals);
     options.seed = args.seed.unwrap_or(options.seed);
     options.config.members = args.members.unwrap_or(options.config.members);
+    options.config.max_epochs = args.max_epochs.unwrap_or(options.config.max_epochs);
+    options.config.patience = args.patience.unwrap_or(options.config.patience);
     options.sweep = args.sweep;
     options.resume = args.resume;
     options.force = args.force;
