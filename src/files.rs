@@ -288,23 +288,46 @@ pub struct AtomicFile {
 
 impl AtomicFile {
     /// Starts writing `path`; refuses a target that is not a regular file
-    /// ([`check_replaceable`]).
+    /// ([`check_replaceable`]). Temporary files of `path` left by writers that were killed
+    /// are removed first ([`remove_stale_temporaries`]).
     pub fn create(path: &Path) -> Result<AtomicFile> {
         check_replaceable(path)?;
-        let tmp_path = temporary_path(path)?;
-        // create_new: never through a link or over a file of another run.
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp_path)
-            .map_err(|e| Error::io("write", &tmp_path, e))?;
-        Ok(AtomicFile {
-            file: Some(std::io::BufWriter::new(file)),
-            synced: false,
-            tmp: RemoveOnDrop::new(&tmp_path),
-            tmp_path,
-            path: path.to_path_buf(),
-        })
+        remove_stale_temporaries(path);
+        // A cleaner of another run may remove the new file between its creation and its
+        // lock (it looked unused): then take another name.
+        for _ in 0..100 {
+            let tmp_path = temporary_path(path)?;
+            // create_new: never through a link or over a file of another run.
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&tmp_path)
+                .map_err(|e| Error::io("write", &tmp_path, e))?;
+            let tmp = RemoveOnDrop::new(&tmp_path);
+            // Held until the rename: the file is in use, whoever looks.
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(std::fs::TryLockError::WouldBlock) => continue,
+                Err(std::fs::TryLockError::Error(e)) if locks_unsupported(&e) => {}
+                Err(std::fs::TryLockError::Error(e)) => {
+                    return Err(Error::io("lock", &tmp_path, e));
+                }
+            }
+            if !still_at(&file, &tmp_path) {
+                continue;
+            }
+            return Ok(AtomicFile {
+                file: Some(std::io::BufWriter::new(file)),
+                synced: false,
+                tmp,
+                tmp_path,
+                path: path.to_path_buf(),
+            });
+        }
+        Err(Error::new(format!(
+            "{}: cannot create a temporary file beside it (they keep being removed)",
+            path.display()
+        )))
     }
 
     /// The target.
@@ -338,12 +361,13 @@ impl AtomicFile {
         if !self.synced {
             self.sync()?;
         }
-        drop(self.file.take());
         // Checked again: the target may have changed since `create`.
         check_replaceable(&self.path)?;
+        // Renamed while still open and locked, so that no cleaner takes it for a leftover.
         std::fs::rename(&self.tmp_path, &self.path)
             .map_err(|e| Error::io("write", &self.path, e))?;
         self.tmp.keep();
+        drop(self.file.take());
         sync_parent(&self.path);
         Ok(())
     }
@@ -360,13 +384,44 @@ impl Write for AtomicFile {
     }
 }
 
-/// Syncs the folder of `path` (best effort: some file systems cannot).
-fn sync_parent(path: &Path) {
-    let parent = match path.parent() {
+/// Removes the temporary files of `path` ([`temporary_path`]: `.NAME.tmp-PID-N` beside it)
+/// that no writer holds: those of runs killed before their rename. A writer holds its
+/// temporary file locked ([`AtomicFile`]), on this machine or another one sharing the file
+/// system, so a file that can be locked is nobody's. Best effort: on a file system without
+/// locks nothing is removed.
+pub fn remove_stale_temporaries(path: &Path) {
+    let (Some(name), parent) = (path.file_name(), parent_of(path)) else {
+        return;
+    };
+    let prefix = format!(".{}.tmp-", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        if !entry.file_name().to_string_lossy().starts_with(&prefix) {
+            continue;
+        }
+        let stale = entry.path();
+        let Ok(file) = File::open(&stale) else {
+            continue;
+        };
+        if file.try_lock().is_ok() && still_at(&file, &stale) {
+            let _ = std::fs::remove_file(&stale);
+        }
+    }
+}
+
+/// The folder of `path` ("." for a bare name).
+fn parent_of(path: &Path) -> &Path {
+    match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
-    };
-    if let Ok(dir) = File::open(parent) {
+    }
+}
+
+/// Syncs the folder of `path` (best effort: some file systems cannot).
+fn sync_parent(path: &Path) {
+    if let Ok(dir) = File::open(parent_of(path)) {
         let _ = dir.sync_all();
     }
 }

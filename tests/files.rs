@@ -191,6 +191,31 @@ fn a_failed_atomic_write_leaves_the_previous_state() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn temporary_files_of_killed_writers_are_removed_and_those_in_use_kept() {
+    let dir = scratch("stale");
+    let target = dir.join("video.mp4");
+    // What a writer killed before its rename leaves: a temporary file nobody holds.
+    let stale = dir.join(".video.mp4.tmp-4194303-0");
+    std::fs::write(&stale, "half a video").unwrap();
+    // Another target's temporary file is not this writer's business.
+    let other = dir.join(".other.mp4.tmp-4194303-0");
+    std::fs::write(&other, "half another").unwrap();
+    // A writer at work holds its temporary file: kept.
+    let mut busy = AtomicFile::create(&target).unwrap();
+    busy.write_bytes(b"in progress").unwrap();
+    assert!(!stale.exists(), "the stale temporary file is removed");
+    let mut listed = listing(&dir);
+    assert_eq!(listed.len(), 2, "{listed:?}");
+    files::write_atomically(&target, b"done").unwrap();
+    listed = listing(&dir);
+    assert_eq!(listed.len(), 3, "the busy writer's file stays: {listed:?}");
+    busy.commit().unwrap();
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "in progress");
+    assert_eq!(listing(&dir), [".other.mp4.tmp-4194303-0", "video.mp4"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Runs the binary under `ulimit -f` (file size, in 512-byte blocks) with SIGXFSZ ignored, so
 /// that writes past the limit fail with EFBIG, as on a full disk.
 fn elastoss_with_file_limit(dir: &Path, blocks: u32, args: &[&str]) -> std::process::Output {
