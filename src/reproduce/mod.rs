@@ -21,7 +21,7 @@ use crate::solve::evaluate::{evaluate, write_figures, EvaluateOptions, Evaluatio
 use crate::solve::goal::SolveOptions;
 use crate::stages::{digest, Run};
 use crate::{Error, Result};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -92,6 +92,19 @@ pub const MANIFEST_FORMAT: &str = "elastoss-reproduce/1";
 
 /// Runs (or resumes) the experiment and writes the report; `stop` interrupts between and inside
 /// stages, keeping what is finished.
+/// Claims `dir` for this run before its first stage: a manifest with no stage yet, so that a
+/// run interrupted in the dataset stage (hours, before any stage is entered) leaves a folder
+/// that the command recognises as its own and resumes, rather than one "of other files".
+fn claim_folder(dir: &Path) -> Result<()> {
+    let manifest = dir.join("manifest.json");
+    if manifest.exists() {
+        return Ok(());
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
+    let empty = serde_json::json!({ "format": MANIFEST_FORMAT, "stages": {} });
+    crate::files::write_atomically(&manifest, empty.to_string().as_bytes())
+}
+
 pub fn reproduce(
     scenario: &Scenario,
     options: &ReproduceOptions,
@@ -118,6 +131,7 @@ pub fn reproduce(
             ),
         ));
     }
+    claim_folder(dir)?;
     let mut run = Run::open(dir, "reproduce", MANIFEST_FORMAT)?;
     let scenario_json = serde_json::to_string(scenario).expect("a scenario serialises");
     let scenario_digest = digest(scenario_json.as_bytes());
