@@ -5,6 +5,7 @@ use super::args::{ForceArg, JsonArg, ModelArg, NetworkArgs, ScenarioArg};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::dataset::Dataset;
+use elastoss::files::{check_output, Product};
 use elastoss::model::{self, InverseRows, TrainConfig};
 use std::path::PathBuf;
 
@@ -79,6 +80,17 @@ pub fn run(args: Args) -> Outcome {
     if let Some(split) = &args.split_out {
         args.force.check(split, &inputs, "--split-out")?;
     }
+    let (sweep_table, sweep_figure) = (
+        args.out.with_extension("sweep.json"),
+        args.out.with_extension("sweep.png"),
+    );
+    if args.sweep {
+        // The sweep's table and figure are quick to make again: replaced, never an input.
+        for path in [&sweep_table, &sweep_figure] {
+            check_output(path, &inputs, Product::Quick, false)
+                .map_err(|e| Failure::usage("--out", e))?;
+        }
+    }
     let data = Dataset::load(&args.data)?;
     let config = TrainConfig {
         members: args.members,
@@ -98,15 +110,14 @@ pub fn run(args: Args) -> Outcome {
     };
     elastoss::interrupt::install_ctrl_c_handler();
     let sweep = model::run_sweep(&data, &configs, None, elastoss::interrupt::stop_flag())?;
-    sweep.best_model.save(&args.out)?;
     if args.sweep {
         let table = serde_json::to_string_pretty(&sweep.results).expect("results serialise");
-        elastoss::files::write_atomically(
-            &args.out.with_extension("sweep.json"),
-            table.as_bytes(),
-        )?;
-        model::sweep_figure(&args.out.with_extension("sweep.png"), &sweep.results)?;
+        elastoss::files::write_atomically(&sweep_table, table.as_bytes())?;
+        model::sweep_figure(&sweep_figure, &sweep.results)?;
     }
+    // The model last: once it is there, so are the sweep's table and figure (a run stopped
+    // before it is run again whole; one stopped after it is done).
+    sweep.best_model.save(&args.out)?;
     if args.output.json {
         let json = if args.sweep {
             serde_json::to_value(&sweep.results)
