@@ -291,43 +291,14 @@ impl AtomicFile {
     /// ([`check_replaceable`]). Temporary files of `path` left by writers that were killed
     /// are removed first ([`remove_stale_temporaries`]).
     pub fn create(path: &Path) -> Result<AtomicFile> {
-        check_replaceable(path)?;
-        remove_stale_temporaries(path);
-        // A cleaner of another run may remove the new file between its creation and its
-        // lock (it looked unused): then take another name.
-        for _ in 0..100 {
-            let tmp_path = temporary_path(path)?;
-            // create_new: never through a link or over a file of another run.
-            let file = std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&tmp_path)
-                .map_err(|e| Error::io("write", &tmp_path, e))?;
-            let tmp = RemoveOnDrop::new(&tmp_path);
-            // Held until the rename: the file is in use, whoever looks.
-            match file.try_lock() {
-                Ok(()) => {}
-                Err(std::fs::TryLockError::WouldBlock) => continue,
-                Err(std::fs::TryLockError::Error(e)) if locks_unsupported(&e) => {}
-                Err(std::fs::TryLockError::Error(e)) => {
-                    return Err(Error::io("lock", &tmp_path, e));
-                }
-            }
-            if !still_at(&file, &tmp_path) {
-                continue;
-            }
-            return Ok(AtomicFile {
-                file: Some(std::io::BufWriter::new(file)),
-                synced: false,
-                tmp,
-                tmp_path,
-                path: path.to_path_buf(),
-            });
-        }
-        Err(Error::new(format!(
-            "{}: cannot create a temporary file beside it (they keep being removed)",
-            path.display()
-        )))
+        let (file, tmp_path, tmp) = create_temporary(path, "")?;
+        Ok(AtomicFile {
+            file: Some(std::io::BufWriter::new(file)),
+            synced: false,
+            tmp,
+            tmp_path,
+            path: path.to_path_buf(),
+        })
     }
 
     /// The target.
@@ -382,6 +353,67 @@ impl Write for AtomicFile {
     fn flush(&mut self) -> std::io::Result<()> {
         self.file.as_mut().expect("open until commit").flush()
     }
+}
+
+/// Creates a temporary file for `path` ([`temporary_path`], then `suffix`), locked so that
+/// [`remove_stale_temporaries`] leaves it alone, after removing the stale ones; refuses a
+/// target that is not a regular file. The file is removed when the returned guard drops.
+fn create_temporary(path: &Path, suffix: &str) -> Result<(File, PathBuf, RemoveOnDrop)> {
+    check_replaceable(path)?;
+    remove_stale_temporaries(path);
+    // A cleaner of another run may remove the new file between its creation and its lock
+    // (it looked unused): then take another name.
+    for _ in 0..100 {
+        let tmp_path = with_suffix(&temporary_path(path)?, suffix);
+        // create_new: never through a link or over a file of another run.
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp_path)
+            // Named by its target: the temporary name is no business of the user's.
+            .map_err(|e| Error::io("write", path, e))?;
+        let tmp = RemoveOnDrop::new(&tmp_path);
+        // Held until the rename: the file is in use, whoever looks.
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => continue,
+            Err(std::fs::TryLockError::Error(e)) if locks_unsupported(&e) => {}
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(Error::io("lock", &tmp_path, e));
+            }
+        }
+        if still_at(&file, &tmp_path) {
+            return Ok((file, tmp_path, tmp));
+        }
+    }
+    Err(Error::new(format!(
+        "{}: cannot create a temporary file beside it (they keep being removed)",
+        path.display()
+    )))
+}
+
+/// Writes `path` through a writer that only takes a path (an image encoder that opens the
+/// file itself): `write` gets a temporary path beside `path` ending in `suffix` (e.g. ".png",
+/// for an encoder that picks the format from the extension); the file is then synced and
+/// renamed onto `path`. As with [`AtomicFile`]: complete or not at all, no temporary file
+/// left on failure, and one left by a killed run removed by the next.
+pub fn write_by_path(
+    path: &Path,
+    suffix: &str,
+    write: impl FnOnce(&Path) -> Result<()>,
+) -> Result<()> {
+    let (file, tmp_path, tmp) = create_temporary(path, suffix)?;
+    write(&tmp_path)?;
+    // The writer replaced or truncated the file; whichever, the data is synced by name.
+    File::open(&tmp_path)
+        .and_then(|written| written.sync_all())
+        .map_err(|e| Error::io("write", path, e))?;
+    check_replaceable(path)?;
+    std::fs::rename(&tmp_path, path).map_err(|e| Error::io("write", path, e))?;
+    tmp.keep();
+    drop(file);
+    sync_parent(path);
+    Ok(())
 }
 
 /// Removes the temporary files of `path` ([`temporary_path`]: `.NAME.tmp-PID-N` beside it)

@@ -30,8 +30,7 @@ use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::path::Path;
 use std::sync::OnceLock;
 
 /// Width and height in pixels of every figure.
@@ -94,23 +93,10 @@ fn write_figure(path: &Path, draw: impl FnOnce(&Area<'_>) -> DrawResult<()>) -> 
     if !is_png {
         return Err(fail(&"the file name must end in .png"));
     }
-    crate::files::check_replaceable(path)?;
-    let tmp = temporary_path(path);
-    // Creating the file first turns a missing directory or a read-only one into a
-    // plain I/O message rather than the image encoder's.
-    if let Err(err) = std::fs::File::create(&tmp) {
-        return Err(Error::io("write", path, err));
-    }
-    let drawn = render(&tmp, draw);
-    if let Err(cause) = drawn {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(fail(&cause));
-    }
-    if let Err(err) = std::fs::rename(&tmp, path) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io("write", path, err));
-    }
-    Ok(())
+    // The encoder picks the format from the extension: the temporary file ends in .png.
+    crate::files::write_by_path(path, ".png", |tmp| {
+        render(tmp, draw).map_err(|cause| fail(&cause))
+    })
 }
 
 /// Renders into `tmp`; the backend is dropped (and so done with the file) on return.
@@ -121,19 +107,6 @@ fn render(tmp: &Path, draw: impl FnOnce(&Area<'_>) -> DrawResult<()>) -> DrawRes
     draw(&root)?;
     root.present()?;
     Ok(())
-}
-
-/// `DIR/NAME.PID-N.tmp.png` for `DIR/NAME`, unique within the process and across
-/// processes; ends in `.png` because the encoder picks the format from the
-/// extension.
-fn temporary_path(path: &Path) -> PathBuf {
-    static SERIAL: AtomicUsize = AtomicUsize::new(0);
-    let serial = SERIAL.fetch_add(1, Ordering::Relaxed);
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!("{name}.{}-{serial}.tmp.png", std::process::id()))
 }
 
 /// Draws `title` centred in a band at the top of `root` and returns the area below.
