@@ -269,7 +269,11 @@ fn help_shows_defaults_and_possible_values() {
             "reproduce --help: {what} defaults {full}/{quick}:\n{reproduce}"
         );
     }
-    assert!(reproduce.contains(&format!("Table 2 [default: {}", full.goals)));
+    assert!(reproduce.contains(&format!(
+        "Table 2, 1 to {} [default: {}",
+        elastoss::solve::evaluate::MAX_GOALS,
+        full.goals
+    )));
     let learn = help("learn");
     let options =
         elastoss::learn::LearnOptions::new(&elastoss::scenario::Scenario::paper(), "x".into(), 1);
@@ -820,4 +824,454 @@ fn outputs_never_replace_inputs_or_earlier_products_without_force() {
     );
     assert!(dir.join("m.json").is_file(), "kept");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every output of every command is checked before any work: never one of the command's
+/// inputs (the dataset, its sidecar, the model, the scenario file), never a non-regular file.
+#[test]
+fn no_output_is_an_input_or_a_device() {
+    let dir = scratch("outputs");
+    let data = dir.join("d.csv");
+    let made = run(&[
+        "dataset",
+        "--scenario",
+        FAST,
+        "--levels",
+        "0.5,-0.5",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let model = dir.join("m.json");
+    let trained = run(&[
+        "train",
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        model.to_str().unwrap(),
+        "--max-epochs",
+        "2",
+    ]);
+    assert!(
+        trained.status.success(),
+        "{}",
+        String::from_utf8_lossy(&trained.stderr)
+    );
+    let scenario = dir.join("arm.json");
+    std::fs::copy(FAST, &scenario).unwrap();
+    let (d, m, s) = (
+        data.to_str().unwrap(),
+        model.to_str().unwrap(),
+        scenario.to_str().unwrap(),
+    );
+    let sidecar = format!("{d}.json");
+    let before: Vec<(PathBuf, Vec<u8>)> = [&data, &model, &scenario]
+        .iter()
+        .map(|p| (p.to_path_buf(), std::fs::read(p).unwrap()))
+        .collect();
+    #[allow(unused_mut)]
+    let mut cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["workspace", "--data", d, "--figure", d], "--figure"),
+        (
+            vec!["workspace", "--data", d, "--figure", &sidecar],
+            "--figure",
+        ),
+        (
+            vec!["workspace", "--data", d, "--figure", "/dev/null"],
+            "--figure",
+        ),
+        (
+            vec![
+                "dataset",
+                "--scenario",
+                s,
+                "--levels",
+                "0.5,-0.5",
+                "--out",
+                s,
+            ],
+            "--out",
+        ),
+        (
+            vec!["dataset", "--levels", "0.5,-0.5", "--out", "/dev/null"],
+            "--out",
+        ),
+        (
+            vec!["evaluate", "--model", m, "--goals", "2", "--report", d],
+            "--report",
+        ),
+    ];
+    // train --sweep writes M.sweep.json beside M.json: here the dataset, through a link.
+    std::fs::hard_link(&data, dir.join("link.sweep.json")).unwrap();
+    let link_out = dir.join("link.json");
+    cases.push((
+        vec![
+            "train",
+            "--data",
+            d,
+            "--out",
+            link_out.to_str().unwrap(),
+            "--sweep",
+            "--max-epochs",
+            "1",
+        ],
+        "--out",
+    ));
+    #[cfg(feature = "video")]
+    {
+        // A link to a device, and a scenario file that happens to end in .mp4.
+        let device = dir.join("device.mp4");
+        std::os::unix::fs::symlink("/dev/null", &device).unwrap();
+        let arm_mp4 = dir.join("arm.mp4");
+        std::fs::copy(FAST, &arm_mp4).unwrap();
+        let (device, arm_mp4) = (
+            device.to_str().unwrap().to_string(),
+            arm_mp4.to_str().unwrap().to_string(),
+        );
+        let leaked = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
+        let (device, arm_mp4) = (leaked(device), leaked(arm_mp4));
+        cases.extend([
+            (
+                vec![
+                    "video",
+                    "--model",
+                    m,
+                    "--targets",
+                    "0.3,0.3",
+                    "--out",
+                    device,
+                ],
+                "--out",
+            ),
+            (
+                vec![
+                    "video",
+                    "--scenario",
+                    arm_mp4,
+                    "--targets",
+                    "0.3,0.3",
+                    "--out",
+                    arm_mp4,
+                ],
+                "--out",
+            ),
+        ]);
+    }
+    #[cfg(feature = "recording")]
+    cases.extend([
+        (
+            vec![
+                "record",
+                "--scenario",
+                s,
+                "--tau",
+                "0.3,0,0,0,0,0",
+                "--out",
+                s,
+            ],
+            "--out",
+        ),
+        (
+            vec!["record", "--model", m, "--target", "0.3,0.3", "--out", m],
+            "--out",
+        ),
+        (
+            vec!["record", "--tau", "0.3,0,0,0,0,0", "--out", "/dev/null"],
+            "--out",
+        ),
+    ]);
+    #[cfg(feature = "workbench")]
+    cases.push((
+        vec![
+            "app",
+            "--headless",
+            "--model",
+            m,
+            "--target",
+            "0.3,0.3",
+            "--screenshot",
+            m,
+        ],
+        "--screenshot",
+    ));
+    for (args, flag) in &cases {
+        let refused = run(args);
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert_eq!(refused.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.trim_end().lines().count() == 1
+                && stderr.starts_with(&format!("elastoss: {flag}: ")),
+            "{args:?}: one line naming {flag}: {stderr}"
+        );
+        for (path, bytes) in &before {
+            assert_eq!(
+                &std::fs::read(path).unwrap(),
+                bytes,
+                "{args:?} changed {path:?}"
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Every limit checked before allocation, as (command line, flag, limit): the limit is the
+/// library's (or the parser's) constant, shown in the flag's help and in its one-line refusal.
+fn limits(data: &str, out: &str) -> Vec<(Vec<String>, &'static str, String)> {
+    let seventeen_levels = (0..=elastoss::dataset::MAX_LEVELS)
+        .map(|k| format!("{:.3}", 0.5 - k as f64 * 0.05))
+        .collect::<Vec<_>>()
+        .join(",");
+    let past = |n: usize| (n + 1).to_string();
+    let train = |flag: &str, value: String| {
+        vec![
+            "train".to_string(),
+            "--data".into(),
+            data.into(),
+            "--out".into(),
+            out.into(),
+            flag.into(),
+            value,
+        ]
+    };
+    let folder = |command: &str, flag: &str, value: String| {
+        vec![
+            command.to_string(),
+            "--scenario".into(),
+            FAST.into(),
+            "--out".into(),
+            out.into(),
+            flag.into(),
+            value,
+        ]
+    };
+    use elastoss::model::{MAX_EPOCHS, MAX_MEMBERS, MAX_UNITS};
+    use elastoss::solve::evaluate::MAX_GOALS;
+    let levels = elastoss::dataset::MAX_LEVELS;
+    #[allow(unused_mut)]
+    let mut cases = vec![
+        (
+            folder("dataset", "--levels", seventeen_levels.clone()),
+            "--levels",
+            levels.to_string(),
+        ),
+        (
+            train("--units", past(MAX_UNITS)),
+            "--units",
+            MAX_UNITS.to_string(),
+        ),
+        (
+            train("--max-epochs", past(MAX_EPOCHS)),
+            "--max-epochs",
+            MAX_EPOCHS.to_string(),
+        ),
+        (
+            train("--members", past(MAX_MEMBERS)),
+            "--members",
+            MAX_MEMBERS.to_string(),
+        ),
+        (
+            folder("reproduce", "--levels", seventeen_levels.clone()),
+            "--levels",
+            levels.to_string(),
+        ),
+        (
+            folder("reproduce", "--max-epochs", past(MAX_EPOCHS)),
+            "--max-epochs",
+            MAX_EPOCHS.to_string(),
+        ),
+        (
+            folder("reproduce", "--goals", past(MAX_GOALS)),
+            "--goals",
+            MAX_GOALS.to_string(),
+        ),
+        (
+            folder("reproduce", "--members", past(MAX_MEMBERS)),
+            "--members",
+            MAX_MEMBERS.to_string(),
+        ),
+        (
+            folder("learn", "--levels", seventeen_levels),
+            "--levels",
+            levels.to_string(),
+        ),
+        (
+            folder("learn", "--goals", past(MAX_GOALS)),
+            "--goals",
+            MAX_GOALS.to_string(),
+        ),
+        (
+            folder("learn", "--members", past(MAX_MEMBERS)),
+            "--members",
+            MAX_MEMBERS.to_string(),
+        ),
+        (
+            folder("learn", "--max-epochs", past(MAX_EPOCHS)),
+            "--max-epochs",
+            MAX_EPOCHS.to_string(),
+        ),
+        (
+            vec!["evaluate".into(), "--goals".into(), past(MAX_GOALS)],
+            "--goals",
+            MAX_GOALS.to_string(),
+        ),
+    ];
+    #[cfg(feature = "video")]
+    {
+        let side = cmd::parse::MAX_SIDE_PX;
+        let many_targets = vec!["0.3,0.3"; cmd::parse::MAX_TARGETS + 1].join(";");
+        let mp4_out = format!("{out}.mp4");
+        let video = |more: &[&str]| {
+            let mut args: Vec<String> = ["video", "--out", &mp4_out, "--targets", "0.3,0.3"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+            args.extend(more.iter().map(|s| s.to_string()));
+            args
+        };
+        let gif_out = format!("{out}.gif");
+        cases.extend([
+            (
+                video(&["--size", &format!("{}x10", side + 1)]),
+                "--size",
+                side.to_string(),
+            ),
+            (
+                vec![
+                    "video".into(),
+                    "--out".into(),
+                    format!("{out}.mp4"),
+                    "--targets".into(),
+                    many_targets.clone(),
+                ],
+                "--targets",
+                cmd::parse::MAX_TARGETS.to_string(),
+            ),
+            (
+                vec![
+                    "video".into(),
+                    "--gif".into(),
+                    "--out".into(),
+                    gif_out,
+                    "--targets".into(),
+                    "0.3,0.3".into(),
+                    "--fps".into(),
+                    (elastoss::video::MAX_GIF_FPS + 1).to_string(),
+                ],
+                "--fps",
+                elastoss::video::MAX_GIF_FPS.to_string(),
+            ),
+            (
+                video(&["--size", "64x48", "--fps", "100000"]),
+                "--fps",
+                elastoss::video::MAX_FRAMES.to_string(),
+            ),
+        ]);
+        #[cfg(feature = "recording")]
+        cases.extend([
+            (
+                vec![
+                    "record".into(),
+                    "--tau".into(),
+                    "0.3,0.2,0.1,0,0,0".into(),
+                    "--out".into(),
+                    format!("{out}.rrd"),
+                    "--rate".into(),
+                    (elastoss::record::MAX_FRAME_RATE_HZ + 1.0).to_string(),
+                ],
+                "--rate",
+                elastoss::record::MAX_FRAME_RATE_HZ.to_string(),
+            ),
+            (
+                vec![
+                    "record".into(),
+                    "--targets".into(),
+                    many_targets,
+                    "--out".into(),
+                    format!("{out}.rrd"),
+                ],
+                "--targets",
+                cmd::parse::MAX_TARGETS.to_string(),
+            ),
+        ]);
+        #[cfg(feature = "workbench")]
+        cases.push((
+            vec![
+                "app".into(),
+                "--headless".into(),
+                "--size".into(),
+                format!("10x{}", side + 1),
+            ],
+            "--size",
+            side.to_string(),
+        ));
+    }
+    cases
+}
+
+#[test]
+fn every_limit_is_in_its_flags_help_and_refused_in_one_line_before_any_work() {
+    let dir = scratch("limits");
+    let made = run(&[
+        "dataset",
+        "--scenario",
+        FAST,
+        "--levels",
+        "0.5,-0.5",
+        "--out",
+        dir.join("d.csv").to_str().unwrap(),
+    ]);
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let data = dir.join("d.csv");
+    let out = dir.join("out");
+    let cases = limits(data.to_str().unwrap(), out.to_str().unwrap());
+    assert!(cases.len() >= 13, "{} limits", cases.len());
+    let before: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    for (args, flag, limit) in &cases {
+        let name = &args[0];
+        // The flag's help, from its definition.
+        let command = cmd::Cli::command();
+        let sub = command.find_subcommand(name).expect("a subcommand");
+        let arg = sub
+            .get_arguments()
+            .find(|a| a.get_long().is_some_and(|l| format!("--{l}") == *flag))
+            .unwrap_or_else(|| panic!("{name} has {flag}"));
+        let help = arg.get_help().expect("a help line").to_string();
+        assert!(
+            help.contains(limit.as_str()),
+            "`elastoss {name} --help`: {flag} does not show its limit {limit}: {help}"
+        );
+        let shown = String::from_utf8(run(&[name.as_str(), "--help"]).stdout).unwrap();
+        assert!(
+            shown.contains(limit.as_str()),
+            "{name} --help shows {limit}"
+        );
+        // The refusal: one line naming the flag and the limit, exit 2, nothing written.
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let refused = run(&args);
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert_eq!(refused.status.code(), Some(2), "{args:?}: {stderr}");
+        let line = stderr.trim_end();
+        assert!(!line.contains('\n'), "{args:?}: not one line: {stderr}");
+        assert!(
+            line.starts_with(&format!("elastoss: {flag}: ")) && line.contains(limit.as_str()),
+            "{args:?}: the refusal names {flag} and its limit {limit}: {line}"
+        );
+        let now: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(now, before, "{args:?} wrote something");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -27,8 +27,9 @@ pub struct Args {
     /// With --headless: write the rendered window, after the last throw, as a PNG
     #[arg(long, value_name = "F.png", requires = "headless")]
     pub screenshot: Option<PathBuf>,
-    /// With --headless: the window's size in pixels [default: 1440x900]
-    #[arg(long, value_name = "WxH", value_parser = parse::size, requires = "headless")]
+    #[arg(long, value_name = "WxH", value_parser = parse::size, requires = "headless",
+          help = format!("With --headless: the window's size in pixels, each side 1 to {} \
+                          [default: 1440x900]", parse::MAX_SIDE_PX))]
     pub size: Option<[u32; 2]>,
     /// With --headless: playback speed, from 0.05 (slow motion) to 1 (real time) [default: 1]
     #[arg(long, value_name = "S", value_parser = speed, requires = "headless")]
@@ -81,6 +82,17 @@ pub fn run(args: Args) -> Outcome {
     } else {
         Some("recordings".into())
     });
+    if let Some(shot) = &args.screenshot {
+        let read = args.model.files();
+        let mut inputs: Vec<&std::path::Path> = read.iter().map(PathBuf::as_path).collect();
+        inputs.extend(
+            args.scenario
+                .as_deref()
+                .filter(|s| *s != "paper")
+                .map(std::path::Path::new),
+        );
+        super::args::check_quick_output(shot, &inputs, "--screenshot")?;
+    }
     if let Some(path) = &args.model.model {
         config.model = args.model.open(None)?;
         config.model_source = path.display().to_string();

@@ -20,6 +20,11 @@ pub struct ScenarioArg {
 }
 
 impl ScenarioArg {
+    /// The scenario file read, if any (none for the preset).
+    pub fn file(&self) -> Option<&std::path::Path> {
+        scenario_file(&self.scenario)
+    }
+
     /// The scenario file, or the preset.
     pub fn load(&self) -> elastoss::Result<Scenario> {
         match self.scenario.as_str() {
@@ -27,6 +32,11 @@ impl ScenarioArg {
             path => Scenario::load(path.as_ref()),
         }
     }
+}
+
+/// The file `--scenario` names, unless it is the preset.
+fn scenario_file(name: &str) -> Option<&std::path::Path> {
+    (name != "paper").then_some(name.as_ref())
 }
 
 /// `--model`.
@@ -39,6 +49,14 @@ pub struct ModelArg {
 }
 
 impl ModelArg {
+    /// The files read: the model file and the inverse beside it ([`ModelArg::inverse`]).
+    pub fn files(&self) -> Vec<PathBuf> {
+        self.model
+            .iter()
+            .flat_map(|path| [path.clone(), path.with_file_name("inverse.json")])
+            .collect()
+    }
+
     /// The model, with a warning on stderr when it was trained on other data than `data`, or
     /// `data` was made with another scenario.
     pub fn load(&self, scenario: &Scenario, data: Option<&Dataset>) -> elastoss::Result<Model> {
@@ -110,6 +128,11 @@ pub struct ArmArg {
 }
 
 impl ArmArg {
+    /// The scenario file read, if any.
+    pub fn file(&self) -> Option<&std::path::Path> {
+        self.scenario.as_deref().and_then(scenario_file)
+    }
+
     /// The scenario named, if any.
     pub fn given(&self) -> elastoss::Result<Option<Scenario>> {
         self.scenario
@@ -220,6 +243,14 @@ pub struct SolverArgs {
 }
 
 impl SolverArgs {
+    /// The inverse file given, if any.
+    pub fn inverse_file(&self) -> Option<&std::path::Path> {
+        match &self.inverse {
+            Some(InverseSource::File(path)) => Some(path),
+            _ => None,
+        }
+    }
+
     /// The inverse to warm-start from: the one given, else the one that goes with the model
     /// (see [`ModelArg::inverse`]); none with `--cold-start`.
     pub fn inverse(
@@ -321,9 +352,10 @@ impl From<NormalizationArg> for NormalizationKind {
 /// A network and its training (`train`, direct and inverse).
 #[derive(clap::Args, Debug, Clone)]
 pub struct NetworkArgs {
-    /// Hidden units (the paper compares 64 and 128)
     #[arg(long, value_name = "N", default_value_t = TrainConfig::default().units,
-          value_parser = parse::number::<usize>)]
+          value_parser = parse::number::<usize>,
+          help = format!("Hidden units (the paper compares 64 and 128; at most {})",
+                         elastoss::model::MAX_UNITS))]
     pub units: usize,
     /// Hidden activation
     #[arg(long, value_enum, default_value_t = ActivationArg::Relu)]
@@ -335,9 +367,9 @@ pub struct NetworkArgs {
     #[arg(long, value_name = "S", default_value_t = TrainConfig::default().seed,
           value_parser = parse::number::<u64>)]
     pub seed: u64,
-    /// Epochs at most
     #[arg(long, value_name = "N", default_value_t = TrainConfig::default().max_epochs,
-          value_parser = parse::number::<usize>)]
+          value_parser = parse::number::<usize>,
+          help = format!("Epochs at most (1 to {})", elastoss::model::MAX_EPOCHS))]
     pub max_epochs: usize,
     /// Early stopping: epochs without a lower validation loss
     #[arg(long, value_name = "N", default_value_t = TrainConfig::default().patience,
@@ -408,6 +440,18 @@ impl ThreadsArg {
         self.threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
     }
+}
+
+/// Refuses a quick output (a figure, a video, a recording) that is one of `inputs` or not a
+/// regular file, before any work; an existing regular file is replaced (atomically). `flag`
+/// names the output's flag.
+pub fn check_quick_output(
+    out: &std::path::Path,
+    inputs: &[&std::path::Path],
+    flag: &str,
+) -> Result<(), Failure> {
+    use elastoss::files::{check_output, Product};
+    check_output(out, inputs, Product::Quick, false).map_err(|e| Failure::usage(flag, e))
 }
 
 /// `--force`: replace an existing long-lived output (a dataset, a model).

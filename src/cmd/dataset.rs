@@ -21,9 +21,10 @@ pub struct Args {
     /// The dataset to write (CSV, with the sidecar D.csv.json)
     #[arg(long, value_name = "D.csv")]
     pub out: PathBuf,
-    /// Grid levels of every actuation value (levels^6 throws)
     #[arg(long, value_name = "L1,L2,...", default_value = PAPER_LEVELS,
-          allow_hyphen_values = true, value_parser = parse::levels)]
+          allow_hyphen_values = true, value_parser = parse::levels,
+          help = format!("Grid levels of every actuation value (levels^6 throws; at most {} levels)",
+                         dataset::MAX_LEVELS))]
     pub levels: parse::Levels,
     /// Compute only slice K of N of the grid (counted from 0), for `elastoss merge`
     #[arg(long, value_name = "K/N", value_parser = parse::shard)]
@@ -47,6 +48,11 @@ pub const FIELDS: Fields = &[
 ];
 
 pub fn run(args: Args) -> Outcome {
+    // Never over the scenario file read (whether the dataset may be replaced is the
+    // library's check, which knows a finished run of the same job).
+    let inputs: Vec<&std::path::Path> = args.scenario.file().into_iter().collect();
+    elastoss::files::check_output(&args.out, &inputs, elastoss::files::Product::Quick, true)
+        .map_err(|e| Failure::usage("--out", e))?;
     let scenario = args.scenario.load()?;
     let options = GenerateOptions {
         replace: args.force.force,

@@ -1,10 +1,13 @@
 //! `elastoss evaluate`: the paper's Table 2 over random reachable goals.
 
-use super::args::{ArmArg, InverseSource, JsonArg, ModelArg, SearchArgs, ThreadsArg};
-use super::failure::{Fields, Outcome};
+use super::args::{
+    check_quick_output, ArmArg, InverseSource, JsonArg, ModelArg, SearchArgs, ThreadsArg,
+};
+use super::failure::{Failure, Fields, Outcome};
 use super::solve::reachable_region;
 use super::{output, parse};
 use elastoss::dataset::Dataset;
+use elastoss::files::{check_output, Product};
 use elastoss::solve::aim::Thrower;
 use elastoss::solve::evaluate::{table_2, write_figures, EvaluateOptions};
 use elastoss::Error;
@@ -26,9 +29,9 @@ pub struct Args {
     /// model file records]
     #[arg(long, value_name = "D.csv")]
     pub data: Option<PathBuf>,
-    /// Goals drawn
     #[arg(long, value_name = "N", default_value_t = EvaluateOptions::default().goals,
-          value_parser = parse::number::<usize>)]
+          value_parser = parse::number::<usize>,
+          help = format!("Goals drawn (1 to {})", elastoss::solve::evaluate::MAX_GOALS))]
     pub goals: usize,
     #[command(flatten)]
     pub search: SearchArgs,
@@ -53,6 +56,21 @@ pub struct Args {
 pub const FIELDS: Fields = &[("goals", "--goals"), ("threads", "--threads")];
 
 pub fn run(args: Args) -> Outcome {
+    if let Some(dir) = &args.report {
+        // The report's folder holds quick products: never an input, never a non-folder.
+        let read = args.model.files();
+        let sidecar = args.data.as_deref().map(elastoss::dataset::sidecar_path);
+        let mut inputs: Vec<&std::path::Path> = read.iter().map(PathBuf::as_path).collect();
+        inputs.extend(args.data.as_deref());
+        inputs.extend(sidecar.as_deref());
+        inputs.extend(args.scenario.file());
+        if let Some(InverseSource::File(path)) = &args.inverse {
+            inputs.push(path);
+        }
+        check_output(dir, &inputs, Product::Folder, true)
+            .map_err(|e| Failure::usage("--report", e))?;
+        check_quick_output(&dir.join("evaluation.json"), &inputs, "--report")?;
+    }
     let data = args.data.as_deref().map(Dataset::load).transpose()?;
     let model = args.model.open(data.as_ref())?;
     let scenario = args.scenario.for_model(&model, data.as_ref())?;

@@ -5,6 +5,7 @@ use super::args::{JsonArg, ScenarioArg, ThreadsArg};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::learn::{learn, LearnOptions};
+use elastoss::solve::evaluate::MAX_GOALS;
 use std::path::PathBuf;
 
 /// Learn a thrower for an arm: its grid of throws, the direct model, the amortised inverse and
@@ -19,22 +20,28 @@ pub struct Args {
     /// The thrower's folder
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Grid levels of every actuation value [default: the paper's levels scaled to the arm's
-    /// tau bound]
     #[arg(long, value_name = "L1,L2,...", allow_hyphen_values = true,
-          value_parser = parse::levels)]
+          value_parser = parse::levels,
+          help = format!("Grid levels of every actuation value, at most {} [default: the \
+                          paper's levels scaled to the arm's tau bound]",
+                         elastoss::dataset::MAX_LEVELS))]
     pub levels: Option<parse::Levels>,
-    /// Goals of the check (Table 2 on this arm, open loop and refined) [default: 300]
-    #[arg(long, value_name = "N", value_parser = parse::number::<usize>)]
+    // Checked here: the library's check comes after the grid and the training.
+    #[arg(long, value_name = "N",
+          value_parser = parse::count_up_to(MAX_GOALS, "each goal is solved, thrown and kept in memory"),
+          help = format!("Goals of the check (Table 2 on this arm, open loop and refined), 1 to \
+                          {MAX_GOALS} [default: 300]"))]
     pub goals: Option<usize>,
     /// Seeds the split, the training, the check's goals and the searches [default: 1]
     #[arg(long, value_name = "S", value_parser = parse::number::<u64>)]
     pub seed: Option<u64>,
-    /// Networks averaged into the direct model [default: 4]
-    #[arg(long, value_name = "K", value_parser = parse::at_least_one)]
+    #[arg(long, value_name = "K", value_parser = parse::at_least_one,
+          help = format!("Networks averaged into the direct model, at most {} [default: 4]",
+                         elastoss::model::MAX_MEMBERS))]
     pub members: Option<usize>,
-    /// Epochs at most of the direct model's and the inverse's training [default: 2500]
-    #[arg(long, value_name = "N", value_parser = parse::number::<usize>)]
+    #[arg(long, value_name = "N", value_parser = parse::number::<usize>,
+          help = format!("Epochs at most of the direct model's and the inverse's training, 1 to \
+                          {} [default: 2500]", elastoss::model::MAX_EPOCHS))]
     pub max_epochs: Option<usize>,
     /// Early-stopping patience in epochs [default: 100]
     #[arg(long, value_name = "N", value_parser = parse::number::<usize>)]
@@ -77,6 +84,9 @@ pub fn run(args: Args) -> Outcome {
     options.sweep = args.sweep;
     options.resume = args.resume;
     options.force = args.force;
+    // The grid's limits before the folder is claimed (the library checks them at its dataset
+    // stage, after writing DIR/arm.json).
+    elastoss::dataset::Grid::new(options.levels.clone(), scenario.actuation.tau_bound)?;
     elastoss::interrupt::install_ctrl_c_handler();
     let report = learn(&scenario, &options, elastoss::interrupt::stop_flag())
         .map_err(|e| Failure::forceable(e, ""))?;

@@ -31,6 +31,24 @@ pub fn at_least_one(text: &str) -> Result<usize, String> {
     }
 }
 
+/// A whole number from 1 to `max`: a count whose work or memory grows with it (goals drawn,
+/// each solved, thrown and kept); `why` says so in the refusal.
+pub fn count_up_to(
+    max: usize,
+    why: &'static str,
+) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync + 'static {
+    move |text| match number::<usize>(text)? {
+        0 => Err("must be at least 1".to_string()),
+        n if n > max => Err(format!("{n} is more than the limit of {max} ({why})")),
+        n => Ok(n),
+    }
+}
+
+/// The most goals `--targets` takes: each is solved and thrown, and its throw kept for the
+/// recording or the video.
+#[cfg(feature = "video")]
+pub const MAX_TARGETS: usize = 1000;
+
 /// A finite number > 0.
 pub fn positive(text: &str) -> Result<f64, String> {
     let v: f64 = number(text)?;
@@ -76,13 +94,23 @@ pub fn point(text: &str) -> Result<[f64; 2], String> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Targets(pub Vec<[f64; 2]>);
 
-/// "x,y;x,y;...": one or more points separated by ';'.
+/// "x,y;x,y;...": one to [`MAX_TARGETS`] points separated by ';'.
 #[cfg(feature = "video")]
 pub fn targets(text: &str) -> Result<Targets, String> {
-    let targets = text
+    let entries: Vec<&str> = text
         .split(';')
         .map(str::trim)
         .filter(|t| !t.is_empty())
+        .collect();
+    if entries.len() > MAX_TARGETS {
+        return Err(format!(
+            "{} goals is more than the limit of {MAX_TARGETS} (each is solved and thrown, and \
+             its throw kept for the recording or the video)",
+            entries.len()
+        ));
+    }
+    let targets = entries
+        .into_iter()
         .map(point)
         .collect::<Result<Vec<_>, _>>()?;
     if targets.is_empty() {

@@ -1,6 +1,6 @@
 //! `elastoss record`: one throw as a Rerun recording, to a file and/or a live viewer.
 
-use super::args::{ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
+use super::args::{check_quick_output, ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
 use super::failure::{Failure, Fields, Outcome};
 use super::throw::actuation;
 use super::{output, parse};
@@ -53,10 +53,11 @@ pub struct Args {
     /// error is measured against
     #[arg(long, value_name = "x,y", allow_hyphen_values = true, value_parser = parse::point)]
     pub target: Option<[f64; 2]>,
-    /// Several goals, "x,y;x,y;...": each solved on the model and thrown, one after the other
-    /// in one recording (a session: `throws/N/`, a `throw` timeline)
     #[arg(long, value_name = "x,y;x,y", allow_hyphen_values = true, value_parser = parse::targets,
-          conflicts_with_all = ["tau", "target"])]
+          conflicts_with_all = ["tau", "target"],
+          help = format!("Several goals, \"x,y;x,y;...\" (at most {}): each solved on the model \
+                          and thrown, one after the other in one recording (a session: \
+                          `throws/N/`, a `throw` timeline)", parse::MAX_TARGETS))]
     pub targets: Option<parse::Targets>,
     #[command(flatten)]
     pub model: ModelArg,
@@ -67,9 +68,10 @@ pub struct Args {
     /// The recording to write (complete when the command returns); optional when streaming
     #[arg(long, value_name = "R.rrd", required_unless_present_any = ["connect", "spawn"])]
     pub out: Option<PathBuf>,
-    /// Rod frames per second of simulated time shown
     #[arg(long, value_name = "HZ", default_value_t = record::DEFAULT_FRAME_RATE_HZ,
-          value_parser = parse::number::<f64>)]
+          value_parser = parse::number::<f64>,
+          help = format!("Rod frames per second of simulated time shown (at most {})",
+                         record::MAX_FRAME_RATE_HZ))]
     pub rate: f64,
     /// Where the viewer opens
     #[arg(long, value_enum, default_value_t = OpenAtArg::Start)]
@@ -94,6 +96,13 @@ pub const FIELDS: Fields = &[
 ];
 
 pub fn run(args: Args) -> Outcome {
+    if let Some(out) = &args.out {
+        let read = args.model.files();
+        let mut inputs: Vec<&std::path::Path> = read.iter().map(PathBuf::as_path).collect();
+        inputs.extend(args.scenario.file());
+        inputs.extend(args.solver.inverse_file());
+        check_quick_output(out, &inputs, "--out")?;
+    }
     if let Some(targets) = &args.targets {
         return session(&args, &targets.0);
     }

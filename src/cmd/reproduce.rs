@@ -23,26 +23,29 @@ pub struct Args {
     /// 3 levels (729 throws), at most 1000 epochs with patience 50, 300 goals, 2 members
     #[arg(long)]
     pub quick: bool,
-    /// Grid levels of every actuation value [default: 0.5,0.3,0.1,-0.1,-0.3,-0.5; with
-    /// --quick 0.5,0,-0.5]
     #[arg(long, value_name = "L1,L2,...", allow_hyphen_values = true,
-          value_parser = parse::levels)]
+          value_parser = parse::levels,
+          help = format!("Grid levels of every actuation value, at most {} [default: \
+                          0.5,0.3,0.1,-0.1,-0.3,-0.5; with --quick 0.5,0,-0.5]",
+                         elastoss::dataset::MAX_LEVELS))]
     pub levels: Option<parse::Levels>,
-    /// Epochs at most per configuration [default: 2500; with --quick 1000]
-    #[arg(long, value_name = "N", value_parser = parse::number::<usize>)]
+    #[arg(long, value_name = "N", value_parser = parse::number::<usize>,
+          help = format!("Epochs at most per configuration, 1 to {} [default: 2500; with \
+                          --quick 1000]", elastoss::model::MAX_EPOCHS))]
     pub max_epochs: Option<usize>,
     /// Early-stopping patience in epochs [default: 100; with --quick 50]
     #[arg(long, value_name = "N", value_parser = parse::number::<usize>)]
     pub patience: Option<usize>,
-    /// Goals of Table 2 [default: 1502; with --quick 300]
-    #[arg(long, value_name = "N", value_parser = parse::number::<usize>)]
+    #[arg(long, value_name = "N", value_parser = parse::number::<usize>,
+          help = format!("Goals of Table 2, 1 to {} [default: 1502; with --quick 300]",
+                         elastoss::solve::evaluate::MAX_GOALS))]
     pub goals: Option<usize>,
     /// Seeds the split, the training, the goals and the searches [default: 1]
     #[arg(long, value_name = "S", value_parser = parse::number::<u64>)]
     pub seed: Option<u64>,
-    /// Networks averaged into the final model (1: the sweep's best alone) [default: 8; with
-    /// --quick 2]
-    #[arg(long, value_name = "K", value_parser = parse::at_least_one)]
+    #[arg(long, value_name = "K", value_parser = parse::at_least_one,
+          help = format!("Networks averaged into the final model (1: the sweep's best alone), \
+                          at most {} [default: 8; with --quick 2]", elastoss::model::MAX_MEMBERS))]
     pub members: Option<usize>,
     #[command(flatten)]
     pub threads: ThreadsArg,

@@ -35,9 +35,10 @@ pub struct Args {
     pub out: PathBuf,
     #[command(flatten)]
     pub network: NetworkArgs,
-    /// Networks trained from other starts and averaged into one (an ensemble)
     #[arg(long, value_name = "K", default_value_t = TrainConfig::default().members,
-          value_parser = parse::number::<usize>, conflicts_with = "inverse")]
+          value_parser = parse::number::<usize>, conflicts_with = "inverse",
+          help = format!("Networks trained from other starts and averaged into one (an ensemble; \
+                          at most {})", model::MAX_MEMBERS))]
     pub members: usize,
     /// Run the paper's 12 configurations (64/128 units x 3 activations x 2 normalisations) and
     /// keep the best; the network flags other than these set the rest

@@ -1,6 +1,6 @@
 //! `elastoss video`: an off-screen demo video of throws at several goals.
 
-use super::args::{ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
+use super::args::{check_quick_output, ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::solve::aim::Thrower;
@@ -33,9 +33,10 @@ impl From<CameraArg> for CameraPreset {
 /// the solver flags of `elastoss solve`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The goals on the ground, in metres, thrown in order
     #[arg(long, value_name = "x,y;x,y", allow_hyphen_values = true,
-          value_parser = parse::targets)]
+          value_parser = parse::targets,
+          help = format!("The goals on the ground, in metres, thrown in order (at most {})",
+                         parse::MAX_TARGETS))]
     pub targets: parse::Targets,
     /// The video to write (.mp4, or .gif with --gif)
     #[arg(long, value_name = "V.mp4")]
@@ -43,12 +44,14 @@ pub struct Args {
     /// Write a looping GIF instead of an H.264 MP4
     #[arg(long)]
     pub gif: bool,
-    /// Frames per second [default: 60; 25 with --gif, whose delays are hundredths of a
-    /// second]
-    #[arg(long, value_name = "N", value_parser = parse::number::<u32>)]
+    #[arg(long, value_name = "N", value_parser = parse::number::<u32>,
+          help = format!("Frames per second, at most {} with --gif (its delays are hundredths \
+                          of a second); the video at most {} frames [default: 60; 25 with --gif]",
+                         elastoss::video::MAX_GIF_FPS, elastoss::video::MAX_FRAMES))]
     pub fps: Option<u32>,
-    /// Frame size in pixels (even width and height for H.264)
-    #[arg(long, value_name = "WxH", default_value = "1920x1080", value_parser = parse::size)]
+    #[arg(long, value_name = "WxH", default_value = "1920x1080", value_parser = parse::size,
+          help = format!("Frame size in pixels, each side 1 to {} (even for H.264)",
+                         parse::MAX_SIDE_PX))]
     pub size: [u32; 2],
     /// Playback speed in (0, 1]: 0.25 shows one simulated second in four of video
     #[arg(long, value_name = "S", default_value_t = 0.25, value_parser = parse::number::<f64>)]
@@ -100,6 +103,11 @@ pub fn run(args: Args) -> Outcome {
             ),
         ));
     }
+    let read = args.model.files();
+    let mut inputs: Vec<&std::path::Path> = read.iter().map(PathBuf::as_path).collect();
+    inputs.extend(args.scenario.file());
+    inputs.extend(args.solver.inverse_file());
+    check_quick_output(&args.out, &inputs, "--out")?;
     let model = args.model.open(None)?;
     let scenario = args.scenario.for_model(&model, None)?;
     let inverse = args.solver.inverse(&args.model, &model)?;

@@ -1,6 +1,6 @@
 //! `elastoss workspace`: the dataset's workspace statistics and the paper's Figure 3c.
 
-use super::args::JsonArg;
+use super::args::{check_quick_output, JsonArg};
 use super::failure::Outcome;
 use super::output;
 use elastoss::dataset::{workspace, Dataset};
@@ -21,11 +21,13 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Outcome {
-    let data = Dataset::load(&args.data)?;
-    let stats = workspace::workspace_stats(&data)?;
     let figure = args
         .figure
-        .unwrap_or_else(|| data.path.with_extension("workspace.png"));
+        .unwrap_or_else(|| args.data.with_extension("workspace.png"));
+    let sidecar = elastoss::dataset::sidecar_path(&args.data);
+    check_quick_output(&figure, &[&args.data, &sidecar], "--figure")?;
+    let data = Dataset::load(&args.data)?;
+    let stats = workspace::workspace_stats(&data)?;
     workspace::workspace_figure(&data, &stats, &figure)?;
     if args.output.json {
         let mut json = serde_json::to_value(stats).expect("stats serialise");

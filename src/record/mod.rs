@@ -38,6 +38,10 @@ use stream::Stream;
 /// The default display rate: one rod frame per millisecond of simulated time.
 pub const DEFAULT_FRAME_RATE_HZ: f64 = 1000.0;
 
+/// The highest display rate: a rod frame every 0.1 ms of simulated time (every step of the
+/// paper's simulation); every frame is kept in memory until the recording is written.
+pub const MAX_FRAME_RATE_HZ: f64 = 10_000.0;
+
 /// The least time between the end of one throw of a session and the start of the next on
 /// `sim_time`; throws start on whole seconds, so that the time reads as throw and offset.
 pub const SESSION_GAP_S: f64 = 0.25;
@@ -356,6 +360,15 @@ fn check_options(options: &RecordOptions) -> Result<()> {
         return Err(Error::invalid(
             "display rate",
             format!("must be a positive number of frames per second, got {rate}"),
+        ));
+    }
+    if rate > MAX_FRAME_RATE_HZ {
+        return Err(Error::invalid(
+            "display rate",
+            format!(
+                "{rate} is more than the limit of {MAX_FRAME_RATE_HZ} frames per second (a rod \
+                 frame every 0.1 ms of simulated time; each is kept in memory)"
+            ),
         ));
     }
     Ok(())

@@ -136,6 +136,20 @@ pub fn render_video(options: &VideoOptions) -> Result<VideoReport> {
     let total = throw_frames.iter().sum::<u64>()
         + frames_of(options.pause_s) * throws.len() as u64
         + frames_of(options.hold_s);
+    // Before any frame is drawn: the encoded video is held in memory.
+    if total > super::MAX_FRAMES {
+        return Err(Error::invalid(
+            "fps",
+            format!(
+                "{} fps at slow motion {} make {total} frames for these goals, more than the \
+                 limit of {} (the video is held in memory until it is written): lower --fps, \
+                 raise --slowmo or give fewer goals",
+                options.fps,
+                options.slowmo,
+                super::MAX_FRAMES
+            ),
+        ));
+    }
 
     // Text stays legible from 480x270 (1 px per point) to 1920x1080 (1.5).
     let pixels_per_point = (options.size_px[1] as f32 / 720.0).max(1.0);

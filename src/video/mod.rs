@@ -12,6 +12,11 @@ pub mod mp4;
 pub mod yuv;
 
 pub use demo::{render_video, CameraPreset, VideoOptions, VideoReport, VideoThrow};
+pub use gif::MAX_GIF_FPS;
+
+/// The most frames a video may have (half an hour at 60 fps): the encoded video is held in
+/// memory until it is written whole.
+pub const MAX_FRAMES: u64 = 108_000;
 
 use crate::{files, Result};
 use std::path::{Path, PathBuf};
