@@ -111,14 +111,28 @@ pub fn run(args: Args) -> Outcome {
     };
     elastoss::interrupt::install_ctrl_c_handler();
     let sweep = model::run_sweep(&data, &configs, None, elastoss::interrupt::stop_flag())?;
-    if args.sweep {
-        let table = serde_json::to_string_pretty(&sweep.results).expect("results serialise");
-        elastoss::files::write_atomically(&sweep_table, table.as_bytes())?;
-        model::sweep_figure(&sweep_figure, &sweep.results)?;
-    }
     // The model last: once it is there, so are the sweep's table and figure (a run stopped
-    // before it is run again whole; one stopped after it is done).
-    sweep.best_model.save(&args.out)?;
+    // before it is run again whole; one stopped after it is done). A failure on the way (a
+    // full disk) removes the table and figure this run added, leaving the previous state.
+    let created: Vec<&std::path::Path> = [&sweep_table, &sweep_figure]
+        .into_iter()
+        .filter(|p| args.sweep && !p.exists())
+        .map(PathBuf::as_path)
+        .collect();
+    let written = (|| {
+        if args.sweep {
+            let table = serde_json::to_string_pretty(&sweep.results).expect("results serialise");
+            elastoss::files::write_atomically(&sweep_table, table.as_bytes())?;
+            model::sweep_figure(&sweep_figure, &sweep.results)?;
+        }
+        sweep.best_model.save(&args.out)
+    })();
+    if let Err(e) = written {
+        for path in created {
+            let _ = std::fs::remove_file(path);
+        }
+        return Err(e.into());
+    }
     if args.output.json {
         let json = if args.sweep {
             serde_json::to_value(&sweep.results)
