@@ -265,14 +265,135 @@ fn writers_on_a_full_disk_leave_nothing_behind() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Every writer of a product, on a disk that fills at 0, 4 or 12 kB into the file: a one-line
+/// failure, and the folder as it was (the previous output byte-equal, no temporary file). (A
+/// dataset keeps its partial file to resume: `writers_on_a_full_disk_leave_nothing_behind`
+/// and tests/dataset.rs.)
+#[test]
+fn every_writer_on_a_full_disk_leaves_the_previous_state() {
+    let dir = scratch("full-writers");
+    let options = GenerateOptions {
+        replace: false,
+        out: dir.join("d.csv"),
+        levels: vec![0.5, 0.0, -0.5],
+        shard: None,
+        resume: false,
+        threads: 1,
+    };
+    let fast = Scenario::load(FAST.as_ref()).unwrap();
+    dataset::generate(&fast, &options, &AtomicBool::new(false)).unwrap();
+    #[allow(unused_mut)]
+    let mut writers: Vec<(&str, Vec<&str>)> = vec![
+        (
+            "m.json",
+            vec![
+                "train",
+                "--data",
+                "d.csv",
+                "--out",
+                "m.json",
+                "--max-epochs",
+                "2",
+                "--force",
+            ],
+        ),
+        (
+            "m.json",
+            vec![
+                "train",
+                "--data",
+                "d.csv",
+                "--out",
+                "m.json",
+                "--max-epochs",
+                "2",
+                "--force",
+                "--sweep",
+            ],
+        ),
+        (
+            "f.png",
+            vec!["workspace", "--data", "d.csv", "--figure", "f.png"],
+        ),
+    ];
+    #[cfg(feature = "video")]
+    writers.push((
+        "v.gif",
+        vec![
+            "video",
+            "--targets",
+            "0.3,0.3",
+            "--gif",
+            "--size",
+            "160x120",
+            "--fps",
+            "10",
+            "--slowmo",
+            "1",
+            "--out",
+            "v.gif",
+        ],
+    ));
+    #[cfg(feature = "recording")]
+    writers.push((
+        "r.rrd",
+        vec![
+            "record",
+            "--tau",
+            "0.3,0.2,0.1,0,0,0",
+            "--rate",
+            "240",
+            "--out",
+            "r.rrd",
+        ],
+    ));
+    for (out, args) in &writers {
+        let target = dir.join(out);
+        std::fs::write(&target, "the previous output").unwrap();
+        let before: Vec<(String, Vec<u8>)> = listing(&dir)
+            .into_iter()
+            .map(|n| (n.clone(), std::fs::read(dir.join(&n)).unwrap()))
+            .collect();
+        for blocks in [0, 8, 24] {
+            let done = elastoss_with_file_limit(&dir, blocks, args);
+            let stderr = String::from_utf8_lossy(&done.stderr);
+            let last = stderr.trim_end().rsplit(['\n', '\r']).next().unwrap_or("");
+            assert!(
+                !done.status.success(),
+                "{args:?} at {blocks} blocks: {stderr}"
+            );
+            assert!(
+                last.starts_with("elastoss: ") && !last.contains("panicked"),
+                "{args:?} at {blocks} blocks: one line: {last}"
+            );
+            let now: Vec<(String, Vec<u8>)> = listing(&dir)
+                .into_iter()
+                .map(|n| (n.clone(), std::fs::read(dir.join(&n)).unwrap()))
+                .collect();
+            let names =
+                |v: &[(String, Vec<u8>)]| v.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+            assert_eq!(
+                names(&now),
+                names(&before),
+                "{args:?} at {blocks} blocks: {last}"
+            );
+            assert!(
+                now == before,
+                "{args:?} at {blocks} blocks changed a file: {last}"
+            );
+        }
+        std::fs::remove_file(&target).unwrap();
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[cfg(feature = "recording")]
 #[test]
 fn a_recording_on_a_full_disk_leaves_nothing_behind() {
     let dir = scratch("full-record");
     let before = listing(&dir);
     // A recording whose first bytes do not fit (the file is created, its header fails): its
-    // temporary file goes too. (With a few kilobytes allowed, re_sdk's file writer thread
-    // dies later and the recording hangs on its drop: reported, not tested here.)
+    // temporary file goes too. (Failures later in the file: the test above.)
     let out = elastoss_with_file_limit(
         &dir,
         0,
