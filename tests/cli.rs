@@ -873,8 +873,30 @@ fn no_output_is_an_input_or_a_device() {
         .iter()
         .map(|p| (p.to_path_buf(), std::fs::read(p).unwrap()))
         .collect();
+    // A link to a device, and a scenario file that happens to end in .mp4.
+    let device = dir.join("device.mp4");
+    std::os::unix::fs::symlink("/dev/null", &device).unwrap();
+    let arm_mp4 = dir.join("arm.mp4");
+    std::fs::copy(FAST, &arm_mp4).unwrap();
+    let (device, arm_mp4) = (device.to_str().unwrap(), arm_mp4.to_str().unwrap());
     #[allow(unused_mut)]
     let mut cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["workspace", "--data", d, "--figure", device],
+            "--figure",
+        ),
+        (
+            vec![
+                "dataset",
+                "--scenario",
+                arm_mp4,
+                "--levels",
+                "0.5,-0.5",
+                "--out",
+                arm_mp4,
+            ],
+            "--out",
+        ),
         (vec!["workspace", "--data", d, "--figure", d], "--figure"),
         (
             vec!["workspace", "--data", d, "--figure", &sidecar],
@@ -923,17 +945,6 @@ fn no_output_is_an_input_or_a_device() {
     ));
     #[cfg(feature = "video")]
     {
-        // A link to a device, and a scenario file that happens to end in .mp4.
-        let device = dir.join("device.mp4");
-        std::os::unix::fs::symlink("/dev/null", &device).unwrap();
-        let arm_mp4 = dir.join("arm.mp4");
-        std::fs::copy(FAST, &arm_mp4).unwrap();
-        let (device, arm_mp4) = (
-            device.to_str().unwrap().to_string(),
-            arm_mp4.to_str().unwrap().to_string(),
-        );
-        let leaked = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
-        let (device, arm_mp4) = (leaked(device), leaked(arm_mp4));
         cases.extend([
             (
                 vec![
