@@ -225,6 +225,9 @@ fn takeover_leftover(name: &str) -> bool {
     base.ends_with(".lock") || (base.starts_with('.') && base.contains(".tmp-"))
 }
 
+/// The flags of the run after a kill, given the folder as the kill left it.
+type Rerun = Box<dyn Fn(&Path) -> Vec<String> + Sync>;
+
 /// One long command on a tiny input.
 struct Job {
     name: &'static str,
@@ -239,7 +242,7 @@ struct Job {
     /// Names (suffixes) an interrupted run may leave to resume from.
     resumable: Vec<&'static str>,
     /// Flags of the run after a kill, given the folder as the kill left it.
-    rerun: Box<dyn Fn(&Path) -> Vec<String> + Sync>,
+    rerun: Rerun,
 }
 
 /// What an uninterrupted run makes, and how long it takes.
@@ -383,7 +386,8 @@ fn check_after_kill(
     // Nothing else.
     for name in now.keys() {
         let known = before.contains_key(name) || after.contains_key(name);
-        if !known && !resumable(name) && !(hard && takeover_leftover(name)) {
+        let allowed = known || resumable(name) || (hard && takeover_leftover(name));
+        if !allowed {
             return Err(format!("{name} is left behind"));
         }
     }
@@ -769,6 +773,7 @@ fn learn_killed_resumes_to_the_same_thrower() {
 }
 
 /// A quick product (a video, a recording) over a previous one: kept or replaced whole.
+#[cfg(any(feature = "video", feature = "recording"))]
 fn quick_job(name: &'static str, args: &[&str], out: &'static str, previous: Vec<u8>) -> Job {
     Job {
         name,
@@ -782,6 +787,7 @@ fn quick_job(name: &'static str, args: &[&str], out: &'static str, previous: Vec
 }
 
 /// The output of `args` run once in a scratch folder.
+#[cfg(any(feature = "video", feature = "recording"))]
 fn made_once(name: &str, args: &[&str], out: &str) -> Vec<u8> {
     let dir = scratch(&format!("{name}-previous"));
     let done = Command::new(BIN)
@@ -802,7 +808,7 @@ fn made_once(name: &str, args: &[&str], out: &str) -> Vec<u8> {
 #[cfg(feature = "video")]
 #[test]
 fn a_video_killed_keeps_the_old_file_or_is_made_whole() {
-    let small = ["--size", "64x48", "--fps", "10", "--slowmo", "1"];
+    let small = ["--size", "32x24", "--fps", "5", "--slowmo", "1"];
     let previous = made_once(
         "video",
         &[

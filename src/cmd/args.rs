@@ -244,6 +244,7 @@ pub struct SolverArgs {
 
 impl SolverArgs {
     /// The inverse file given, if any.
+    #[cfg(any(feature = "video", feature = "recording"))]
     pub fn inverse_file(&self) -> Option<&std::path::Path> {
         match &self.inverse {
             Some(InverseSource::File(path)) => Some(path),

@@ -400,10 +400,20 @@ mod tests {
     }
 
     #[test]
-    fn temporary_path_ends_in_png_beside_the_figure() {
-        let tmp = temporary_path(Path::new("/a/b/fig.png"));
-        assert_eq!(tmp.parent(), Some(Path::new("/a/b")));
-        assert!(tmp.to_string_lossy().ends_with(".tmp.png"));
+    fn a_figure_is_drawn_beside_itself_and_only_the_figure_remains() {
+        // The encoder picks the format from the temporary file's extension: a wrong one fails.
+        let dir = std::env::temp_dir().join(format!("elastoss-plot-unit-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let figure = dir.join("fig.png");
+        write_figure(&figure, |_| Ok(())).unwrap();
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["fig.png"]);
+        assert!(std::fs::read(&figure).unwrap().starts_with(b"\x89PNG"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
