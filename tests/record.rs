@@ -540,8 +540,9 @@ fn one_throw_has_the_layout_and_the_throws_numbers() {
     let notes = vec!["solver: basin-hopping, 20 hops, 35 ms".to_string()];
     let report = record::record_throw(&scenario, &actuation, Some(GOAL), &notes, &out).unwrap();
     assert_eq!(report.path.as_deref(), Some(out.as_path()));
-    assert!(
-        !dir.join("paper.rrd.tmp").exists(),
+    assert_eq!(
+        files_in(&dir),
+        ["paper.rrd"],
         "the temporary file is renamed"
     );
 
@@ -991,8 +992,23 @@ fn a_session_given_up_leaves_no_file() {
     session
         .add_throw(&Scenario::paper(), &Actuation::mirrored(TAU), None, &[])
         .unwrap();
+    assert!(
+        files_in(&dir).iter().any(|n| n.contains(".tmp")),
+        "a session being written has its temporary file"
+    );
     drop(session);
-    assert!(!out.exists() && !dir.join("dropped.rrd.tmp").exists());
+    assert!(files_in(&dir).is_empty(), "{:?}", files_in(&dir));
+    assert!(!out.exists());
+}
+
+/// The names in `dir`, sorted.
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
 }
 
 #[test]
