@@ -288,20 +288,14 @@ pub struct AtomicFile {
 
 impl AtomicFile {
     /// Starts writing `path`; refuses a target that is not a regular file
-    /// ([`check_replaceable`]).
+    /// ([`check_replaceable`]). Temporary files of `path` left by writers that were killed
+    /// are removed first ([`remove_stale_temporaries`]).
     pub fn create(path: &Path) -> Result<AtomicFile> {
-        check_replaceable(path)?;
-        let tmp_path = temporary_path(path)?;
-        // create_new: never through a link or over a file of another run.
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp_path)
-            .map_err(|e| Error::io("write", &tmp_path, e))?;
+        let (file, tmp_path, tmp) = create_temporary(path, "")?;
         Ok(AtomicFile {
             file: Some(std::io::BufWriter::new(file)),
             synced: false,
-            tmp: RemoveOnDrop::new(&tmp_path),
+            tmp,
             tmp_path,
             path: path.to_path_buf(),
         })
@@ -338,12 +332,13 @@ impl AtomicFile {
         if !self.synced {
             self.sync()?;
         }
-        drop(self.file.take());
         // Checked again: the target may have changed since `create`.
         check_replaceable(&self.path)?;
+        // Renamed while still open and locked, so that no cleaner takes it for a leftover.
         std::fs::rename(&self.tmp_path, &self.path)
             .map_err(|e| Error::io("write", &self.path, e))?;
         self.tmp.keep();
+        drop(self.file.take());
         sync_parent(&self.path);
         Ok(())
     }
@@ -360,13 +355,105 @@ impl Write for AtomicFile {
     }
 }
 
-/// Syncs the folder of `path` (best effort: some file systems cannot).
-fn sync_parent(path: &Path) {
-    let parent = match path.parent() {
+/// Creates a temporary file for `path` ([`temporary_path`], then `suffix`), locked so that
+/// [`remove_stale_temporaries`] leaves it alone, after removing the stale ones; refuses a
+/// target that is not a regular file. The file is removed when the returned guard drops.
+fn create_temporary(path: &Path, suffix: &str) -> Result<(File, PathBuf, RemoveOnDrop)> {
+    check_replaceable(path)?;
+    remove_stale_temporaries(path);
+    // A cleaner of another run may remove the new file between its creation and its lock
+    // (it looked unused): then take another name.
+    for _ in 0..100 {
+        let tmp_path = with_suffix(&temporary_path(path)?, suffix);
+        // create_new: never through a link or over a file of another run.
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp_path)
+            // Named by its target: the temporary name is no business of the user's.
+            .map_err(|e| Error::io("write", path, e))?;
+        let tmp = RemoveOnDrop::new(&tmp_path);
+        // Held until the rename: the file is in use, whoever looks.
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => continue,
+            Err(std::fs::TryLockError::Error(e)) if locks_unsupported(&e) => {}
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(Error::io("lock", &tmp_path, e));
+            }
+        }
+        if still_at(&file, &tmp_path) {
+            return Ok((file, tmp_path, tmp));
+        }
+    }
+    Err(Error::new(format!(
+        "{}: cannot create a temporary file beside it (they keep being removed)",
+        path.display()
+    )))
+}
+
+/// Writes `path` through a writer that only takes a path (an image encoder that opens the
+/// file itself): `write` gets a temporary path beside `path` ending in `suffix` (e.g. ".png",
+/// for an encoder that picks the format from the extension); the file is then synced and
+/// renamed onto `path`. As with [`AtomicFile`]: complete or not at all, no temporary file
+/// left on failure, and one left by a killed run removed by the next.
+pub fn write_by_path(
+    path: &Path,
+    suffix: &str,
+    write: impl FnOnce(&Path) -> Result<()>,
+) -> Result<()> {
+    let (file, tmp_path, tmp) = create_temporary(path, suffix)?;
+    write(&tmp_path)?;
+    // The writer replaced or truncated the file; whichever, the data is synced by name.
+    File::open(&tmp_path)
+        .and_then(|written| written.sync_all())
+        .map_err(|e| Error::io("write", path, e))?;
+    check_replaceable(path)?;
+    std::fs::rename(&tmp_path, path).map_err(|e| Error::io("write", path, e))?;
+    tmp.keep();
+    drop(file);
+    sync_parent(path);
+    Ok(())
+}
+
+/// Removes the temporary files of `path` ([`temporary_path`]: `.NAME.tmp-PID-N` beside it)
+/// that no writer holds: those of runs killed before their rename. A writer holds its
+/// temporary file locked ([`AtomicFile`]), on this machine or another one sharing the file
+/// system, so a file that can be locked is nobody's. Best effort: on a file system without
+/// locks nothing is removed.
+pub fn remove_stale_temporaries(path: &Path) {
+    let (Some(name), parent) = (path.file_name(), parent_of(path)) else {
+        return;
+    };
+    let prefix = format!(".{}.tmp-", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        if !entry.file_name().to_string_lossy().starts_with(&prefix) {
+            continue;
+        }
+        let stale = entry.path();
+        let Ok(file) = File::open(&stale) else {
+            continue;
+        };
+        if file.try_lock().is_ok() && still_at(&file, &stale) {
+            let _ = std::fs::remove_file(&stale);
+        }
+    }
+}
+
+/// The folder of `path` ("." for a bare name).
+fn parent_of(path: &Path) -> &Path {
+    match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
-    };
-    if let Ok(dir) = File::open(parent) {
+    }
+}
+
+/// Syncs the folder of `path` (best effort: some file systems cannot).
+fn sync_parent(path: &Path) {
+    if let Ok(dir) = File::open(parent_of(path)) {
         let _ = dir.sync_all();
     }
 }

@@ -5,6 +5,7 @@ use super::args::{ForceArg, JsonArg, ModelArg, NetworkArgs, ScenarioArg};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::dataset::Dataset;
+use elastoss::files::{check_output, Product};
 use elastoss::model::{self, InverseRows, TrainConfig};
 use std::path::PathBuf;
 
@@ -34,9 +35,10 @@ pub struct Args {
     pub out: PathBuf,
     #[command(flatten)]
     pub network: NetworkArgs,
-    /// Networks trained from other starts and averaged into one (an ensemble)
     #[arg(long, value_name = "K", default_value_t = TrainConfig::default().members,
-          value_parser = parse::number::<usize>, conflicts_with = "inverse")]
+          value_parser = parse::number::<usize>, conflicts_with = "inverse",
+          help = format!("Networks trained from other starts and averaged into one (an ensemble; \
+                          at most {})", model::MAX_MEMBERS))]
     pub members: usize,
     /// Run the paper's 12 configurations (64/128 units x 3 activations x 2 normalisations) and
     /// keep the best; the network flags other than these set the rest
@@ -79,6 +81,17 @@ pub fn run(args: Args) -> Outcome {
     if let Some(split) = &args.split_out {
         args.force.check(split, &inputs, "--split-out")?;
     }
+    let (sweep_table, sweep_figure) = (
+        args.out.with_extension("sweep.json"),
+        args.out.with_extension("sweep.png"),
+    );
+    if args.sweep {
+        // The sweep's table and figure are quick to make again: replaced, never an input.
+        for path in [&sweep_table, &sweep_figure] {
+            check_output(path, &inputs, Product::Quick, false)
+                .map_err(|e| Failure::usage("--out", e))?;
+        }
+    }
     let data = Dataset::load(&args.data)?;
     let config = TrainConfig {
         members: args.members,
@@ -98,14 +111,27 @@ pub fn run(args: Args) -> Outcome {
     };
     elastoss::interrupt::install_ctrl_c_handler();
     let sweep = model::run_sweep(&data, &configs, None, elastoss::interrupt::stop_flag())?;
-    sweep.best_model.save(&args.out)?;
-    if args.sweep {
-        let table = serde_json::to_string_pretty(&sweep.results).expect("results serialise");
-        elastoss::files::write_atomically(
-            &args.out.with_extension("sweep.json"),
-            table.as_bytes(),
-        )?;
-        model::sweep_figure(&args.out.with_extension("sweep.png"), &sweep.results)?;
+    // The model last: once it is there, so are the sweep's table and figure (a run stopped
+    // before it is run again whole; one stopped after it is done). A failure on the way (a
+    // full disk) removes the table and figure this run added, leaving the previous state.
+    let created: Vec<&std::path::Path> = [&sweep_table, &sweep_figure]
+        .into_iter()
+        .filter(|p| args.sweep && !p.exists())
+        .map(PathBuf::as_path)
+        .collect();
+    let written = (|| {
+        if args.sweep {
+            let table = serde_json::to_string_pretty(&sweep.results).expect("results serialise");
+            elastoss::files::write_atomically(&sweep_table, table.as_bytes())?;
+            model::sweep_figure(&sweep_figure, &sweep.results)?;
+        }
+        sweep.best_model.save(&args.out)
+    })();
+    if let Err(e) = written {
+        for path in created {
+            let _ = std::fs::remove_file(path);
+        }
+        return Err(e.into());
     }
     if args.output.json {
         let json = if args.sweep {
