@@ -290,8 +290,20 @@ pub fn learn(
             "at least 2 per actuation value are needed to span the arm's throws",
         ));
     }
+    // The grid and the check are refused here, before the folder is claimed for them.
+    crate::dataset::Grid::new(options.levels.clone(), scenario.actuation.tau_bound)?;
     if options.check_goals == 0 {
         return Err(Error::invalid("check goals", "must be at least 1"));
+    }
+    let max_goals = crate::solve::evaluate::MAX_GOALS;
+    if options.check_goals > max_goals {
+        return Err(Error::invalid(
+            "check goals",
+            format!(
+                "{} is more than the limit of {max_goals}",
+                options.check_goals
+            ),
+        ));
     }
     let dir = options.out.as_path();
     claim_folder(scenario, options)?;

@@ -139,3 +139,37 @@ fn the_default_grid_is_the_papers_spacing_scaled_to_the_arms_bound() {
     assert!((wide[0] - 0.8).abs() < 1e-15 && (wide[5] + 0.8).abs() < 1e-15);
     assert!((wide[2] - 0.16).abs() < 1e-15);
 }
+
+/// A grid or a check the library refuses is refused before the folder is claimed: the
+/// folder stays absent.
+#[test]
+fn bad_grids_and_checks_are_refused_before_the_folder_is_claimed() {
+    let scenario = Scenario::load(FAST.as_ref()).unwrap();
+    let dir = std::env::temp_dir().join(format!("elastoss-learn-bad-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let stop = AtomicBool::new(false);
+    let bound = scenario.actuation.tau_bound;
+    let cases: [(&str, Box<dyn Fn(&mut LearnOptions)>); 4] = [
+        ("levels", Box::new(|o| o.levels = vec![0.5, 0.5])),
+        (
+            "levels",
+            Box::new(move |o| o.levels = vec![2.0 * bound, 0.0]),
+        ),
+        (
+            "levels",
+            Box::new(|o| o.levels = (0..17).map(|k| k as f64 / 40.0).collect()),
+        ),
+        (
+            "check goals",
+            Box::new(|o| o.check_goals = elastoss::solve::evaluate::MAX_GOALS + 1),
+        ),
+    ];
+    for (field, change) in cases {
+        let mut bad = options(&scenario, dir.clone());
+        change(&mut bad);
+        let err = learn(&scenario, &bad, &stop).unwrap_err();
+        assert_eq!(err.kind(), ErrorKind::Invalid, "{err}");
+        assert!(err.to_string().contains(field), "{err}");
+        assert!(!dir.exists(), "{err}: the folder was claimed");
+    }
+}
