@@ -146,10 +146,7 @@ fn throw_batch(
     let mut rods = RodBatch::new(RodModel::new(scenario));
 
     let release_step = scenario.release_step();
-    let last_step = match extent {
-        Extent::ToRelease => release_step,
-        Extent::ToEnd => scenario.end_step().max(release_step),
-    };
+    let last_step = last_step(scenario, extent);
     let mut failed: Vec<Option<crate::Error>> = (0..batch.len()).map(|_| None).collect();
     let mut release: Vec<Option<ReleaseState>> = vec![None; batch.len()];
     let mut weights = (f64::NAN, f64::NAN);
@@ -190,16 +187,8 @@ fn throw_batch(
             if let Some(e) = failed[lane].take() {
                 return Err(e);
             }
-            let release = release[lane].expect("the release step is within the simulated steps");
-            let (landing_point_m, flight_time_s) =
-                landing_point(&release, scenario.gravity_m_s2, scenario.ground_z_m);
-            Ok(ThrowOutcome {
-                release,
-                landing_point_m,
-                flight_time_s,
-                tip_end_m: (extent == Extent::ToEnd).then(|| rods.tip_position(lane)),
-                steps: last_step,
-            })
+            let tip_end = (extent == Extent::ToEnd).then(|| rods.tip_position(lane));
+            Ok(outcome(scenario, release[lane], tip_end, last_step))
         })
         .collect()
 }
@@ -239,10 +228,7 @@ fn run<O: FnMut(&Rod)>(
     let mut rod = Rod::new(RodModel::new(scenario));
 
     let release_step = scenario.release_step();
-    let last_step = match extent {
-        Extent::ToRelease => release_step,
-        Extent::ToEnd => scenario.end_step().max(release_step),
-    };
+    let last_step = last_step(scenario, extent);
     let mut release = None;
     let mut weights = (f64::NAN, f64::NAN);
     for step in 0..=last_step {
@@ -271,14 +257,33 @@ fn run<O: FnMut(&Rod)>(
         }
         rod.step(&couple_d1, &couple_d2)?;
     }
+    let tip_end = (extent == Extent::ToEnd).then(|| rod.tip_position());
+    Ok(outcome(scenario, release, tip_end, last_step))
+}
+
+/// The last step simulated for `extent`.
+fn last_step(scenario: &Scenario, extent: Extent) -> usize {
+    match extent {
+        Extent::ToRelease => scenario.release_step(),
+        Extent::ToEnd => scenario.end_step().max(scenario.release_step()),
+    }
+}
+
+/// A throw's outcome from its release state (taken at the release step) and the flight.
+fn outcome(
+    scenario: &Scenario,
+    release: Option<ReleaseState>,
+    tip_end_m: Option<[f64; 3]>,
+    steps: usize,
+) -> ThrowOutcome {
     let release = release.expect("the release step is within the simulated steps");
     let (landing_point_m, flight_time_s) =
         landing_point(&release, scenario.gravity_m_s2, scenario.ground_z_m);
-    Ok(ThrowOutcome {
+    ThrowOutcome {
         release,
         landing_point_m,
         flight_time_s,
-        tip_end_m: (extent == Extent::ToEnd).then(|| rod.tip_position()),
-        steps: last_step,
-    })
+        tip_end_m,
+        steps,
+    }
 }
