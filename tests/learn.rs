@@ -149,7 +149,8 @@ fn bad_grids_and_checks_are_refused_before_the_folder_is_claimed() {
     let _ = std::fs::remove_dir_all(&dir);
     let stop = AtomicBool::new(false);
     let bound = scenario.actuation.tau_bound;
-    let cases: [(&str, Box<dyn Fn(&mut LearnOptions)>); 4] = [
+    type Change = Box<dyn Fn(&mut LearnOptions)>;
+    let cases: [(&str, Change); 4] = [
         ("levels", Box::new(|o| o.levels = vec![0.5, 0.5])),
         (
             "levels",
