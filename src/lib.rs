@@ -25,6 +25,7 @@ pub mod app;
 pub mod dataset;
 pub mod error;
 pub mod files;
+pub mod identify;
 pub mod interrupt;
 pub mod learn;
 pub mod model;

@@ -1,0 +1,509 @@
+//! Identifying the arm: its physical parameters fitted to throws observed on it, by least
+//! squares through the simulator.
+//!
+//! A real arm never matches its scenario file. Given throws seen on it (their actuation sets
+//! and where they landed), [`identify`] finds the scenario whose simulated landings match
+//! them best, moving only the parameters asked for ([`Parameter`]) by Levenberg-Marquardt:
+//! the continuous ones on log scale (a factor on the nominal value, forward differences of
+//! 0.01 %), the release as a shift in time steps (the landing moves smoothly with the release
+//! time; a trial is thrown at the nearest whole step, the derivative is the difference of one
+//! step), then the release polished by single steps. Every landing is simulated ([`throw_many`], batched), so the fit is exact
+//! to the throw model; the uncertainties are the Gauss-Newton covariance sigma^2 (J^T J)^-1
+//! with sigma^2 the residual variance, and two parameters whose estimates correlate beyond
+//! [`INSEPARABLE_CORRELATION`] are reported as not separated by the observations.
+
+use crate::actuation::{Actuation, Tau};
+use crate::scenario::Scenario;
+use crate::throw::{throw_many, Extent};
+use crate::{Error, Result};
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::BufRead;
+use std::path::Path;
+
+/// The most observations one fit reads (each is simulated once per trial parameter set).
+pub const MAX_OBSERVATIONS: usize = 10_000;
+
+/// Correlation of two estimates above which the observations are said not to separate them.
+pub const INSEPARABLE_CORRELATION: f64 = 0.98;
+
+/// One throw seen on the arm: what was thrown and where it landed on the ground.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    pub actuation: Actuation,
+    pub landing_m: [f64; 2],
+}
+
+/// The columns an observation file must have: the dataset's names for the actuation sets and
+/// the landing on the ground.
+const REQUIRED: [&str; 14] = [
+    "tau_ru_a1",
+    "tau_ru_a2",
+    "tau_ru_a3",
+    "tau_ru_b1",
+    "tau_ru_b2",
+    "tau_ru_b3",
+    "tau_a1",
+    "tau_a2",
+    "tau_a3",
+    "tau_b1",
+    "tau_b2",
+    "tau_b3",
+    "landing_x",
+    "landing_y",
+];
+
+/// Reads an observation file: CSV with a header naming at least [`REQUIRED`]'s columns (the
+/// dataset's names; other columns, such as `landing_z` or the release state, are read past),
+/// one throw per row. Refuses, naming the file, line and column, a missing column, a value
+/// that is not a finite number, an empty file and more than [`MAX_OBSERVATIONS`] rows.
+pub fn read_observations(path: &Path) -> Result<Vec<Observation>> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io("open", path, e))?;
+    let mut lines = std::io::BufReader::new(file).lines();
+    let at = |line: usize| format!("{}:{line}", path.display());
+    let header = match lines.next() {
+        Some(line) => line.map_err(|e| Error::io("read", path, e))?,
+        None => return Err(Error::invalid(path.display(), "is empty (no header)")),
+    };
+    let names: Vec<&str> = header
+        .trim_end_matches('\r')
+        .split(',')
+        .map(str::trim)
+        .collect();
+    let mut columns = [0usize; 14];
+    for (column, name) in columns.iter_mut().zip(REQUIRED) {
+        *column = names.iter().position(|n| *n == name).ok_or_else(|| {
+            Error::invalid(
+                at(1),
+                format!("has no column '{name}' (an observation needs tau_ru_a1..tau_b3, landing_x, landing_y)"),
+            )
+        })?;
+    }
+    let mut observations = Vec::new();
+    for (index, line) in lines.enumerate() {
+        let line_no = index + 2;
+        let line = line.map_err(|e| Error::io("read", path, e))?;
+        let line = line.trim_end_matches('\r');
+        if line.trim().is_empty() {
+            continue;
+        }
+        if observations.len() == MAX_OBSERVATIONS {
+            return Err(Error::invalid(
+                path.display(),
+                format!("has more than the limit of {MAX_OBSERVATIONS} observations"),
+            ));
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let mut values = [0.0; 14];
+        for ((value, &column), name) in values.iter_mut().zip(&columns).zip(REQUIRED) {
+            let text = fields
+                .get(column)
+                .ok_or_else(|| Error::invalid(at(line_no), format!("has no value for '{name}'")))?;
+            *value = text
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    Error::invalid(
+                        at(line_no),
+                        format!("'{name}' = '{text}' is not a finite number"),
+                    )
+                })?;
+        }
+        let tau = |offset: usize| -> Tau { std::array::from_fn(|k| values[offset + k]) };
+        observations.push(Observation {
+            actuation: Actuation {
+                run_up: tau(0),
+                forward: tau(6),
+            },
+            landing_m: [values[12], values[13]],
+        });
+    }
+    if observations.is_empty() {
+        return Err(Error::invalid(path.display(), "holds no observation"));
+    }
+    Ok(observations)
+}
+
+/// A physical parameter the fit may move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Parameter {
+    /// Young's modulus, with the shear modulus in proportion (the material's Poisson ratio
+    /// kept).
+    Stiffness,
+    /// The damper's rate.
+    Damping,
+    /// The torque density scale k.
+    Torque,
+    /// The release time, in whole time steps.
+    Release,
+}
+
+impl Parameter {
+    /// Every parameter, the default fit.
+    pub const ALL: [Parameter; 4] = [
+        Parameter::Stiffness,
+        Parameter::Damping,
+        Parameter::Torque,
+        Parameter::Release,
+    ];
+
+    /// The short name (`stiffness`, `damping`, `torque`, `release`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Parameter::Stiffness => "stiffness",
+            Parameter::Damping => "damping",
+            Parameter::Torque => "torque",
+            Parameter::Release => "release",
+        }
+    }
+
+    /// The parameter of a short name.
+    pub fn from_name(name: &str) -> Option<Parameter> {
+        Parameter::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// The scenario field the value is reported as.
+    pub fn field(self) -> &'static str {
+        match self {
+            Parameter::Stiffness => "youngs_modulus_pa",
+            Parameter::Damping => "damping_per_s",
+            Parameter::Torque => "torque_density_scale_nm_per_m",
+            Parameter::Release => "release_s",
+        }
+    }
+
+    /// The value in `scenario`.
+    pub fn value(self, scenario: &Scenario) -> f64 {
+        match self {
+            Parameter::Stiffness => scenario.rod.youngs_modulus_pa,
+            Parameter::Damping => scenario.rod.damping_per_s,
+            Parameter::Torque => scenario.actuation.torque_density_scale_nm_per_m,
+            Parameter::Release => scenario.release_s,
+        }
+    }
+}
+
+/// What to fit.
+#[derive(Debug, Clone)]
+pub struct IdentifyOptions {
+    /// The parameters moved; the others keep the nominal arm's values.
+    pub parameters: Vec<Parameter>,
+    /// Levenberg-Marquardt iterations at most.
+    pub max_iterations: usize,
+    /// Worker threads for the trial throws.
+    pub threads: usize,
+}
+
+impl Default for IdentifyOptions {
+    fn default() -> Self {
+        IdentifyOptions {
+            parameters: Parameter::ALL.to_vec(),
+            max_iterations: 30,
+            threads: 1,
+        }
+    }
+}
+
+/// What the fit found.
+#[derive(Debug, Clone, Serialize)]
+pub struct Identified {
+    /// The fitted arm: the nominal scenario with the fitted values, named `<name>-identified`.
+    pub scenario: Scenario,
+    /// The fitted values, by scenario field.
+    pub parameters: BTreeMap<String, f64>,
+    /// One standard deviation of each fitted value, by field (the release: its resolution,
+    /// one time step, when the fit is exact to within it).
+    pub uncertainties: BTreeMap<String, f64>,
+    /// Root mean square of the fitted arm's landing misses on the observations, in mm.
+    pub residual_mm: f64,
+    /// The largest of those misses, in mm.
+    pub max_residual_mm: f64,
+    /// The nominal arm's root mean square miss on the same observations, in mm.
+    pub nominal_residual_mm: f64,
+    pub observations: usize,
+    pub iterations: usize,
+    /// Simulated throws the fit took.
+    pub throws: usize,
+    /// Pairs of parameters the observations do not separate, and other caveats.
+    pub warnings: Vec<String>,
+}
+
+/// The continuous parameters' log factors and the release step, applied to `nominal`.
+fn arm(
+    nominal: &Scenario,
+    continuous: &[Parameter],
+    log_factors: &[f64],
+    release_step: usize,
+) -> Scenario {
+    let mut arm = nominal.clone();
+    for (parameter, log_factor) in continuous.iter().zip(log_factors) {
+        let factor = log_factor.exp();
+        match parameter {
+            Parameter::Stiffness => {
+                arm.rod.youngs_modulus_pa = nominal.rod.youngs_modulus_pa * factor;
+                arm.rod.shear_modulus_pa = nominal.rod.shear_modulus_pa * factor;
+            }
+            Parameter::Damping => arm.rod.damping_per_s = nominal.rod.damping_per_s * factor,
+            Parameter::Torque => {
+                arm.actuation.torque_density_scale_nm_per_m =
+                    nominal.actuation.torque_density_scale_nm_per_m * factor
+            }
+            Parameter::Release => unreachable!("the release is fitted in whole steps"),
+        }
+    }
+    arm.release_s = release_step as f64 * nominal.time_step_s;
+    arm
+}
+
+/// The landing misses (x and y, metres) of `arm` on the observations, or `None` when the arm
+/// is not valid or a throw diverges (a trial that is then refused).
+fn residuals(arm: &Scenario, observations: &[Observation]) -> Option<DVector<f64>> {
+    arm.validate().ok()?;
+    let actuations: Vec<Actuation> = observations.iter().map(|o| o.actuation).collect();
+    let outcomes = throw_many(arm, &actuations, Extent::ToRelease);
+    let mut r = DVector::zeros(2 * observations.len());
+    for (k, (outcome, observed)) in outcomes.into_iter().zip(observations).enumerate() {
+        let landing = outcome.ok()?.landing_point_m;
+        r[2 * k] = landing[0] - observed.landing_m[0];
+        r[2 * k + 1] = landing[1] - observed.landing_m[1];
+    }
+    Some(r)
+}
+
+/// A trial: its unknowns (log factors, then the release shift in steps when fitted), the
+/// release step it was thrown with, misses and cost.
+#[derive(Debug, Clone)]
+struct Trial {
+    x: Vec<f64>,
+    release_step: usize,
+    r: DVector<f64>,
+    cost: f64,
+}
+
+/// Fits `options.parameters` of `nominal` to `observations` (see the module docs).
+pub fn identify(
+    nominal: &Scenario,
+    observations: &[Observation],
+    options: &IdentifyOptions,
+) -> Result<Identified> {
+    nominal.validate()?;
+    if observations.is_empty() {
+        return Err(Error::invalid("observations", "none given"));
+    }
+    if options.parameters.is_empty() {
+        return Err(Error::invalid("parameters", "none to fit"));
+    }
+    let continuous: Vec<Parameter> = Parameter::ALL
+        .into_iter()
+        .filter(|p| *p != Parameter::Release && options.parameters.contains(p))
+        .collect();
+    let fit_release = options.parameters.contains(&Parameter::Release);
+    let unknowns = continuous.len() + usize::from(fit_release);
+    if 2 * observations.len() <= unknowns {
+        return Err(Error::invalid(
+            "observations",
+            format!(
+                "{} observations give {} numbers, not more than the {unknowns} parameters to fit",
+                observations.len(),
+                2 * observations.len()
+            ),
+        ));
+    }
+    let nominal_step = nominal.release_step() as f64;
+    let k = continuous.len();
+    // The release step of unknowns `x` (its shift is x[k] when fitted), never before step 1.
+    let step_of = |x: &[f64]| -> usize {
+        if fit_release {
+            (nominal_step + x[k]).round().max(1.0) as usize
+        } else {
+            nominal.release_step()
+        }
+    };
+    let throws = std::cell::Cell::new(0);
+    // All trials of one round at once, on the worker threads.
+    let evaluate = |trials: Vec<Vec<f64>>| -> Vec<Option<Trial>> {
+        throws.set(throws.get() + trials.len() * observations.len());
+        let never = std::sync::atomic::AtomicBool::new(false);
+        crate::parallel::map_with(
+            trials.len(),
+            options.threads,
+            &never,
+            || (),
+            |_, t| {
+                let x = &trials[t];
+                let release_step = step_of(x);
+                let r = residuals(
+                    &arm(nominal, &continuous, &x[..k], release_step),
+                    observations,
+                )?;
+                Some(Trial {
+                    x: x.clone(),
+                    release_step,
+                    cost: r.norm_squared(),
+                    r,
+                })
+            },
+            |_| {},
+        )
+    };
+    // The differences of each unknown: 0.01 % for a factor, one step for the release.
+    let steps: Vec<f64> = (0..unknowns)
+        .map(|j| if j < k { 1e-4 } else { 1.0 })
+        .collect();
+    let jacobian_at = |best: &Trial| -> Result<DMatrix<f64>> {
+        let probes = (0..unknowns)
+            .map(|j| {
+                let mut x = best.x.clone();
+                x[j] += steps[j];
+                if j == k {
+                    // A whole step from the step thrown.
+                    x[j] = best.release_step as f64 + 1.0 - nominal_step;
+                }
+                x
+            })
+            .collect();
+        let mut jacobian = DMatrix::zeros(best.r.len(), unknowns);
+        for (j, probe) in evaluate(probes).into_iter().enumerate() {
+            let probe = probe
+                .ok_or_else(|| Error::new("a throw diverged while probing the fit's Jacobian"))?;
+            jacobian.set_column(j, &((&probe.r - &best.r) / steps[j]));
+        }
+        Ok(jacobian)
+    };
+    let Some(mut best) = evaluate(vec![vec![0.0; unknowns]]).pop().flatten() else {
+        return Err(Error::new(
+            "the nominal arm diverges on an observed actuation: nothing to fit from",
+        ));
+    };
+    let nominal_cost = best.cost;
+    let mut lambda = 1e-3;
+    let mut iterations = 0;
+    let mut jacobian = DMatrix::zeros(best.r.len(), unknowns);
+    while iterations < options.max_iterations && best.cost > 0.0 {
+        iterations += 1;
+        let before = best.cost;
+        jacobian = jacobian_at(&best)?;
+        let a = jacobian.transpose() * &jacobian;
+        let g = jacobian.transpose() * &best.r;
+        // Levenberg-Marquardt: damp the Gauss-Newton step until it lowers the cost.
+        for _ in 0..12 {
+            let mut damped = a.clone();
+            for j in 0..unknowns {
+                damped[(j, j)] += lambda * a[(j, j)].max(f64::MIN_POSITIVE);
+            }
+            let Some(step) = damped.lu().solve(&(-&g)) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let x: Vec<f64> = best.x.iter().zip(step.iter()).map(|(x, s)| x + s).collect();
+            match evaluate(vec![x]).pop().flatten() {
+                Some(trial) if trial.cost < best.cost => {
+                    best = trial;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    break;
+                }
+                _ => lambda *= 4.0,
+            }
+        }
+        if fit_release {
+            // The nearest whole steps either side of the one thrown.
+            let probes = [-1.0, 1.0]
+                .into_iter()
+                .map(|d| {
+                    let mut x = best.x.clone();
+                    x[k] = best.release_step as f64 + d - nominal_step;
+                    x
+                })
+                .collect();
+            if let Some(better) = evaluate(probes)
+                .into_iter()
+                .flatten()
+                .filter(|t| t.cost < best.cost)
+                .min_by(|a, b| a.cost.total_cmp(&b.cost))
+            {
+                best = better;
+            }
+        }
+        if before - best.cost <= 1e-12 * before {
+            break;
+        }
+    }
+    if iterations > 0 {
+        jacobian = jacobian_at(&best)?;
+    }
+
+    // The covariance at the optimum, on its Jacobian (the release's column included, so that
+    // its correlation with the others counts).
+    let n = best.r.len();
+    let mut warnings = Vec::new();
+    let dof = n.saturating_sub(unknowns).max(1);
+    let variance = best.cost / dof as f64;
+    let mut parameters = BTreeMap::new();
+    let mut uncertainties = BTreeMap::new();
+    let fitted = arm(nominal, &continuous, &best.x[..k], best.release_step);
+    let names: Vec<Parameter> = continuous
+        .iter()
+        .copied()
+        .chain(fit_release.then_some(Parameter::Release))
+        .collect();
+    let a = jacobian.transpose() * &jacobian;
+    match a.try_inverse() {
+        Some(inverse) => {
+            for (i, parameter) in names.iter().enumerate() {
+                let sd = (variance * inverse[(i, i)]).max(0.0).sqrt();
+                let sd = match parameter {
+                    // A shift in steps; never finer than the step itself.
+                    Parameter::Release => (sd * nominal.time_step_s).max(nominal.time_step_s),
+                    _ => parameter.value(&fitted) * sd,
+                };
+                uncertainties.insert(parameter.field().to_string(), sd);
+                for (j, other) in names.iter().enumerate().skip(i + 1) {
+                    let correlation = inverse[(i, j)] / (inverse[(i, i)] * inverse[(j, j)]).sqrt();
+                    if correlation.abs() > INSEPARABLE_CORRELATION {
+                        warnings.push(format!(
+                            "the observations do not separate {} and {} (correlation {correlation:.3}): throw more varied actuations",
+                            parameter.name(),
+                            other.name()
+                        ));
+                    }
+                }
+            }
+        }
+        None => warnings.push(
+            "the observations do not determine the parameters (a singular fit): throw more varied actuations"
+                .to_string(),
+        ),
+    }
+    for parameter in &continuous {
+        parameters.insert(parameter.field().to_string(), parameter.value(&fitted));
+    }
+    if fit_release {
+        parameters.insert(Parameter::Release.field().to_string(), fitted.release_s);
+    }
+    if iterations == options.max_iterations {
+        warnings.push(format!(
+            "stopped after {iterations} iterations, still improving"
+        ));
+    }
+    let misses: Vec<f64> = (0..observations.len())
+        .map(|k| best.r[2 * k].hypot(best.r[2 * k + 1]))
+        .collect();
+    let rms = |cost: f64| 1e3 * (cost / observations.len() as f64).sqrt();
+    let mut scenario = fitted;
+    scenario.name = format!("{}-identified", nominal.name);
+    scenario.validate()?;
+    Ok(Identified {
+        scenario,
+        parameters,
+        uncertainties,
+        residual_mm: rms(best.cost),
+        max_residual_mm: 1e3 * misses.iter().cloned().fold(0.0, f64::max),
+        nominal_residual_mm: rms(nominal_cost),
+        observations: observations.len(),
+        iterations,
+        throws: throws.get(),
+        warnings,
+    })
+}

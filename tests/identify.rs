@@ -1,0 +1,183 @@
+//! `identify`: a hidden "real" arm, mismatched from the nominal one in every parameter that is
+//! fitted, observed through its landings only; the fit must find it and reproduce its throws.
+
+use elastoss::actuation::Actuation;
+use elastoss::identify::{identify, read_observations, IdentifyOptions, Observation};
+use elastoss::scenario::Scenario;
+use elastoss::throw::{throw_many, Extent};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+/// The paper arm 6 % stiffer, 15 % more damped, with 3 % weaker torques and the release two
+/// steps (0.05 ms) later: within the range (10 %, 25 %, 5 %, 2 ms).
+fn real_arm() -> Scenario {
+    let mut real = Scenario::paper();
+    real.rod.youngs_modulus_pa *= 1.06;
+    real.rod.shear_modulus_pa *= 1.06;
+    real.rod.damping_per_s *= 1.15;
+    real.actuation.torque_density_scale_nm_per_m *= 0.97;
+    real.release_s += 2.0 * real.time_step_s;
+    real.validate().unwrap();
+    real
+}
+
+/// `count` random actuation sets within the bound (run-up and forward drawn apart).
+fn actuations(scenario: &Scenario, count: usize, seed: u64) -> Vec<Actuation> {
+    let bound = scenario.actuation.tau_bound;
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut tau = || std::array::from_fn(|_| rng.random_range(-bound..=bound));
+    (0..count)
+        .map(|_| Actuation {
+            run_up: tau(),
+            forward: tau(),
+        })
+        .collect()
+}
+
+/// Throws `actuations` on `arm` and observes where they land.
+fn observe(arm: &Scenario, actuations: &[Actuation]) -> Vec<Observation> {
+    throw_many(arm, actuations, Extent::ToRelease)
+        .into_iter()
+        .zip(actuations)
+        .map(|(outcome, &actuation)| {
+            let landing = outcome.unwrap().landing_point_m;
+            Observation {
+                actuation,
+                landing_m: [landing[0], landing[1]],
+            }
+        })
+        .collect()
+}
+
+/// From 20 observed throws the fit finds every parameter (within 0.5 %, the release to the
+/// step) and the fitted arm lands fresh actuations where the real arm does, within 0.05 % of
+/// the paper's d (1.27 m: 0.64 mm).
+#[test]
+fn twenty_throws_identify_a_mismatched_arm() {
+    let nominal = Scenario::paper();
+    let real = real_arm();
+    let observations = observe(&real, &actuations(&nominal, 20, 17));
+    let fit = identify(&nominal, &observations, &IdentifyOptions::default()).unwrap();
+    eprintln!(
+        "nominal rms {:.3} mm -> fitted {:.2e} mm in {} iterations, {} throws; {:?} +- {:?}; {:?}",
+        fit.nominal_residual_mm,
+        fit.residual_mm,
+        fit.iterations,
+        fit.throws,
+        fit.parameters,
+        fit.uncertainties,
+        fit.warnings
+    );
+    assert!(fit.nominal_residual_mm > 20.0, "the mismatch is real");
+    let close = |fitted: f64, truth: f64, what: &str| {
+        assert!(
+            ((fitted - truth) / truth).abs() < 5e-3,
+            "{what}: fitted {fitted}, real {truth}"
+        );
+    };
+    let s = &fit.scenario;
+    close(s.rod.youngs_modulus_pa, real.rod.youngs_modulus_pa, "E");
+    close(s.rod.shear_modulus_pa, real.rod.shear_modulus_pa, "G");
+    close(s.rod.damping_per_s, real.rod.damping_per_s, "damping");
+    close(
+        s.actuation.torque_density_scale_nm_per_m,
+        real.actuation.torque_density_scale_nm_per_m,
+        "torque",
+    );
+    assert_eq!(s.release_step(), real.release_step(), "release");
+    assert!(fit.residual_mm < 0.01, "rms {} mm", fit.residual_mm);
+    for field in fit.parameters.keys() {
+        assert!(fit.uncertainties.contains_key(field), "{field}");
+    }
+
+    let fresh = actuations(&nominal, 20, 99);
+    let on_real = observe(&real, &fresh);
+    let on_fitted = observe(s, &fresh);
+    let tolerance_m = 0.0005 * 1.27;
+    for (real, fitted) in on_real.iter().zip(&on_fitted) {
+        let miss = (real.landing_m[0] - fitted.landing_m[0])
+            .hypot(real.landing_m[1] - fitted.landing_m[1]);
+        assert!(miss < tolerance_m, "fresh throw off by {miss} m");
+    }
+}
+
+/// An arm that differs where the fit cannot move (the element count and radius) is fitted
+/// as well as it can be, and the residual says how far it stays.
+#[test]
+fn a_mismatch_outside_the_fit_shows_in_the_residual() {
+    let nominal = Scenario::paper();
+    let mut real = real_arm();
+    real.rod.radius_m *= 1.1;
+    real.validate().unwrap();
+    let observations = observe(&real, &actuations(&nominal, 20, 5));
+    let fit = identify(&nominal, &observations, &IdentifyOptions::default()).unwrap();
+    eprintln!(
+        "radius mismatch: nominal {:.2} mm -> fitted {:.3} mm rms",
+        fit.nominal_residual_mm, fit.residual_mm
+    );
+    assert!(fit.residual_mm < fit.nominal_residual_mm);
+    assert!(
+        fit.residual_mm > 0.01,
+        "a radius the fit cannot move: {} mm",
+        fit.residual_mm
+    );
+}
+
+/// Observation files: the dataset's columns read in any order; a missing column, a bad
+/// value, an empty file refused naming the file, line and column.
+#[test]
+fn observation_files_are_read_and_bad_ones_refused() {
+    let dir = std::env::temp_dir().join(format!("elastoss-obs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("obs.csv");
+    let header = "landing_y,tau_ru_a1,tau_ru_a2,tau_ru_a3,tau_ru_b1,tau_ru_b2,tau_ru_b3,tau_a1,tau_a2,tau_a3,tau_b1,tau_b2,tau_b3,landing_x,landing_z";
+    let row = "-0.25,0.1,0.2,0.3,-0.1,-0.2,-0.3,0.5,0.4,0.3,0.2,0.1,0,0.75,-1.5";
+    std::fs::write(&path, format!("{header}\n{row}\n\n")).unwrap();
+    let read = read_observations(&path).unwrap();
+    assert_eq!(read.len(), 1);
+    assert_eq!(read[0].landing_m, [0.75, -0.25]);
+    assert_eq!(read[0].actuation.run_up, [0.1, 0.2, 0.3, -0.1, -0.2, -0.3]);
+    assert_eq!(read[0].actuation.forward, [0.5, 0.4, 0.3, 0.2, 0.1, 0.0]);
+    let cases = [
+        (
+            header.replace("landing_x", "landing_q"),
+            row.to_string(),
+            "obs.csv:1",
+            "landing_x",
+        ),
+        (
+            header.to_string(),
+            row.replace("0.75", "NaN"),
+            "obs.csv:2",
+            "landing_x",
+        ),
+        (
+            header.to_string(),
+            row.replace("0.75", "x"),
+            "obs.csv:2",
+            "landing_x",
+        ),
+        (
+            header.to_string(),
+            "1,2".to_string(),
+            "obs.csv:2",
+            "no value",
+        ),
+        (
+            header.to_string(),
+            String::new(),
+            "obs.csv",
+            "no observation",
+        ),
+    ];
+    for (header, row, place, what) in cases {
+        std::fs::write(&path, format!("{header}\n{row}\n")).unwrap();
+        let message = read_observations(&path).unwrap_err().to_string();
+        assert!(
+            message.contains(place) && message.contains(what),
+            "{message}"
+        );
+        assert!(!message.contains('\n'), "{message}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
