@@ -22,6 +22,7 @@ pub mod parse;
 pub mod completions;
 pub mod dataset;
 pub mod evaluate;
+pub mod identify;
 pub mod learn;
 pub mod merge;
 pub mod reproduce;
@@ -76,6 +77,7 @@ pub enum Command {
     Record(record::Args),
     Reproduce(reproduce::Args),
     Learn(learn::Args),
+    Identify(identify::Args),
     #[cfg(feature = "video")]
     Video(video::Args),
     Completions(completions::Args),
@@ -165,6 +167,7 @@ pub fn run(command: Command) -> Outcome {
         Command::Record(args) => record::run(args).map_err(|f| f.reworded(record::FIELDS)),
         Command::Reproduce(args) => reproduce::run(args).map_err(|f| f.reworded(reproduce::FIELDS)),
         Command::Learn(args) => learn::run(args).map_err(|f| f.reworded(learn::FIELDS)),
+        Command::Identify(args) => identify::run(args).map_err(|f| f.reworded(identify::FIELDS)),
         #[cfg(feature = "video")]
         Command::Video(args) => video::run(args).map_err(|f| f.reworded(video::FIELDS)),
         Command::Completions(args) => completions::run(args),
