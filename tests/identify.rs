@@ -181,3 +181,76 @@ fn observation_files_are_read_and_bad_ones_refused() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The command line: a bad `--fit` is a usage error naming the flag; the observations file
+/// is never the output; a run writes a scenario file that loads.
+#[test]
+fn the_command_refuses_bad_flags_and_writes_a_scenario() {
+    let dir = std::env::temp_dir().join(format!("elastoss-identify-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let obs = dir.join("obs.csv");
+    let nominal = Scenario::paper();
+    let observations = observe(&real_arm(), &actuations(&nominal, 6, 3));
+    let mut text = String::from(
+        "tau_ru_a1,tau_ru_a2,tau_ru_a3,tau_ru_b1,tau_ru_b2,tau_ru_b3,tau_a1,tau_a2,tau_a3,tau_b1,tau_b2,tau_b3,landing_x,landing_y\n",
+    );
+    for o in &observations {
+        let values: Vec<String> = o
+            .actuation
+            .run_up
+            .iter()
+            .chain(&o.actuation.forward)
+            .chain(&o.landing_m)
+            .map(|v| v.to_string())
+            .collect();
+        text.push_str(&values.join(","));
+        text.push('\n');
+    }
+    std::fs::write(&obs, &text).unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_elastoss"))
+            .arg("identify")
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let obs_arg = obs.to_str().unwrap();
+    let out = dir.join("fitted.json");
+    let out_arg = out.to_str().unwrap();
+    let bad = run(&["--observations", obs_arg, "--out", out_arg, "--fit", "mass"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--fit"));
+    let same = run(&["--observations", obs_arg, "--out", obs_arg]);
+    assert_eq!(
+        same.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&same.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(&obs).unwrap(),
+        text,
+        "the observations kept"
+    );
+    let fitted = run(&[
+        "--observations",
+        obs_arg,
+        "--out",
+        out_arg,
+        "--fit",
+        "stiffness,torque",
+        "--json",
+    ]);
+    assert!(
+        fitted.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fitted.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&fitted.stdout).unwrap();
+    for key in ["parameters", "uncertainties", "residual_mm"] {
+        assert!(json.get(key).is_some(), "{key} in {json}");
+    }
+    let scenario = Scenario::load(&out).unwrap();
+    assert_eq!(scenario.name, "paper-identified");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -72,7 +72,30 @@ pub fn run(args: Args) -> Outcome {
     let text = serde_json::to_vec_pretty(&fit.scenario).expect("a scenario serialises");
     elastoss::files::write_atomically(&args.out, &text)?;
     let d_m = model.workspace.as_ref().map(|w| w.d_m);
-    for warning in &fit.warnings {
+    let mut warnings = fit.warnings.clone();
+    let unfitted: Vec<&str> = Parameter::ALL
+        .iter()
+        .filter(|p| !options.parameters.contains(p))
+        .map(|p| p.name())
+        .collect();
+    let unfitted = if unfitted.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", unfitted.join(", "))
+    };
+    // The goal for an identified arm: its landings within 0.05 % of d of the real arm's.
+    if let Some(d) = d_m.filter(|&d| fit.residual_mm > 0.5 * d) {
+        warnings.push(format!(
+            "the fitted arm still misses the observed landings by {:.3} mm rms ({:.3} % of d): \
+             the arm differs in what was not fitted{} or cannot be (length, radius, density, \
+             elements, ramps); fit more, or measure those into the scenario, then `elastoss \
+             learn` on it",
+            fit.residual_mm,
+            0.1 * fit.residual_mm / d,
+            unfitted
+        ));
+    }
+    for warning in &warnings {
         eprintln!("elastoss: warning: {warning}");
     }
     if args.output.json {
@@ -86,7 +109,7 @@ pub fn run(args: Args) -> Outcome {
             "observations": fit.observations,
             "iterations": fit.iterations,
             "throws": fit.throws,
-            "warnings": fit.warnings,
+            "warnings": warnings,
             "out": args.out,
         }));
     }
