@@ -54,9 +54,9 @@ const REQUIRED: [&str; 14] = [
     "landing_y",
 ];
 
-/// Reads an observation file: CSV with a header naming at least [`REQUIRED`]'s columns (the
-/// dataset's names; other columns, such as `landing_z` or the release state, are read past),
-/// one throw per row. Refuses, naming the file, line and column, a missing column, a value
+/// Reads an observation file: CSV with a header naming at least the columns `tau_ru_a1` ..
+/// `tau_b3`, `landing_x` and `landing_y` (the dataset's names; other columns, such as
+/// `landing_z` or the release state, are read past), one throw per row. Refuses, naming the file, line and column, a missing column, a value
 /// that is not a finite number, an empty file and more than [`MAX_OBSERVATIONS`] rows.
 pub fn read_observations(path: &Path) -> Result<Vec<Observation>> {
     let file = std::fs::File::open(path).map_err(|e| Error::io("open", path, e))?;
