@@ -1,6 +1,9 @@
 //! The file layer: outputs that are inputs, non-regular targets and existing products are
 //! refused; a failed write leaves nothing behind; one writer per output.
 
+mod common;
+use common::listing;
+
 use elastoss::dataset::{self, Dataset, GenerateOptions};
 use elastoss::files::{self, check_output, AtomicFile, Lock, Product};
 use elastoss::scenario::Scenario;
@@ -18,16 +21,6 @@ fn scratch(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-/// The names in `dir`, sorted.
-fn listing(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
 }
 
 fn assert_one_line(message: &str) {

@@ -8,6 +8,9 @@
 //! ELASTOSS_FUZZ_CASES=1` replays that one case, and the failing input is saved to a
 //! temporary folder. `ELASTOSS_FUZZ_CASES` sets the cases per reader (10000 by default).
 
+mod common;
+use common::listing;
+
 use elastoss::dataset::{self, Checksum, Dataset, GenerateOptions, Shard};
 use elastoss::model::{InverseModel, Model};
 use elastoss::scenario::Scenario;
@@ -40,30 +43,6 @@ fn env_number(name: &str) -> Option<u64> {
 /// seed replays it as a run of one.
 fn case_seed(seed: u64, k: usize) -> u64 {
     seed.wrapping_add((k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15))
-}
-
-/// A folder for one reader's cases: in memory (/dev/shm) where there is one, since every
-/// case writes its input files.
-fn scratch(name: &str) -> PathBuf {
-    let shm = Path::new("/dev/shm");
-    let base = if shm.is_dir() {
-        shm.to_path_buf()
-    } else {
-        std::env::temp_dir()
-    };
-    let dir = base.join(format!("elastoss-fuzz-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn listing(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
 }
 
 fn clear(dir: &Path) {
@@ -109,7 +88,7 @@ fn fuzz(
 ) {
     let cases = env_number("ELASTOSS_FUZZ_CASES").map_or(DEFAULT_CASES, |n| n as usize);
     let seed = env_number("ELASTOSS_FUZZ_SEED").unwrap_or(default_seed);
-    let dir = scratch(name);
+    let dir = common::scratch_in_memory("fuzz", name);
     // Straight to the process's stderr, past the test harness's capture: if a case aborts
     // the process (an allocation failure cannot be caught), this says how to replay it.
     let _ = writeln!(
@@ -730,7 +709,7 @@ struct Datasets {
 fn datasets() -> &'static Datasets {
     static DATASETS: OnceLock<Datasets> = OnceLock::new();
     DATASETS.get_or_init(|| {
-        let dir = scratch("datasets");
+        let dir = common::scratch_in_memory("fuzz", "datasets");
         let scenario = Scenario::load(&Path::new(ROOT).join("tests/data/fast.json")).unwrap();
         let make = |name: &str, shard: Option<Shard>| {
             let out = dir.join(name);

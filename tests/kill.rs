@@ -26,6 +26,8 @@
 //! seed, which replays it with `ELASTOSS_KILL_TRIALS=1`), `ELASTOSS_KILL_TRIALS` the kills per
 //! command (100 by default, half SIGINT, half SIGKILL).
 
+mod common;
+
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
@@ -50,20 +52,6 @@ fn env_number(name: &str) -> Option<u64> {
         None => text.parse(),
     };
     Some(parsed.unwrap_or_else(|_| panic!("{name}: '{text}' is not a number")))
-}
-
-/// A folder for one command's trials: in memory (/dev/shm) where there is one.
-fn scratch(name: &str) -> PathBuf {
-    let shm = Path::new("/dev/shm");
-    let base = if shm.is_dir() {
-        shm.to_path_buf()
-    } else {
-        std::env::temp_dir()
-    };
-    let dir = base.join(format!("elastoss-kill-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// Every file under `dir`, by its path relative to `dir`, with its bytes.
@@ -483,7 +471,7 @@ fn trial(
 /// SIGKILL; returns the kills made.
 fn kill_many(command: &str, jobs: &[Job], trials: usize, default_seed: u64) -> usize {
     let seed = env_number("ELASTOSS_KILL_SEED").unwrap_or(default_seed);
-    let base = scratch(command);
+    let base = common::scratch_in_memory("kill", command);
     let started = Instant::now();
     let mut kills = 0;
     for (j, job) in jobs.iter().enumerate() {
@@ -535,7 +523,7 @@ fn strings(args: &[&str]) -> Vec<String> {
 
 /// A dataset of the fast arm made once per test, copied into each trial's folder.
 fn dataset_input(name: &str, levels: &str) -> PathBuf {
-    let dir = scratch(&format!("{name}-input"));
+    let dir = common::scratch_in_memory("kill", &format!("{name}-input"));
     let out = Command::new(BIN)
         .args([
             "dataset",
@@ -789,7 +777,7 @@ fn quick_job(name: &'static str, args: &[&str], out: &'static str, previous: Vec
 /// The output of `args` run once in a scratch folder.
 #[cfg(any(feature = "video", feature = "recording"))]
 fn made_once(name: &str, args: &[&str], out: &str) -> Vec<u8> {
-    let dir = scratch(&format!("{name}-previous"));
+    let dir = common::scratch_in_memory("kill", &format!("{name}-previous"));
     let done = Command::new(BIN)
         .args(args)
         .current_dir(&dir)

@@ -3,6 +3,9 @@
 //! own state, the release, landing and error of the throw itself, and sessions of several
 //! throws on their own stretches of the timeline.
 
+mod common;
+use common::listing;
+
 use elastoss::actuation::{Actuation, TimeProfile};
 use elastoss::record::{self, RecordOptions, Session, SessionThrow};
 use elastoss::rod::rotation::turn;
@@ -541,7 +544,7 @@ fn one_throw_has_the_layout_and_the_throws_numbers() {
     let report = record::record_throw(&scenario, &actuation, Some(GOAL), &notes, &out).unwrap();
     assert_eq!(report.path.as_deref(), Some(out.as_path()));
     assert_eq!(
-        files_in(&dir),
+        listing(&dir),
         ["paper.rrd"],
         "the temporary file is renamed"
     );
@@ -993,22 +996,12 @@ fn a_session_given_up_leaves_no_file() {
         .add_throw(&Scenario::paper(), &Actuation::mirrored(TAU), None, &[])
         .unwrap();
     assert!(
-        files_in(&dir).iter().any(|n| n.contains(".tmp")),
+        listing(&dir).iter().any(|n| n.contains(".tmp")),
         "a session being written has its temporary file"
     );
     drop(session);
-    assert!(files_in(&dir).is_empty(), "{:?}", files_in(&dir));
+    assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
     assert!(!out.exists());
-}
-
-/// The names in `dir`, sorted.
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
 }
 
 #[test]

@@ -6,6 +6,32 @@ use elastoss::model::{
 };
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use std::path::{Path, PathBuf};
+
+/// A fresh scratch folder `elastoss-<what>-<pid>-<name>` in /dev/shm where there is one (the
+/// kill and fuzz tests write many small files), else in the temporary folder.
+pub fn scratch_in_memory(what: &str, name: &str) -> PathBuf {
+    let shm = Path::new("/dev/shm");
+    let base = if shm.is_dir() {
+        shm.to_path_buf()
+    } else {
+        std::env::temp_dir()
+    };
+    let dir = base.join(format!("elastoss-{what}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The names in `dir`, sorted.
+pub fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
 
 /// The paper's grid levels.
 pub const LEVELS: [f64; 6] = [0.5, 0.3, 0.1, -0.1, -0.3, -0.5];
