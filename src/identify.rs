@@ -14,13 +14,13 @@
 
 use crate::actuation::{Actuation, Tau};
 use crate::scenario::Scenario;
-use crate::throw::{throw_many, Extent};
+use crate::throw::{throw_many, Arm, Extent, ThrowOutcome};
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::io::BufRead;
-use std::path::Path;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
 
 /// The most observations one fit reads (each is simulated once per trial parameter set).
 pub const MAX_OBSERVATIONS: usize = 10_000;
@@ -124,6 +124,73 @@ pub fn read_observations(path: &Path) -> Result<Vec<Observation>> {
         return Err(Error::invalid(path.display(), "holds no observation"));
     }
     Ok(observations)
+}
+
+/// The columns [`ObservedArm`] writes: the dataset's names for the actuation sets, the landing
+/// and the release state.
+pub const OBSERVATION_HEADER: &str = "tau_ru_a1,tau_ru_a2,tau_ru_a3,tau_ru_b1,tau_ru_b2,tau_ru_b3,\
+tau_a1,tau_a2,tau_a3,tau_b1,tau_b2,tau_b3,landing_x,landing_y,landing_z,\
+release_x,release_y,release_z,release_vx,release_vy,release_vz";
+
+/// An arm whose throws are appended to an observation file as they are made, one row each
+/// ([`OBSERVATION_HEADER`]; the header starts a new or empty file): what a session on a real
+/// arm leaves for [`identify`].
+pub struct ObservedArm<'a> {
+    arm: &'a mut dyn Arm,
+    path: PathBuf,
+}
+
+impl<'a> ObservedArm<'a> {
+    /// Observes `arm` into `path`; refuses a file that has other columns (its rows would not
+    /// line up) or is not a regular file.
+    pub fn new(arm: &'a mut dyn Arm, path: &Path) -> Result<ObservedArm<'a>> {
+        crate::files::check_replaceable(path)?;
+        if let Ok(text) = std::fs::read_to_string(path) {
+            if let Some(header) = text.lines().next() {
+                if header.trim_end_matches('\r') != OBSERVATION_HEADER {
+                    return Err(Error::invalid(
+                        path.display(),
+                        "has other columns than the observations written here; give a new file",
+                    ));
+                }
+            }
+        }
+        Ok(ObservedArm {
+            arm,
+            path: path.to_path_buf(),
+        })
+    }
+}
+
+impl Arm for ObservedArm<'_> {
+    fn throw(&mut self, actuation: &Actuation) -> Result<ThrowOutcome> {
+        let outcome = self.arm.throw(actuation)?;
+        let mut line = String::new();
+        let empty = std::fs::metadata(&self.path).map_or(true, |m| m.len() == 0);
+        if empty {
+            line.push_str(OBSERVATION_HEADER);
+            line.push('\n');
+        }
+        let values = actuation
+            .inputs()
+            .into_iter()
+            .chain(outcome.landing_point_m)
+            .chain(outcome.release.position_m)
+            .chain(outcome.release.velocity_m_s);
+        let row: Vec<String> = values.map(|v| v.to_string()).collect();
+        line.push_str(&row.join(","));
+        line.push('\n');
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&self.path)
+            .map_err(|e| Error::io("open", &self.path, e))?;
+        // One write per row: a crash can cut at most the last row (which the reader names).
+        file.write_all(line.as_bytes())
+            .and_then(|()| file.sync_data())
+            .map_err(|e| Error::io("write", &self.path, e))?;
+        Ok(outcome)
+    }
 }
 
 /// A physical parameter the fit may move.

@@ -254,3 +254,49 @@ fn the_command_refuses_bad_flags_and_writes_a_scenario() {
     assert_eq!(scenario.name, "paper-identified");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `solve --real-arm R --observations OBS` throws on the hidden arm and appends each throw
+/// (open loop and refinement) to OBS, the header once; `identify` reads the file back.
+#[test]
+fn throws_on_a_real_arm_are_observed_for_identify() {
+    let dir = std::env::temp_dir().join(format!("elastoss-observed-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let real = dir.join("real.json");
+    std::fs::write(&real, serde_json::to_string(&real_arm()).unwrap()).unwrap();
+    let obs = dir.join("obs.csv");
+    let solve = |target: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_elastoss"))
+            .args(["solve", "--refine", "--json", "--target", target])
+            .args(["--real-arm", real.to_str().unwrap()])
+            .args(["--observations", obs.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    let mut throws = 0;
+    for target in ["0.8,-0.3", "0.5,0.4"] {
+        let out = solve(target);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(json["real_arm"], "paper");
+        throws += 1 + json["refine_throws"].as_u64().unwrap() as usize;
+    }
+    let text = std::fs::read_to_string(&obs).unwrap();
+    assert_eq!(text.lines().count(), 1 + throws, "{text}");
+    assert_eq!(text.matches("tau_ru_a1").count(), 1, "one header");
+    let read = read_observations(&obs).unwrap();
+    assert_eq!(read.len(), throws);
+    // The rows are the real arm's landings of their actuations.
+    let again = observe(
+        &real_arm(),
+        &read.iter().map(|o| o.actuation).collect::<Vec<_>>(),
+    );
+    for (row, thrown) in read.iter().zip(&again) {
+        assert_eq!(row.landing_m, thrown.landing_m);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

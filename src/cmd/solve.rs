@@ -4,8 +4,12 @@ use super::args::{ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::dataset::{workspace::ReachableRegion, Dataset};
+use elastoss::files::{check_output, Product};
+use elastoss::identify::ObservedArm;
 use elastoss::model::Model;
+use elastoss::scenario::Scenario;
 use elastoss::solve::aim::{AimOptions, Thrower};
+use elastoss::throw::{Arm, SimulatedArm};
 use std::path::PathBuf;
 
 /// Find the actuation that lands on a goal (Basin-Hopping on the model), then throw it
@@ -30,6 +34,13 @@ pub struct Args {
     pub solver: SolverArgs,
     #[command(flatten)]
     pub outside: OutsideArg,
+    /// The arm actually thrown, a scenario file standing in for hardware: the solver never
+    /// reads it, only the landings it produces are seen (and refined on)
+    #[arg(long, value_name = "R.json")]
+    pub real_arm: Option<PathBuf>,
+    /// Append every throw on the real arm to this observation file (for `elastoss identify`)
+    #[arg(long, value_name = "OBS.csv", requires = "real_arm")]
+    pub observations: Option<PathBuf>,
     #[command(flatten)]
     pub output: JsonArg,
 }
@@ -54,15 +65,41 @@ pub fn run(args: Args) -> Outcome {
     let scenario = args.scenario.for_model(&model, data.as_ref())?;
     let region = reachable_region(data.as_ref(), &model)?;
     let inverse = args.solver.inverse(&args.model, &model)?;
+    let real = args.real_arm.as_deref().map(Scenario::load).transpose()?;
     let options = AimOptions {
-        // An inverse asked for by name is also thrown alone, to compare.
-        throw_inverse_alone: args.solver.inverse.is_some(),
+        // An inverse asked for by name is also thrown alone, to compare (on the model's arm,
+        // so not beside a real one).
+        throw_inverse_alone: args.solver.inverse.is_some() && real.is_none(),
         ..args.solver.aim_options(&args.outside)
     };
+    if let Some(path) = &args.observations {
+        let inputs: Vec<&std::path::Path> = [&args.model.model, &args.data, &args.real_arm]
+            .into_iter()
+            .flatten()
+            .map(PathBuf::as_path)
+            .collect();
+        check_output(path, &inputs, Product::Quick, false)
+            .map_err(|e| Failure::usage("--observations", e))?;
+    }
     let thrower = Thrower::new(scenario, model, inverse, Some(region))?;
     let target = args.target;
     args.outside.check(&thrower, target, "--target")?;
-    let aim = thrower.aim(target, &options)?;
+    let aim = match &real {
+        None => thrower.aim(target, &options)?,
+        Some(real) => {
+            let mut simulated = SimulatedArm::new(real);
+            let mut observed;
+            let arm: &mut dyn Arm = match &args.observations {
+                Some(path) => {
+                    observed = ObservedArm::new(&mut simulated, path)?;
+                    &mut observed
+                }
+                None => &mut simulated,
+            };
+            thrower.aim_on(target, &options, arm, &mut |_, _| {})?
+        }
+    };
+    let real_arm = real.as_ref().map(|r| r.name.clone());
     if let Some(moved) = aim.moved_m {
         eprintln!(
             "elastoss: ({}, {}) is unreachable; throwing at the nearest reachable point ({:.3}, {:.3}), {moved:.3} m away",
@@ -97,6 +134,9 @@ pub fn run(args: Args) -> Outcome {
             json["inverse"] = serde_json::to_value(alone).expect("an inverse throw serialises");
             json["evaluations"] = serde_json::json!(solution.evaluations);
         }
+        if let Some(name) = &real_arm {
+            json["real_arm"] = serde_json::json!(name);
+        }
         return output::json(&json);
     }
     let fmt = |t: &[f64; 6]| {
@@ -111,6 +151,9 @@ pub fn run(args: Args) -> Outcome {
         aim.goal[1],
         aim.category
     );
+    if let Some(name) = &real_arm {
+        outln!("real arm          '{name}' (thrown; the model knows only its own arm)");
+    }
     if let Some(alone) = &aim.inverse_alone {
         outln!(
             "inverse tau       ({})  in {:.4} ms",
