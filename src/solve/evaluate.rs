@@ -6,7 +6,7 @@ use super::goal::{GoalSolver, Refining, SolveOptions};
 use crate::actuation::Actuation;
 use crate::progress::Progress;
 use crate::rod::RodBatch;
-use crate::throw::{throw_many, Extent, SimulatedArm};
+use crate::throw::{throw_many, Extent};
 use crate::{Error, Result};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -378,14 +378,14 @@ fn goal_group(
     }
     let mut outcomes = throw_many(&thrower.scenario, &actuations, Extent::ToRelease).into_iter();
     let mut next = || outcomes.next().expect("one outcome per actuation");
-    let mut arm = SimulatedArm::new(&thrower.scenario);
     let mut aims = Vec::with_capacity(goals.len());
     for (cold_plan, warm_plan) in plans {
         let inverse = match warm_plan {
             None => None,
             Some(warm_plan) => {
                 let (alone, open) = (next()?, next()?);
-                let warm = thrower.finish(warm_plan, Some(alone), open, &warm, &mut arm)?;
+                // Not refined: its open loop is what the table compares.
+                let (warm, _) = thrower.open_loop(warm_plan, Some(alone), open);
                 let alone = warm.inverse_alone.expect("asked for the inverse alone");
                 Some(InverseGoalResult {
                     tau: alone.tau,
