@@ -419,15 +419,20 @@ pub fn identify(
     let steps: Vec<f64> = (0..unknowns)
         .map(|j| if j < k { 1e-4 } else { 1.0 })
         .collect();
+    // `best`'s unknowns with the release moved `by` whole steps from the step it was thrown at.
+    let release_moved = |best: &Trial, by: f64| -> Vec<f64> {
+        let mut x = best.x.clone();
+        x[k] = best.release_step as f64 + by - nominal_step;
+        x
+    };
     let jacobian_at = |best: &Trial| -> Result<DMatrix<f64>> {
         let probes = (0..unknowns)
             .map(|j| {
+                if j == k {
+                    return release_moved(best, steps[j]);
+                }
                 let mut x = best.x.clone();
                 x[j] += steps[j];
-                if j == k {
-                    // A whole step from the step thrown.
-                    x[j] = best.release_step as f64 + 1.0 - nominal_step;
-                }
                 x
             })
             .collect();
@@ -478,11 +483,7 @@ pub fn identify(
             // The nearest whole steps either side of the one thrown.
             let probes = [-1.0, 1.0]
                 .into_iter()
-                .map(|d| {
-                    let mut x = best.x.clone();
-                    x[k] = best.release_step as f64 + d - nominal_step;
-                    x
-                })
+                .map(|by| release_moved(&best, by))
                 .collect();
             if let Some(better) = evaluate(probes)
                 .into_iter()
