@@ -9,6 +9,7 @@
 //! temporary folder. `ELASTOSS_FUZZ_CASES` sets the cases per reader (10000 by default).
 
 mod common;
+use common::env_number;
 use common::listing;
 
 use elastoss::dataset::{self, Checksum, Dataset, GenerateOptions, Shard};
@@ -28,16 +29,6 @@ const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// Cases per reader unless `ELASTOSS_FUZZ_CASES` says otherwise.
 const DEFAULT_CASES: usize = 10_000;
-
-fn env_number(name: &str) -> Option<u64> {
-    let text = std::env::var(name).ok()?;
-    let text = text.trim();
-    let parsed = match text.strip_prefix("0x") {
-        Some(hex) => u64::from_str_radix(hex, 16),
-        None => text.parse(),
-    };
-    Some(parsed.unwrap_or_else(|_| panic!("{name}: '{text}' is not a number")))
-}
 
 /// The seed of case `k` of a run from `seed`: case 0's is `seed` itself, so that a case's
 /// seed replays it as a run of one.

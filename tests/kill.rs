@@ -27,6 +27,7 @@
 //! command (100 by default, half SIGINT, half SIGKILL).
 
 mod common;
+use common::env_number;
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -43,16 +44,6 @@ const FAST: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/fast.json");
 const DEFAULT_TRIALS: usize = 100;
 /// The seed of a run unless `ELASTOSS_KILL_SEED` says otherwise.
 const DEFAULT_SEED: u64 = 0x6b11_1ed0;
-
-fn env_number(name: &str) -> Option<u64> {
-    let text = std::env::var(name).ok()?;
-    let text = text.trim();
-    let parsed = match text.strip_prefix("0x") {
-        Some(hex) => u64::from_str_radix(hex, 16),
-        None => text.parse(),
-    };
-    Some(parsed.unwrap_or_else(|_| panic!("{name}: '{text}' is not a number")))
-}
 
 /// Every file under `dir`, by its path relative to `dir`, with its bytes.
 type Snapshot = BTreeMap<String, Vec<u8>>;

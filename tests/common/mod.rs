@@ -23,6 +23,18 @@ pub fn scratch_in_memory(what: &str, name: &str) -> PathBuf {
     dir
 }
 
+/// The number in environment variable `name` (decimal, or hex after `0x`), if set; a value
+/// that is not a number fails the test.
+pub fn env_number(name: &str) -> Option<u64> {
+    let text = std::env::var(name).ok()?;
+    let text = text.trim();
+    let parsed = match text.strip_prefix("0x") {
+        Some(hex) => u64::from_str_radix(hex, 16),
+        None => text.parse(),
+    };
+    Some(parsed.unwrap_or_else(|_| panic!("{name}: '{text}' is not a number")))
+}
+
 /// The names in `dir`, sorted.
 pub fn listing(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
