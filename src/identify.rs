@@ -452,11 +452,14 @@ pub fn identify(
     let nominal_cost = best.cost;
     let mut lambda = 1e-3;
     let mut iterations = 0;
+    // The Jacobian and the unknowns it was taken at.
     let mut jacobian = DMatrix::zeros(best.r.len(), unknowns);
+    let mut jacobian_at_x = None;
     while iterations < options.max_iterations && best.cost > 0.0 {
         iterations += 1;
         let before = best.cost;
         jacobian = jacobian_at(&best)?;
+        jacobian_at_x = Some(best.x.clone());
         let a = jacobian.transpose() * &jacobian;
         let g = jacobian.transpose() * &best.r;
         // Levenberg-Marquardt: damp the Gauss-Newton step until it lowers the cost.
@@ -498,7 +501,8 @@ pub fn identify(
             break;
         }
     }
-    if iterations > 0 {
+    // At the optimum, unless the last iteration left it where its Jacobian was taken.
+    if jacobian_at_x.as_ref() != Some(&best.x) {
         jacobian = jacobian_at(&best)?;
     }
 
