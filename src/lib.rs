@@ -7,6 +7,8 @@
 //! - [`actuation`]: the six-number actuation set, its spline and time profile.
 //! - [`rod`]: the discrete Cosserat rod and its position-Verlet time stepper.
 //! - [`throw`]: one throw: wind-up, swing, release, ballistic flight to the ground.
+//! - [`target`]: targets as geometry (a point at any height, a box, walls, a moving target)
+//!   judged on the exact flight from a release state.
 //! - [`solve`]: bounded L-BFGS and Basin-Hopping, the optimisers of the inverse.
 //! - [`reproduce`]: the paper's whole experiment and its report, resumable stage by stage.
 //! - [`record`]: Rerun recordings of throws (feature `recording`), and the rod's frames along
@@ -55,6 +57,7 @@ pub mod rod;
 pub mod scenario;
 pub mod solve;
 pub mod stages;
+pub mod target;
 pub mod throw;
 #[cfg(feature = "video")]
 pub mod video;

@@ -5,10 +5,14 @@
 use super::failure::Failure;
 use super::parse;
 use elastoss::dataset::Dataset;
-use elastoss::model::{Activation, InverseModel, Model, NormalizationKind, TrainConfig};
+use elastoss::model::{
+    Activation, InverseModel, Model, NormalizationKind, ReleaseModel, TrainConfig,
+};
 use elastoss::scenario::Scenario;
 use elastoss::solve::aim::{unreachable_reason, AimOptions, Outside, Reachability, Thrower};
 use elastoss::solve::goal::SolveOptions;
+use elastoss::solve::target::DEFAULT_MARGIN_M;
+use elastoss::target::{Target, Wall};
 use std::path::PathBuf;
 
 /// `--scenario`.
@@ -94,6 +98,99 @@ impl ModelArg {
             return Ok(Some(InverseModel::shipped()));
         };
         InverseModel::beside(path, model)
+    }
+}
+
+/// A target anywhere (`solve`): a point (on the ground or at a height), a box or a moving
+/// target, with walls to clear; and the release model that aims at them.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TargetArgs {
+    /// The goal, in metres: x,y on the ground, or x,y,z where the object comes down through
+    /// the height z (the ground is the scenario's ground_z_m)
+    #[arg(long, value_name = "x,y[,z]", allow_hyphen_values = true,
+          value_parser = |t: &str| Target::parse_point("--target", t).map_err(strip("--target")))]
+    pub target: Option<Target>,
+    /// An open box to drop into: its floor's centre x,y,z, its width (along x) and depth
+    /// (along y), its walls' height, in metres; the object enters through the top and lands
+    /// on the floor
+    #[arg(long = "box", value_name = "x,y,z,width,depth,wall_height", allow_hyphen_values = true,
+          conflicts_with = "target",
+          value_parser = |t: &str| Target::parse_box("--box", t).map_err(strip("--box")))]
+    pub in_box: Option<Target>,
+    /// A target moving on the ground: where it is when the run-up starts (x,y, metres) and its
+    /// velocity (vx,vy, m/s); the object lands where it is then
+    #[arg(long, value_name = "x,y,vx,vy", allow_hyphen_values = true,
+          conflicts_with_all = ["target", "in_box"],
+          value_parser = |t: &str| Target::parse_moving("--moving", t).map_err(strip("--moving")))]
+    pub moving: Option<Target>,
+    /// A wall standing on the ground from x1,y1 to x2,y2, height metres high: the flight passes
+    /// above it (or around its ends); repeat for several
+    #[arg(long, value_name = "x1,y1,x2,y2,height", allow_hyphen_values = true,
+          value_parser = |t: &str| Wall::parse("--wall", t).map_err(strip("--wall")))]
+    pub wall: Vec<Wall>,
+    /// Clearance the search keeps from box walls and wall tops, in metres
+    #[arg(long, value_name = "M", default_value_t = DEFAULT_MARGIN_M, value_parser = parse::non_negative)]
+    pub margin: f64,
+    /// The release model (actuation -> release state) that aims at targets off the ground
+    /// [default: release.json beside the model; with the shipped model, the shipped one]
+    #[arg(long, value_name = "R.json")]
+    pub release_model: Option<PathBuf>,
+}
+
+/// A library error's message without its leading "flag: " (clap names the flag itself).
+fn strip(flag: &'static str) -> impl Fn(elastoss::Error) -> String {
+    move |e| {
+        let message = e.to_string();
+        message
+            .strip_prefix(&format!("{flag}: "))
+            .unwrap_or(&message)
+            .to_string()
+    }
+}
+
+impl TargetArgs {
+    /// The target asked for, if any (`solve` requires one).
+    pub fn aimed(&self) -> Option<Target> {
+        self.target.or(self.in_box).or(self.moving)
+    }
+
+    /// Whether the release model is needed: anything but a ground point without walls.
+    pub fn needs_release(&self) -> bool {
+        !matches!(self.aimed(), Some(Target::Ground(_)) | None) || !self.wall.is_empty()
+    }
+
+    /// The release model when the target needs one, or why there is none.
+    pub fn needed_release(
+        &self,
+        model_arg: &ModelArg,
+        model: &Model,
+    ) -> Result<Option<ReleaseModel>, Failure> {
+        if !self.needs_release() {
+            return Ok(None);
+        }
+        let release = self.release(model_arg, model)?.ok_or_else(|| {
+            Failure::usage(
+                "--release-model",
+                "needed for this target, and none goes with the model (train one with `elastoss train --release` and save it as release.json beside the model)",
+            )
+        })?;
+        Ok(Some(release))
+    }
+
+    /// The release model: the one given, else the one that goes with the model (the shipped
+    /// one with the shipped model, release.json beside a model file).
+    pub fn release(
+        &self,
+        model_arg: &ModelArg,
+        model: &Model,
+    ) -> elastoss::Result<Option<ReleaseModel>> {
+        if let Some(path) = &self.release_model {
+            return ReleaseModel::load(path).map(Some);
+        }
+        match &model_arg.model {
+            None => Ok(Some(ReleaseModel::shipped())),
+            Some(path) => ReleaseModel::beside(path, model),
+        }
     }
 }
 

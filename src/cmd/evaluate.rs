@@ -8,7 +8,11 @@ use super::solve::reachable_region;
 use super::{output, parse};
 use elastoss::dataset::Dataset;
 use elastoss::files::{check_output, Product};
+use elastoss::model::{dataset_region_at, ReleaseModel};
 use elastoss::solve::aim::Thrower;
+use elastoss::solve::anywhere::{
+    evaluate_boxes, evaluate_targets, BoxEvaluation, BoxOptions, GoalKind,
+};
 use elastoss::solve::evaluate::{table_2, write_figures, EvaluateOptions};
 use elastoss::Error;
 use std::path::PathBuf;
@@ -47,13 +51,47 @@ pub struct Args {
     /// solve times); also times 200 targets past the workspace's rim
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
+    /// Table 2 at this height instead of the ground: goals where the object comes down through
+    /// z (metres), d and categories of the region there; through the release model
+    #[arg(long, value_name = "Z", allow_hyphen_values = true, value_parser = parse::finite,
+          conflicts_with_all = ["boxes", "target_speed", "inverse"])]
+    pub target_height: Option<f64>,
+    /// Table 2 for targets on the ground moving at this speed (m/s, random directions), met
+    /// where they are at the landing; through the release model
+    #[arg(long, value_name = "V", value_parser = parse::non_negative,
+          conflicts_with_all = ["boxes", "inverse"])]
+    pub target_speed: Option<f64>,
+    /// Drop into N random reachable open boxes instead (square, --box-size wide, --box-wall
+    /// high, floors at --box-floor): hits, and the reasons of the misses
+    #[arg(long, value_name = "N", value_parser = parse::number::<usize>, conflicts_with = "inverse")]
+    pub boxes: Option<usize>,
+    /// With --boxes: the boxes' side, in metres
+    #[arg(long, value_name = "S", default_value_t = 0.14, value_parser = parse::positive, requires = "boxes")]
+    pub box_size: f64,
+    /// With --boxes: the height of the boxes' walls, in metres
+    #[arg(long, value_name = "H", default_value_t = 0.10, value_parser = parse::positive, requires = "boxes")]
+    pub box_wall: f64,
+    /// With --boxes: the height of the boxes' floors [default: the ground]
+    #[arg(long, value_name = "Z", allow_hyphen_values = true, value_parser = parse::finite, requires = "boxes")]
+    pub box_floor: Option<f64>,
+    /// The release model for targets off the ground [default: release.json beside the model;
+    /// with the shipped model, the shipped one]
+    #[arg(long, value_name = "R.json")]
+    pub release_model: Option<PathBuf>,
     #[command(flatten)]
     pub threads: ThreadsArg,
     #[command(flatten)]
     pub output: JsonArg,
 }
 
-pub const FIELDS: Fields = &[("goals", "--goals"), ("threads", "--threads")];
+pub const FIELDS: Fields = &[
+    ("goals", "--goals"),
+    ("threads", "--threads"),
+    ("release model", "--release-model"),
+    ("box", "--boxes"),
+    ("box size", "--box-size"),
+    ("target", "--target-height"),
+];
 
 pub fn run(args: Args) -> Outcome {
     if let Some(dir) = &args.report {
@@ -88,9 +126,61 @@ pub fn run(args: Args) -> Outcome {
         ..EvaluateOptions::default()
     };
     elastoss::interrupt::install_ctrl_c_handler();
-    let thrower = Thrower::new(scenario, model, inverse, Some(region))?;
-    let evaluation =
-        elastoss::solve::evaluate::evaluate(&thrower, &options, elastoss::interrupt::stop_flag())?;
+    let off_ground =
+        args.target_height.is_some() || args.target_speed.is_some() || args.boxes.is_some();
+    let release = if off_ground {
+        let release = match &args.release_model {
+            Some(path) => Some(ReleaseModel::load(path)?),
+            None => match &args.model.model {
+                None => Some(ReleaseModel::shipped()),
+                Some(path) => ReleaseModel::beside(path, &model)?,
+            },
+        };
+        Some(release.ok_or_else(|| {
+            Failure::usage(
+                "--release-model",
+                "needed off the ground, and none goes with the model (`elastoss train --release`, saved as release.json beside the model)",
+            )
+        })?)
+    } else {
+        None
+    };
+    let mut thrower = Thrower::new(scenario, model, inverse, Some(region))?;
+    if let Some(release) = release {
+        thrower = thrower.with_release(release);
+    }
+    if let Some(data) = &data {
+        // The dataset's own release states give the regions at the heights exactly.
+        let heights = [
+            args.target_height,
+            args.boxes
+                .map(|_| args.box_floor.unwrap_or(thrower.scenario.ground_z_m)),
+            args.boxes
+                .map(|_| args.box_floor.unwrap_or(thrower.scenario.ground_z_m) + args.box_wall),
+        ];
+        for z in heights.into_iter().flatten() {
+            if z != thrower.scenario.ground_z_m {
+                let region = dataset_region_at(data, thrower.scenario.gravity_m_s2, z)?;
+                thrower.remember_region_at(z, region);
+            }
+        }
+    }
+    let stop = elastoss::interrupt::stop_flag();
+    if let Some(count) = args.boxes {
+        let boxes = BoxOptions {
+            boxes: count,
+            size_m: args.box_size,
+            wall_height_m: args.box_wall,
+            floor_z_m: args.box_floor.unwrap_or(thrower.scenario.ground_z_m),
+        };
+        let evaluation = evaluate_boxes(&thrower, &boxes, &options, stop)?;
+        return boxes_output(&args, &evaluation);
+    }
+    let evaluation = match (args.target_height, args.target_speed) {
+        (Some(z), _) => evaluate_targets(&thrower, GoalKind::AtHeight(z), &options, stop)?,
+        (None, Some(v)) => evaluate_targets(&thrower, GoalKind::Moving(v), &options, stop)?,
+        (None, None) => elastoss::solve::evaluate::evaluate(&thrower, &options, stop)?,
+    };
     if let Some(dir) = &args.report {
         let json = serde_json::to_string_pretty(&evaluation).expect("an evaluation serialises");
         std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
@@ -114,7 +204,19 @@ pub fn run(args: Args) -> Outcome {
         if let Some(rim) = &evaluation.rim {
             json["rim"] = serde_json::to_value(rim).expect("stats serialise");
         }
+        if let Some(z) = args.target_height {
+            json["target_height_m"] = serde_json::json!(z);
+        }
+        if let Some(v) = args.target_speed {
+            json["target_speed_m_s"] = serde_json::json!(v);
+        }
         return output::json(&json);
+    }
+    if let Some(z) = args.target_height {
+        outln!("goals at z = {z} m (where the object comes down through that height)");
+    }
+    if let Some(v) = args.target_speed {
+        outln!("goals on the ground moving at {v} m/s (met where they are at the landing)");
     }
     outln!(
         "d = {:.4} m, {} goals, median solve {:.3} ms (max {:.2} ms)",
@@ -158,5 +260,61 @@ pub fn run(args: Args) -> Outcome {
             rim.error_mm_max
         );
     }
+    Ok(())
+}
+
+/// `evaluate --boxes`: the JSON, the report's boxes.json, or the lines.
+fn boxes_output(args: &Args, evaluation: &BoxEvaluation) -> Outcome {
+    if let Some(dir) = &args.report {
+        let json = serde_json::to_string_pretty(evaluation).expect("an evaluation serialises");
+        std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
+        elastoss::files::write_atomically(&dir.join("boxes.json"), json.as_bytes())?;
+    }
+    if args.output.json {
+        return output::json(&serde_json::to_value(evaluation).expect("an evaluation serialises"));
+    }
+    let e = evaluation;
+    outln!(
+        "{} boxes of {:.3} m with {:.3} m walls, floors at z = {} m (d there {:.4} m)",
+        e.boxes,
+        e.box_size_m,
+        e.wall_height_m,
+        e.floor_z_m,
+        e.d_m
+    );
+    let reasons = |m: &std::collections::BTreeMap<String, usize>| {
+        m.iter()
+            .map(|(why, n)| format!("{n} {why}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    outln!(
+        "open loop: {} hits ({:.2} %){}",
+        e.open_loop_hits,
+        100.0 * e.open_loop_hits as f64 / e.boxes as f64,
+        if e.open_loop_misses.is_empty() {
+            String::new()
+        } else {
+            format!("; misses: {}", reasons(&e.open_loop_misses))
+        }
+    );
+    if let Some(throws) = e.refine_throws_median {
+        outln!(
+            "refined:   {} hits ({:.2} %), median {throws} refining throws{}",
+            e.hits,
+            100.0 * e.hits as f64 / e.boxes as f64,
+            if e.misses.is_empty() {
+                String::new()
+            } else {
+                format!("; misses: {}", reasons(&e.misses))
+            }
+        );
+    }
+    outln!(
+        "clearance inside the walls over the hits: min {:.1} mm, median {:.1} mm; median solve {:.2} ms",
+        e.clearance_mm_min,
+        e.clearance_mm_median,
+        e.solve_ms_median
+    );
     Ok(())
 }

@@ -59,8 +59,17 @@ pub fn positive(text: &str) -> Result<f64, String> {
     }
 }
 
-/// A finite number >= 0 (a time into a throw, in seconds).
-#[cfg(feature = "workbench")]
+/// A finite number (a height, in metres).
+pub fn finite(text: &str) -> Result<f64, String> {
+    let v: f64 = number(text)?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("must be a finite number, got {v}"))
+    }
+}
+
+/// A finite number >= 0 (a time into a throw, a speed, a margin).
 pub fn non_negative(text: &str) -> Result<f64, String> {
     let v: f64 = number(text)?;
     if v.is_finite() && v >= 0.0 {

@@ -1,6 +1,8 @@
 //! `elastoss record`: one throw as a Rerun recording, to a file and/or a live viewer.
 
-use super::args::{check_quick_output, ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
+use super::args::{
+    check_quick_output, ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs, TargetArgs,
+};
 use super::failure::{Failure, Fields, Outcome};
 use super::throw::actuation;
 use super::{output, parse};
@@ -35,7 +37,7 @@ impl From<OpenAtArg> for OpenAt {
 /// solver flags of `elastoss solve`, and its result goes into the recording's log. With
 /// --targets, several throws in one recording, each on its own stretch of the timeline.
 #[derive(clap::Args, Debug)]
-#[command(group(clap::ArgGroup::new("what").args(["tau", "target", "targets"]).required(true).multiple(true)))]
+#[command(group(clap::ArgGroup::new("what").args(["tau", "target", "in_box", "moving", "targets"]).required(true).multiple(true)))]
 pub struct Args {
     #[command(flatten)]
     pub scenario: ArmArg,
@@ -43,18 +45,19 @@ pub struct Args {
     #[arg(long, value_name = "a1,a2,a3,b1,b2,b3", allow_hyphen_values = true,
           value_parser = parse::tau,
           conflicts_with_all = ["model", "iterations", "seed", "refine", "inverse", "cold_start",
-                                "throw_nearest"])]
+                                "throw_nearest", "in_box", "moving", "wall", "release_model"])]
     pub tau: Option<Tau>,
     /// The run-up actuation set [default: -tau]
     #[arg(long, value_name = "a1,a2,a3,b1,b2,b3", allow_hyphen_values = true,
           value_parser = parse::tau, requires = "tau")]
     pub tau_ru: Option<Tau>,
-    /// The goal on the ground, in metres: solved for when given alone, else the goal the
-    /// error is measured against
-    #[arg(long, value_name = "x,y", allow_hyphen_values = true, value_parser = parse::point)]
-    pub target: Option<[f64; 2]>,
+    /// The goal, solved for when given alone (with --tau, the ground goal the error is
+    /// measured against); a point at a height, a --box, a --moving target and --wall are
+    /// recorded as static geometry
+    #[command(flatten)]
+    pub aimed: TargetArgs,
     #[arg(long, value_name = "x,y;x,y", allow_hyphen_values = true, value_parser = parse::targets,
-          conflicts_with_all = ["tau", "target"],
+          conflicts_with_all = ["tau", "target", "in_box", "moving", "wall"],
           help = format!("Several goals, \"x,y;x,y;...\" (at most {}): each solved on the model \
                           and thrown, one after the other in one recording (a session: \
                           `throws/N/`, a `throw` timeline)", parse::MAX_TARGETS))]
@@ -93,6 +96,10 @@ pub const FIELDS: Fields = &[
     ("run_up", "--tau-ru"),
     ("target", "--target"),
     ("display rate", "--rate"),
+    ("box", "--box"),
+    ("moving", "--moving"),
+    ("wall", "--wall"),
+    ("release model", "--release-model"),
 ];
 
 pub fn run(args: Args) -> Outcome {
@@ -106,7 +113,20 @@ pub fn run(args: Args) -> Outcome {
     if let Some(targets) = &args.targets {
         return session(&args, &targets.0);
     }
-    let goal = args.target;
+    let aimed = args.aimed.aimed();
+    if aimed.is_some() && args.tau.is_none() && args.aimed.needs_release() {
+        return aimed_throw(&args);
+    }
+    let goal = match aimed {
+        Some(elastoss::target::Target::Ground(p)) => Some(p),
+        Some(_) => {
+            return Err(Failure::usage(
+                "--target",
+                "with --tau, a goal on the ground only (x,y): the solver aims at the others",
+            ))
+        }
+        None => None,
+    };
     let mut notes = Vec::new();
     let (scenario, actuation) = match (args.tau, goal) {
         (Some(tau), _) => {
@@ -161,6 +181,67 @@ pub fn run(args: Args) -> Outcome {
         outln!("error             {error:.1} mm");
     }
     outln!("rod frames        {}", recorded.rod_frames);
+    Ok(())
+}
+
+/// A target off the ground (or with walls): aimed at through the release model, recorded with
+/// the target as static geometry.
+fn aimed_throw(args: &Args) -> Outcome {
+    let aimed = args.aimed.aimed().expect("a target");
+    let model = args.model.open(None)?;
+    let scenario = args.scenario.for_model(&model, None)?;
+    let inverse = args.solver.inverse(&args.model, &model)?;
+    let release = args.aimed.needed_release(&args.model, &model)?;
+    let mut thrower = Thrower::new(scenario.clone(), model, inverse, None)?;
+    if let Some(release) = release {
+        thrower = thrower.with_release(release);
+    }
+    let options = elastoss::solve::aim::AimOptions {
+        margin_m: args.aimed.margin,
+        ..args.solver.aim_options(&args.outside)
+    };
+    let mut arm = elastoss::throw::SimulatedArm::new(&thrower.scenario);
+    let aim = thrower.aim_target(&aimed, &args.aimed.wall, &options, &mut arm)?;
+    let geometry = aim.geometry.as_ref().expect("a target off the ground");
+    let actuation = elastoss::actuation::Actuation::mirrored(aim.tau());
+    let (record_options, live_flag) = record_options(args);
+    let report = record::record_aimed_throw(
+        &scenario,
+        &actuation,
+        geometry,
+        &aim.notes(),
+        args.out.as_deref(),
+        &record_options,
+    )
+    .map_err(|e| Failure::from(e).reworded(&[("live", live_flag)]))?;
+    let last = geometry.last();
+    if args.output.json {
+        return output::json(&serde_json::json!({
+            "path": report.path,
+            "landing": last.map(|r| r.arrival_m),
+            "error_mm": last.map(|r| r.miss_mm),
+            "meeting": last,
+            "rod_frames": report.throws[0].rod_frames,
+            "tau": output::tau(actuation.forward),
+            "tau_ru": output::tau(actuation.run_up),
+        }));
+    }
+    match &report.path {
+        Some(path) => outln!("recording         {}", path.display()),
+        None => outln!("recording         streamed to the viewer"),
+    }
+    if let Some(r) = last {
+        let [x, y, z] = r.arrival_m;
+        outln!(
+            "came down through z = {z:.3} m at ({x:.4}, {y:.4}) m, miss {:.3} mm, {}",
+            r.miss_mm,
+            if r.clear {
+                "clear"
+            } else {
+                "a constraint broken"
+            }
+        );
+    }
     Ok(())
 }
 

@@ -1,14 +1,15 @@
 //! `elastoss solve`: the actuation for a goal, found on the model, then thrown.
 
-use super::args::{ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
+use super::args::{ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs, TargetArgs};
 use super::failure::{Failure, Fields, Outcome};
-use super::{output, parse};
+use super::output;
 use elastoss::dataset::{workspace::ReachableRegion, Dataset};
 use elastoss::files::{check_output, Product};
 use elastoss::identify::ObservedArm;
 use elastoss::model::Model;
 use elastoss::scenario::Scenario;
 use elastoss::solve::aim::{AimOptions, Thrower};
+use elastoss::target::{Target, TargetReport};
 use elastoss::throw::{Arm, SimulatedArm};
 use std::path::PathBuf;
 
@@ -17,15 +18,19 @@ use std::path::PathBuf;
 /// With the shipped model the search starts from the shipped inverse's answer (unless
 /// --cold-start); an --inverse given explicitly is also thrown alone, for comparison.
 /// --refine then corrects the throw on the simulator itself.
+///
+/// A point on the ground goes through the direct model (the paper's way); a point at a
+/// height, a --box, a --moving target or any --wall go through the release model and the
+/// exact flight from the release state.
 #[derive(clap::Args, Debug)]
+#[command(group(clap::ArgGroup::new("goal").args(["target", "in_box", "moving"]).required(true)))]
 pub struct Args {
     #[command(flatten)]
     pub model: ModelArg,
     #[command(flatten)]
     pub scenario: ArmArg,
-    /// The goal on the ground, in metres
-    #[arg(long, value_name = "x,y", allow_hyphen_values = true, value_parser = parse::point)]
-    pub target: [f64; 2],
+    #[command(flatten)]
+    pub aimed: TargetArgs,
     /// The dataset whose landings bound the reachable workspace [default: the workspace the
     /// model file records]; also warns when the model was trained on other data
     #[arg(long, value_name = "D.csv")]
@@ -45,7 +50,14 @@ pub struct Args {
     pub output: JsonArg,
 }
 
-pub const FIELDS: Fields = &[("target", "--target"), ("inverse", "--inverse")];
+pub const FIELDS: Fields = &[
+    ("target", "--target"),
+    ("inverse", "--inverse"),
+    ("box", "--box"),
+    ("moving", "--moving"),
+    ("wall", "--wall"),
+    ("release model", "--release-model"),
+];
 
 /// The region goals must lie in: the dataset's when given, else the one the model records.
 pub fn reachable_region(data: Option<&Dataset>, model: &Model) -> Result<ReachableRegion, Failure> {
@@ -66,10 +78,14 @@ pub fn run(args: Args) -> Outcome {
     let region = reachable_region(data.as_ref(), &model)?;
     let inverse = args.solver.inverse(&args.model, &model)?;
     let real = args.real_arm.as_deref().map(Scenario::load).transpose()?;
+    let aimed = args.aimed.aimed().expect("clap requires a target");
+    let walls = &args.aimed.wall;
+    let release = args.aimed.needed_release(&args.model, &model)?;
     let options = AimOptions {
         // An inverse asked for by name is also thrown alone, to compare (on the model's arm,
-        // so not beside a real one).
-        throw_inverse_alone: args.solver.inverse.is_some() && real.is_none(),
+        // so not beside a real one; ground points only).
+        throw_inverse_alone: args.solver.inverse.is_some() && real.is_none() && release.is_none(),
+        margin_m: args.aimed.margin,
         ..args.solver.aim_options(&args.outside)
     };
     if let Some(path) = &args.observations {
@@ -81,24 +97,25 @@ pub fn run(args: Args) -> Outcome {
         check_output(path, &inputs, Product::Quick, false)
             .map_err(|e| Failure::usage("--observations", e))?;
     }
-    let thrower = Thrower::new(scenario, model, inverse, Some(region))?;
-    let target = args.target;
-    args.outside.check(&thrower, target, "--target")?;
-    let aim = match &real {
-        None => thrower.aim(target, &options)?,
-        Some(real) => {
-            let mut simulated = SimulatedArm::new(real);
-            let mut observed;
-            let arm: &mut dyn Arm = match &args.observations {
-                Some(path) => {
-                    observed = ObservedArm::new(&mut simulated, path)?;
-                    &mut observed
-                }
-                None => &mut simulated,
-            };
-            thrower.aim_on(target, &options, arm, &mut |_, _| {})?
+    let mut thrower = Thrower::new(scenario, model, inverse, Some(region))?;
+    if let Some(release) = release {
+        thrower = thrower.with_release(release);
+    }
+    let target = aimed.goal();
+    if let Target::Ground(p) = aimed {
+        args.outside.check(&thrower, p, "--target")?;
+    }
+    let arm_scenario = real.as_ref().unwrap_or(&thrower.scenario);
+    let mut simulated = SimulatedArm::new(arm_scenario);
+    let mut observed;
+    let arm: &mut dyn Arm = match &args.observations {
+        Some(path) => {
+            observed = ObservedArm::new(&mut simulated, path)?;
+            &mut observed
         }
+        None => &mut simulated,
     };
+    let aim = thrower.aim_target(&aimed, walls, &options, arm)?;
     let real_arm = real.as_ref().map(|r| r.name.clone());
     if let Some(moved) = aim.moved_m {
         eprintln!(
@@ -136,6 +153,21 @@ pub fn run(args: Args) -> Outcome {
         }
         if let Some(name) = &real_arm {
             json["real_arm"] = serde_json::json!(name);
+        }
+        if let Some(geometry) = &aim.geometry {
+            json["target"] = serde_json::to_value(geometry.target).expect("a target serialises");
+            if !geometry.walls.is_empty() {
+                json["walls"] = serde_json::to_value(&geometry.walls).expect("walls serialise");
+            }
+            if let Some(last) = geometry.last() {
+                json["landing"] = serde_json::json!(last.arrival_m);
+                json["ground_landing"] = serde_json::json!(aim.landing());
+                json["meeting"] = serde_json::to_value(last).expect("a report serialises");
+            }
+            if let (Some(open_report), Some(_)) = (&geometry.open_loop, &aim.refined) {
+                json["open_loop"]["meeting"] =
+                    serde_json::to_value(open_report).expect("a report serialises");
+            }
         }
         return output::json(&json);
     }
@@ -177,18 +209,32 @@ pub fn run(args: Args) -> Outcome {
             ""
         }
     );
-    outln!(
-        "predicted landing ({:.4}, {:.4}) m",
-        solution.predicted[0],
-        solution.predicted[1]
-    );
-    outln!(
-        "simulated landing ({:.4}, {:.4}) m, error {:.3} mm ({:.4} % of d)",
-        open.outcome.landing_point_m[0],
-        open.outcome.landing_point_m[1],
-        open.error_mm,
-        0.1 * open.error_mm / d_m
-    );
+    match &aim.geometry {
+        None => {
+            outln!(
+                "predicted landing ({:.4}, {:.4}) m",
+                solution.predicted[0],
+                solution.predicted[1]
+            );
+            outln!(
+                "simulated landing ({:.4}, {:.4}) m, error {:.3} mm ({:.4} % of d)",
+                open.outcome.landing_point_m[0],
+                open.outcome.landing_point_m[1],
+                open.error_mm,
+                0.1 * open.error_mm / d_m
+            );
+        }
+        Some(geometry) => {
+            let [x, y, z] = solution.predicted;
+            outln!(
+                "predicted         through z = {z:.3} m at ({x:.4}, {y:.4}) m (the release model's flight)"
+            );
+            match &geometry.open_loop {
+                Some(report) => meeting_lines("open loop", report, d_m)?,
+                None => outln!("open loop         never came down through the target's height"),
+            }
+        }
+    }
     if let Some(r) = &aim.refined {
         let error_mm = 1e3 * r.miss_m;
         outln!(
@@ -196,6 +242,10 @@ pub fn run(args: Args) -> Outcome {
             fmt(&r.tau),
             r.throws
         );
+        if let Some(report) = aim.geometry.as_ref().and_then(|g| g.refined.as_ref()) {
+            meeting_lines("refined", report, d_m)?;
+            return Ok(());
+        }
         outln!(
             "refined landing   ({:.4}, {:.4}) m, error {error_mm:.4} mm ({:.5} % of d)",
             r.landing[0],
@@ -203,5 +253,46 @@ pub fn run(args: Args) -> Outcome {
             0.1 * error_mm / d_m
         );
     }
+    Ok(())
+}
+
+/// How a throw met a target off the ground (`what`: open loop or refined).
+fn meeting_lines(what: &str, r: &TargetReport, d_m: f64) -> Outcome {
+    let [x, y, z] = r.arrival_m;
+    outln!(
+        "{what:<17} came down through z = {z:.3} m at ({x:.4}, {y:.4}) m, {:.3} s after the release; miss {:.3} mm ({:.4} % of d)",
+        r.flight_s,
+        r.miss_mm,
+        0.1 * r.miss_mm / d_m
+    );
+    if let Some(at) = r.target_at_arrival_m {
+        outln!(
+            "{:<17} the moving target was at ({:.4}, {:.4}) m then",
+            "",
+            at[0],
+            at[1]
+        );
+    }
+    if let Some([rim, floor]) = r.box_clearance_mm {
+        outln!(
+            "{:<17} box: through the opening {rim:.1} mm inside the rim, on the floor {floor:.1} mm inside the walls",
+            ""
+        );
+    }
+    for (k, c) in r.wall_clearance_mm.iter().enumerate() {
+        match c {
+            Some(c) => outln!("{:<17} wall {}: passed {c:.1} mm above its top", "", k + 1),
+            None => outln!("{:<17} wall {}: not in the flight's way", "", k + 1),
+        }
+    }
+    outln!(
+        "{:<17} {}",
+        "",
+        if r.clear {
+            "clear: every constraint met"
+        } else {
+            "NOT clear: a constraint is broken"
+        }
+    );
     Ok(())
 }

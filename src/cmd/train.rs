@@ -48,8 +48,13 @@ pub struct Args {
     #[arg(long, value_name = "SPLIT.json")]
     pub split_out: Option<PathBuf>,
     /// Train the amortised inverse (goal -> tau) instead of the direct model
-    #[arg(long)]
+    #[arg(long, conflicts_with = "release")]
     pub inverse: bool,
+    /// Train the release model (actuation -> release position and velocity) instead of the
+    /// direct model: with the exact flight from it, the solver reaches targets at any height,
+    /// boxes, walls to clear and moving targets. Save it as release.json beside the model
+    #[arg(long, conflicts_with = "sweep")]
+    pub release: bool,
     /// With --inverse: the direct model its held-out miss is measured through [default: the
     /// shipped model]
     #[arg(long, value_name = "M.json", requires = "inverse")]
@@ -104,6 +109,9 @@ pub fn run(args: Args) -> Outcome {
     if args.inverse {
         return train_inverse(&args, &data, &config);
     }
+    if args.release {
+        return train_release(&args, &data, &config);
+    }
     let configs = if args.sweep {
         model::sweep_configurations(&config)
     } else {
@@ -152,6 +160,48 @@ pub fn run(args: Args) -> Outcome {
         );
     }
     outln!("model written to {}", args.out.display());
+    Ok(())
+}
+
+/// `train --release`: the actuation -> release state network on the same data and split.
+fn train_release(args: &Args, data: &Dataset, config: &TrainConfig) -> Outcome {
+    elastoss::interrupt::install_ctrl_c_handler();
+    let mut bar = model::EpochBar::new(
+        &format!("train release {}", model::label(config)),
+        config.members * config.max_epochs,
+    );
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let release = model::fit_release(
+        data,
+        config,
+        cores,
+        &mut |p| bar.update(p),
+        elastoss::interrupt::stop_flag(),
+    )?;
+    bar.finish();
+    let info = release.training.clone().expect("training info");
+    release.save(&args.out)?;
+    let metrics = release.metrics.expect("test metrics");
+    if args.output.json {
+        return output::json(&serde_json::json!({
+            "configuration": model::label(config),
+            "direction": "release",
+            "test_mean_mm": metrics.test_mean_mm,
+            "test_max_mm": metrics.test_max_mm,
+            "epochs": info.epochs,
+            "best_epoch": info.best_epoch,
+            "seconds": info.seconds,
+        }));
+    }
+    outln!(
+        "release {}: test landing error of the flight from the predicted release mean {:.3} mm, max {:.3} mm, {} epochs in {:.1} s",
+        model::label(config),
+        metrics.test_mean_mm,
+        metrics.test_max_mm,
+        info.epochs,
+        info.seconds
+    );
+    outln!("release model written to {}", args.out.display());
     Ok(())
 }
 

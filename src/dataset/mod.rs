@@ -64,6 +64,8 @@ pub trait RowParts {
     fn landing(&self) -> [f64; 3];
     /// The tip at the end of the forward phase.
     fn tip_end(&self) -> [f64; 3];
+    /// The release state: position x, y, z, then velocity vx, vy, vz.
+    fn release(&self) -> [f64; 6];
 }
 
 impl RowParts for Row {
@@ -78,6 +80,9 @@ impl RowParts for Row {
     }
     fn tip_end(&self) -> [f64; 3] {
         [self[21], self[22], self[23]]
+    }
+    fn release(&self) -> [f64; 6] {
+        std::array::from_fn(|k| self[15 + k])
     }
 }
 

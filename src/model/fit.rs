@@ -1,9 +1,10 @@
 //! Training on a dataset: the paper's 90/10 split, held-out errors, and where the model came
 //! from; and the paper's 12-configuration comparison.
 
-use super::train::train_member;
+use super::network::Network;
+use super::train::train_network;
 use super::{
-    landing_errors, train, Activation, EpochProgress, Metrics, Model, NormalizationKind, Split,
+    landing_errors, Activation, EpochProgress, Metrics, Model, NormalizationKind, Split,
     TrainConfig, TrainedOn,
 };
 use crate::dataset::{Dataset, RowParts};
@@ -54,29 +55,10 @@ pub fn fit_with_threads(
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
 ) -> Result<Model> {
-    config.validate()?;
+    let (network, split) = fit_network(data, config, threads, |r| r.landing(), progress, stop)?;
+    let mut model = Model::new(network);
     let inputs: Vec<[f64; 12]> = data.rows.iter().map(|r| r.inputs()).collect();
     let targets: Vec<[f64; 3]> = data.rows.iter().map(|r| r.landing()).collect();
-    let split = Split::new(inputs.len(), TEST_FRACTION, config.seed)?;
-    let train_x: Vec<[f64; 12]> = split.train.iter().map(|&r| inputs[r]).collect();
-    let train_y: Vec<[f64; 3]> = split.train.iter().map(|&r| targets[r]).collect();
-    let mut model = if config.members == 1 {
-        train(&train_x, &train_y, config, progress, stop)?
-    } else {
-        let started = std::time::Instant::now();
-        let members = train_members(&train_x, &train_y, config, threads, progress, stop)?;
-        let mut model = Model::average(&members)?;
-        if let Some(t) = model.training.as_mut() {
-            t.epochs = members
-                .iter()
-                .filter_map(|m| m.training.as_ref())
-                .map(|t| t.epochs)
-                .max()
-                .unwrap_or(0);
-            t.seconds = started.elapsed().as_secs_f64();
-        }
-        model
-    };
     let errors = landing_errors(&model, &inputs, &targets, &split.test);
     model.metrics = Some(Metrics {
         test_mean_mm: errors.mean_mm,
@@ -88,15 +70,54 @@ pub fn fit_with_threads(
     Ok(model)
 }
 
+/// The training of [`fit_with_threads`] for a network from the 12 actuation inputs to the
+/// `O` numbers `target` takes from each row (the landing point, or the release state): the
+/// split of `config.seed`, the members trained on at most `threads` threads and averaged.
+/// Returns the network (no metrics or provenance yet) and the split, whose test rows the
+/// caller measures it on.
+pub(super) fn fit_network<const O: usize>(
+    data: &Dataset,
+    config: &TrainConfig,
+    threads: usize,
+    target: impl Fn(&crate::dataset::Row) -> [f64; O],
+    progress: &mut dyn FnMut(&EpochProgress),
+    stop: &AtomicBool,
+) -> Result<(Network, Split)> {
+    config.validate()?;
+    let inputs: Vec<[f64; 12]> = data.rows.iter().map(|r| r.inputs()).collect();
+    let targets: Vec<[f64; O]> = data.rows.iter().map(target).collect();
+    let split = Split::new(inputs.len(), TEST_FRACTION, config.seed)?;
+    let train_x: Vec<[f64; 12]> = split.train.iter().map(|&r| inputs[r]).collect();
+    let train_y: Vec<[f64; O]> = split.train.iter().map(|&r| targets[r]).collect();
+    let network = if config.members == 1 {
+        train_network(&train_x, &train_y, config, 0, progress, stop)?
+    } else {
+        let started = std::time::Instant::now();
+        let members = train_members(&train_x, &train_y, config, threads, progress, stop)?;
+        let mut network = Network::average(&members.iter().collect::<Vec<_>>())?;
+        if let Some(t) = network.training.as_mut() {
+            t.epochs = members
+                .iter()
+                .filter_map(|m| m.training.as_ref())
+                .map(|t| t.epochs)
+                .max()
+                .unwrap_or(0);
+            t.seconds = started.elapsed().as_secs_f64();
+        }
+        network
+    };
+    Ok((network, split))
+}
+
 /// The members of an ensemble, in member order, trained on at most `threads` threads.
-fn train_members(
+fn train_members<const O: usize>(
     inputs: &[[f64; 12]],
-    targets: &[[f64; 3]],
+    targets: &[[f64; O]],
     config: &TrainConfig,
     threads: usize,
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
-) -> Result<Vec<Model>> {
+) -> Result<Vec<Network>> {
     let count = config.members;
     let (sender, receiver) = mpsc::channel::<(usize, EpochProgress)>();
     let members = std::thread::scope(|scope| {
@@ -115,7 +136,7 @@ fn train_members(
                     let mut report = |p: &EpochProgress| {
                         let _ = sender.send((member, *p));
                     };
-                    train_member(inputs, targets, config, member, &mut report, stop)
+                    train_network(inputs, targets, config, member, &mut report, stop)
                 },
                 |_| {},
             )

@@ -1,39 +1,55 @@
-//! Fast inference for the solver: the landing point and its Jacobian with respect to tau.
+//! Fast inference for the solver: a network's outputs (the landing point, or the release
+//! state) and their Jacobian with respect to tau.
 
 use super::activation::Activation;
 use super::mlp::Model;
+use super::network::Network;
 use super::{INPUTS, OUTPUTS, TAU};
 
 /// One hidden unit's numbers packed together, so one pass over memory serves value and Jacobian.
 #[derive(Debug, Clone)]
-struct Unit {
+struct Unit<const O: usize> {
     /// Weights from the 12 normalised inputs.
     w: [f64; INPUTS],
     bias: f64,
-    /// Weights to the 3 (normalised) outputs.
-    out: [f64; OUTPUTS],
+    /// Weights to the O (normalised) outputs.
+    out: [f64; O],
     /// d(pre-activation)/d(tau_j) through both halves of the input:
     /// input = (-tau, tau), so it is w[6 + j] / scale[6 + j] - w[j] / scale[j].
     dz_dtau: [f64; TAU],
 }
 
-/// A model laid out for fast, allocation-free evaluation (build once, call many times).
+/// A network from the 12 actuation inputs to `O` outputs laid out for fast, allocation-free
+/// evaluation (build once, call many times): the direct model's landing point (`O` = 3, the
+/// default) or the release model's release state (`O` = 6).
 ///
 /// Values are bit-identical to [`Model::predict`]: the sums are taken in the same order.
 #[derive(Debug, Clone)]
-pub struct Predictor {
+pub struct Predictor<const O: usize = OUTPUTS> {
     activation: Activation,
     in_shift: [f64; INPUTS],
     in_scale: [f64; INPUTS],
-    out_bias: [f64; OUTPUTS],
-    out_shift: [f64; OUTPUTS],
-    out_scale: [f64; OUTPUTS],
-    units: Vec<Unit>,
+    out_bias: [f64; O],
+    out_shift: [f64; O],
+    out_scale: [f64; O],
+    units: Vec<Unit<O>>,
 }
 
 impl Predictor {
     /// Lays out a model (which must be valid, see [`Model::validate`]; loaded models are).
     pub fn new(model: &Model) -> Predictor {
+        Predictor::of_network(&model.network)
+    }
+
+    /// The 12 inputs for the forward actuation `tau`: (tau_ru, tau) with tau_ru = -tau.
+    pub fn input_for_tau(tau: &[f64; TAU]) -> [f64; INPUTS] {
+        std::array::from_fn(|i| if i < TAU { -tau[i] } else { tau[i - TAU] })
+    }
+}
+
+impl<const O: usize> Predictor<O> {
+    /// Lays out a valid network of 12 inputs and `O` outputs.
+    pub fn of_network(model: &Network) -> Predictor<O> {
         let inn = &model.input_normalization;
         let outn = &model.output_normalization;
         let in_scale: [f64; INPUTS] = std::array::from_fn(|i| inn.scale[i]);
@@ -61,13 +77,8 @@ impl Predictor {
         }
     }
 
-    /// The 12 inputs for the forward actuation `tau`: (tau_ru, tau) with tau_ru = -tau.
-    pub fn input_for_tau(tau: &[f64; TAU]) -> [f64; INPUTS] {
-        std::array::from_fn(|i| if i < TAU { -tau[i] } else { tau[i - TAU] })
-    }
-
-    /// The predicted landing point for the 12 inputs.
-    pub fn predict(&self, input: &[f64; INPUTS]) -> [f64; OUTPUTS] {
+    /// The predicted outputs for the 12 inputs.
+    pub fn predict(&self, input: &[f64; INPUTS]) -> [f64; O] {
         let x = self.normalize(input);
         let mut out = self.out_bias;
         for u in &self.units {
@@ -79,21 +90,18 @@ impl Predictor {
         self.denormalize(out)
     }
 
-    /// The predicted landing point for the forward actuation `tau` (tau_ru = -tau).
-    pub fn predict_tau(&self, tau: &[f64; TAU]) -> [f64; OUTPUTS] {
-        self.predict(&Self::input_for_tau(tau))
+    /// The predicted outputs for the forward actuation `tau` (tau_ru = -tau).
+    pub fn predict_tau(&self, tau: &[f64; TAU]) -> [f64; O] {
+        self.predict(&Predictor::input_for_tau(tau))
     }
 
-    /// The predicted landing point for `tau` (tau_ru = -tau) and its Jacobian
-    /// `jacobian[o][j] = d landing_o / d tau_j`, counting both the run-up and the forward half
+    /// The predicted outputs for `tau` (tau_ru = -tau) and their Jacobian
+    /// `jacobian[o][j] = d output_o / d tau_j`, counting both the run-up and the forward half
     /// of the input. No allocation; about a microsecond for 64 units.
-    pub fn predict_with_jacobian(
-        &self,
-        tau: &[f64; TAU],
-    ) -> ([f64; OUTPUTS], [[f64; TAU]; OUTPUTS]) {
-        let x = self.normalize(&Self::input_for_tau(tau));
+    pub fn predict_with_jacobian(&self, tau: &[f64; TAU]) -> ([f64; O], [[f64; TAU]; O]) {
+        let x = self.normalize(&Predictor::input_for_tau(tau));
         let mut out = self.out_bias;
-        let mut jac = [[0.0; TAU]; OUTPUTS];
+        let mut jac = [[0.0; TAU]; O];
         for u in &self.units {
             let (a, da) = self.activation.apply_with_derivative(pre_activation(u, &x));
             for (out_o, w) in out.iter_mut().zip(u.out) {
@@ -123,14 +131,14 @@ impl Predictor {
     }
 
     #[inline]
-    fn denormalize(&self, out: [f64; OUTPUTS]) -> [f64; OUTPUTS] {
+    fn denormalize(&self, out: [f64; O]) -> [f64; O] {
         std::array::from_fn(|o| out[o] * self.out_scale[o] + self.out_shift[o])
     }
 }
 
 /// bias + w . x, summed in input order (the order [`Model::predict`] uses).
 #[inline]
-fn pre_activation(u: &Unit, x: &[f64; INPUTS]) -> f64 {
+fn pre_activation<const O: usize>(u: &Unit<O>, x: &[f64; INPUTS]) -> f64 {
     let mut z = u.bias;
     for (w, xi) in u.w.iter().zip(x) {
         z += w * xi;

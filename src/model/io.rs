@@ -39,6 +39,8 @@ pub enum Direction {
     Direct,
     /// Goal (landing x, y) -> forward actuation tau: 2 inputs, 6 outputs.
     Inverse,
+    /// Actuation (tau_ru, tau) -> release state (position, velocity): 12 inputs, 6 outputs.
+    Release,
 }
 
 impl Direction {
@@ -47,6 +49,7 @@ impl Direction {
         match self {
             Direction::Direct => "direct",
             Direction::Inverse => "inverse",
+            Direction::Release => "release",
         }
     }
 
@@ -55,6 +58,7 @@ impl Direction {
         match self {
             Direction::Direct => (INPUTS, OUTPUTS),
             Direction::Inverse => (super::GOAL, super::TAU),
+            Direction::Release => (INPUTS, super::RELEASE),
         }
     }
 
@@ -62,6 +66,7 @@ impl Direction {
         match self {
             Direction::Direct => "a direct model (actuation -> landing)",
             Direction::Inverse => "an inverse model (goal -> tau)",
+            Direction::Release => "a release model (actuation -> release state)",
         }
     }
 }
@@ -70,10 +75,14 @@ impl FromStr for Direction {
     type Err = Error;
 
     fn from_str(s: &str) -> Result<Self> {
-        [Direction::Direct, Direction::Inverse]
+        [Direction::Direct, Direction::Inverse, Direction::Release]
             .into_iter()
             .find(|d| d.name() == s)
-            .ok_or_else(|| Error::new(format!("unknown \"{s}\" (expected direct or inverse)")))
+            .ok_or_else(|| {
+                Error::new(format!(
+                    "unknown \"{s}\" (expected direct, inverse or release)"
+                ))
+            })
     }
 }
 
@@ -107,6 +116,8 @@ pub(super) struct Extras<'a> {
     pub rows: Option<RowsFile>,
     /// The direct model's reachable region.
     pub workspace: Option<Cow<'a, ReachableRegion>>,
+    /// The release model's grid levels (of the dataset it learnt from).
+    pub levels: Option<Vec<f64>>,
 }
 
 /// The file's text (one line of JSON and a newline) of a valid `network` of `direction`
@@ -144,6 +155,7 @@ pub(super) fn write_network(
         training: network.training.as_ref().map(TrainingFile::of),
         rows: extras.rows.clone(),
         workspace: extras.workspace.as_deref().map(Cow::Borrowed),
+        levels: extras.levels.clone(),
     };
     let mut text = serde_json::to_string(&file)
         .map_err(|e| Error::new(format!("cannot encode model: {e}")))?;
@@ -196,6 +208,7 @@ pub(super) fn read_network(text: &str, want: Direction) -> Result<(Network, Extr
         output_bound: file.output_bound,
         rows: file.rows,
         workspace: file.workspace.map(|w| Cow::Owned(w.into_owned())),
+        levels: file.levels,
     };
     Ok((network, extras))
 }
@@ -333,6 +346,8 @@ struct NetworkFile<'a> {
     rows: Option<RowsFile>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     workspace: Option<Cow<'a, ReachableRegion>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    levels: Option<Vec<f64>>,
 }
 
 /// A layer as the file has it: one array of weights per output.

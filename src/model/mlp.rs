@@ -2,9 +2,9 @@
 //! the ground region its training data covers.
 
 use super::io::{read_network, write_network, Direction, Extras};
-use super::network::{Dense, Network};
+use super::network::Network;
 use super::{INPUTS, OUTPUTS};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use std::borrow::Cow;
 use std::ops::{Deref, DerefMut};
 use std::path::Path;
@@ -53,59 +53,10 @@ impl Model {
         self.network.forward(input)
     }
 
-    /// The ensemble of `members` as one network: its prediction is the mean of theirs. With
-    /// one normalisation and one activation, (1/K) sum_k (W2_k s(W1_k x + b1_k) + b2_k) is a
-    /// single hidden layer of the stacked rows W1_k, b1_k, read out by the side-by-side W2_k / K,
-    /// plus the mean b2. Refuses members that differ in normalisation or activation. The
-    /// result has no metrics, provenance or workspace; the first member's training record.
+    /// The ensemble of `members` as one model ([`Network::average`]).
     pub fn average(members: &[Model]) -> Result<Model> {
-        let first = members
-            .first()
-            .ok_or_else(|| Error::new("ensemble: no members"))?;
-        for (k, m) in members.iter().enumerate().skip(1) {
-            if m.activation != first.activation {
-                return Err(Error::new(format!(
-                    "ensemble: member {k} uses {} but member 0 {}",
-                    m.activation.name(),
-                    first.activation.name()
-                )));
-            }
-            if m.input_normalization != first.input_normalization
-                || m.output_normalization != first.output_normalization
-            {
-                return Err(Error::new(format!(
-                    "ensemble: member {k} normalises differently from member 0 (trained on other rows?)"
-                )));
-            }
-        }
-        let k = members.len() as f64;
-        let units: usize = members.iter().map(|m| m.units()).sum();
-        let mut hidden = Dense::zeros(INPUTS, units);
-        let mut output = Dense::zeros(units, OUTPUTS);
-        let mut offset = 0;
-        for m in members {
-            let n = m.units();
-            hidden.weights[offset * INPUTS..(offset + n) * INPUTS]
-                .copy_from_slice(&m.hidden.weights);
-            hidden.bias[offset..offset + n].copy_from_slice(&m.hidden.bias);
-            for o in 0..OUTPUTS {
-                for h in 0..n {
-                    output.weights[o * units + offset + h] = m.output.weights[o * n + h] / k;
-                }
-                output.bias[o] += m.output.bias[o] / k;
-            }
-            offset += n;
-        }
-        Ok(Model::new(Network {
-            activation: first.activation,
-            input_normalization: first.input_normalization.clone(),
-            output_normalization: first.output_normalization.clone(),
-            hidden,
-            output,
-            trained_on: None,
-            metrics: None,
-            training: first.training.clone(),
-        }))
+        let networks: Vec<&Network> = members.iter().map(|m| &m.network).collect();
+        Ok(Model::new(Network::average(&networks)?))
     }
 
     /// Checks sizes, finiteness and non-zero scales; the message names the field and the reason.

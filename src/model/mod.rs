@@ -7,6 +7,7 @@
 //! - [`Model::save`] / [`Model::load`] read and write the `elastoss-mlp/1` JSON file.
 //! - [`Predictor`] evaluates the model and its 3x6 Jacobian with respect to tau for the solver.
 //! - [`InverseModel`]: the same network the other way, goal (x, y) -> tau ([`fit_inverse`]).
+//! - [`ReleaseModel`]: actuation -> release state, whose exact flight reaches any target.
 //! - [`Network`] is what both are made of (layers, normalisations, provenance); the file layer
 //!   (`io`) reads and writes either through serde with the JSON path in every error.
 
@@ -22,6 +23,7 @@ mod metrics;
 mod mlp;
 mod network;
 mod normalization;
+mod release;
 mod split;
 mod sweep;
 mod train;
@@ -41,6 +43,7 @@ pub use metrics::{landing_errors, LandingErrors};
 pub use mlp::Model;
 pub use network::{ArmChoice, Dense, Metrics, Network, TrainedOn};
 pub use normalization::{Normalization, NormalizationKind};
+pub use release::{dataset_region_at, fit_release, release_state, ReleaseModel};
 pub use split::{split_rows, Split, SPLIT_FORMAT};
 pub use sweep::{run_sweep, sweep_figure, Sweep, SweepResult};
 pub use train::{learning_rate_at, train, train_member, EpochBar, EpochProgress};
@@ -53,3 +56,5 @@ pub const OUTPUTS: usize = 3;
 pub const TAU: usize = 6;
 /// A goal on the ground: landing x, y (the inverse model's inputs).
 pub const GOAL: usize = 2;
+/// The release state: position x, y, z and velocity vx, vy, vz (the release model's outputs).
+pub const RELEASE: usize = 6;

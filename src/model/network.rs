@@ -126,6 +126,64 @@ impl Network {
         self.output_normalization.denormalize_row(&out)
     }
 
+    /// The ensemble of `members` as one network: its prediction is the mean of theirs. With
+    /// one normalisation and one activation, (1/K) sum_k (W2_k s(W1_k x + b1_k) + b2_k) is a
+    /// single hidden layer of the stacked rows W1_k, b1_k, read out by the side-by-side W2_k / K,
+    /// plus the mean b2. Refuses members that differ in normalisation, activation or shape. The
+    /// result has no metrics or provenance; the first member's training record.
+    pub fn average(members: &[&Network]) -> Result<Network> {
+        let first = *members
+            .first()
+            .ok_or_else(|| Error::new("ensemble: no members"))?;
+        let (inputs, outputs) = (first.hidden.inputs, first.output.outputs);
+        for (k, m) in members.iter().enumerate().skip(1) {
+            if m.activation != first.activation {
+                return Err(Error::new(format!(
+                    "ensemble: member {k} uses {} but member 0 {}",
+                    m.activation.name(),
+                    first.activation.name()
+                )));
+            }
+            if m.input_normalization != first.input_normalization
+                || m.output_normalization != first.output_normalization
+                || m.hidden.inputs != inputs
+                || m.output.outputs != outputs
+            {
+                return Err(Error::new(format!(
+                    "ensemble: member {k} normalises differently from member 0 (trained on other rows?)"
+                )));
+            }
+        }
+        let k = members.len() as f64;
+        let units: usize = members.iter().map(|m| m.units()).sum();
+        let mut hidden = Dense::zeros(inputs, units);
+        let mut output = Dense::zeros(units, outputs);
+        let mut offset = 0;
+        for m in members {
+            let n = m.units();
+            hidden.weights[offset * inputs..(offset + n) * inputs]
+                .copy_from_slice(&m.hidden.weights);
+            hidden.bias[offset..offset + n].copy_from_slice(&m.hidden.bias);
+            for o in 0..outputs {
+                for h in 0..n {
+                    output.weights[o * units + offset + h] = m.output.weights[o * n + h] / k;
+                }
+                output.bias[o] += m.output.bias[o] / k;
+            }
+            offset += n;
+        }
+        Ok(Network {
+            activation: first.activation,
+            input_normalization: first.input_normalization.clone(),
+            output_normalization: first.output_normalization.clone(),
+            hidden,
+            output,
+            trained_on: None,
+            metrics: None,
+            training: first.training.clone(),
+        })
+    }
+
     /// Checks the sizes (`inputs` -> any number of hidden units -> `outputs`), finiteness,
     /// non-zero scales and the metrics; the message names the field (as in the file) and the
     /// reason.

@@ -29,6 +29,7 @@ pub use stream::{viewer_on_path, Live, DEFAULT_VIEWER_ADDR};
 
 use crate::actuation::Actuation;
 use crate::scenario::Scenario;
+use crate::solve::aim::Geometry;
 use crate::throw::ThrowOutcome;
 use crate::{Error, Result};
 use scene::{Summary, ThrowScene};
@@ -143,6 +144,41 @@ pub fn record_throw_with(
     out: Option<&Path>,
     options: &RecordOptions,
 ) -> Result<RecordReport> {
+    record_one(scenario, actuation, goal, None, notes, out, options)
+}
+
+/// Records one throw aimed at a target off the ground (a point at a height, a box, a moving
+/// target, walls): the target as static geometry (`world/target` at its height, the box and
+/// the walls as `Boxes3D` at `world/box` and `world/walls`, a moving target's track at
+/// `world/target/track`), the meeting's figures in the log.
+pub fn record_aimed_throw(
+    scenario: &Scenario,
+    actuation: &Actuation,
+    geometry: &Geometry,
+    notes: &[String],
+    out: Option<&Path>,
+    options: &RecordOptions,
+) -> Result<RecordReport> {
+    record_one(
+        scenario,
+        actuation,
+        None,
+        Some(geometry),
+        notes,
+        out,
+        options,
+    )
+}
+
+fn record_one(
+    scenario: &Scenario,
+    actuation: &Actuation,
+    goal: Option<[f64; 2]>,
+    geometry: Option<&Geometry>,
+    notes: &[String],
+    out: Option<&Path>,
+    options: &RecordOptions,
+) -> Result<RecordReport> {
     check_options(options)?;
     let capture = capture::capture(scenario, actuation, options.frame_rate_hz)?;
     let duration = landed_s(&capture.outcome);
@@ -153,6 +189,7 @@ pub fn record_throw_with(
         scenario,
         actuation,
         goal,
+        geometry,
         notes,
         frame_rate_hz: options.frame_rate_hz,
         number: None,
@@ -310,6 +347,7 @@ impl Session {
             scenario,
             actuation,
             goal,
+            geometry: None,
             notes,
             frame_rate_hz: self.options.frame_rate_hz,
             number: Some(number),

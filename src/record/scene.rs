@@ -7,6 +7,8 @@ use super::metrics::{self, CONTROL_NAMES};
 use super::style;
 use crate::actuation::Actuation;
 use crate::scenario::Scenario;
+use crate::solve::aim::Geometry;
+use crate::target::Target;
 use crate::throw::flight_position;
 use re_sdk::RecordingStream;
 use re_sdk_types::archetypes::{
@@ -14,6 +16,7 @@ use re_sdk_types::archetypes::{
     ViewCoordinates,
 };
 use re_sdk_types::components::{Color, FillMode, TextLogLevel};
+use re_sdk_types::datatypes::{Angle, RotationAxisAngle};
 
 /// The timeline every timed entity is logged on: seconds from the start of the run-up (of
 /// the session's first throw, in a session).
@@ -41,6 +44,8 @@ pub struct ThrowScene<'a> {
     pub scenario: &'a Scenario,
     pub actuation: &'a Actuation,
     pub goal: Option<[f64; 2]>,
+    /// A target off the ground (single throws only), drawn as static geometry.
+    pub geometry: Option<&'a Geometry>,
     pub notes: &'a [String],
     pub frame_rate_hz: f64,
     /// The throw's number in a session (labels, the `throw` timeline); `None` alone.
@@ -57,6 +62,116 @@ impl ThrowScene<'_> {
             None => what.to_string(),
         }
     }
+}
+
+/// A target off the ground as static geometry: its point at its height (for a moving target,
+/// where it is at the landing, with its track from the start), the box's walls, the walls.
+fn log_target_geometry(
+    rec: &RecordingStream,
+    path: &dyn Fn(&str) -> String,
+    geometry: &Geometry,
+    ground_z: f64,
+) -> re_sdk::RecordingStreamResult<()> {
+    let f = |v: f64| v as f32;
+    let point = |p: [f64; 3]| {
+        Points3D::new([[f(p[0]), f(p[1]), f(p[2])]])
+            .with_radii([style::MARKER_RADIUS_M])
+            .with_colors([style::TARGET])
+            .with_labels(["target"])
+    };
+    let wall_colour = Color::from_unmultiplied_rgba(150, 150, 160, 180);
+    match geometry.target {
+        Target::Ground([x, y]) => rec.log_static(path("world/target"), &point([x, y, ground_z]))?,
+        Target::Point(p) => rec.log_static(path("world/target"), &point(p))?,
+        Target::Box(b) => {
+            rec.log_static(path("world/target"), &point(b.floor_m))?;
+            let [x, y, z] = b.floor_m;
+            let h = b.wall_height_m;
+            rec.log_static(
+                path("world/box"),
+                &Boxes3D::from_centers_and_half_sizes(
+                    [[f(x), f(y), f(z + 0.5 * h)]],
+                    [[f(0.5 * b.width_m), f(0.5 * b.depth_m), f(0.5 * h)]],
+                )
+                .with_colors([wall_colour])
+                .with_labels(["box"]),
+            )?;
+        }
+        Target::Moving {
+            start_m,
+            velocity_m_s,
+        } => {
+            let at = geometry
+                .last()
+                .and_then(|r| r.target_at_arrival_m)
+                .unwrap_or(start_m);
+            rec.log_static(path("world/target"), &point([at[0], at[1], ground_z]))?;
+            let _ = velocity_m_s;
+            rec.log_static(
+                path("world/target/track"),
+                &LineStrips3D::new([[
+                    [f(start_m[0]), f(start_m[1]), f(ground_z)],
+                    [f(at[0]), f(at[1]), f(ground_z)],
+                ]])
+                .with_colors([style::TARGET]),
+            )?;
+        }
+    }
+    if !geometry.walls.is_empty() {
+        let thickness = 0.01;
+        let centres: Vec<[f32; 3]> = geometry
+            .walls
+            .iter()
+            .map(|w| {
+                [
+                    f(0.5 * (w.from[0] + w.to[0])),
+                    f(0.5 * (w.from[1] + w.to[1])),
+                    f(ground_z + 0.5 * w.height_m),
+                ]
+            })
+            .collect();
+        let half_sizes: Vec<[f32; 3]> = geometry
+            .walls
+            .iter()
+            .map(|w| {
+                let length = (w.to[0] - w.from[0]).hypot(w.to[1] - w.from[1]);
+                [f(0.5 * length), f(0.5 * thickness), f(0.5 * w.height_m)]
+            })
+            .collect();
+        let rotations: Vec<RotationAxisAngle> = geometry
+            .walls
+            .iter()
+            .map(|w| {
+                let angle = (w.to[1] - w.from[1]).atan2(w.to[0] - w.from[0]);
+                RotationAxisAngle::new([0.0, 0.0, 1.0], Angle::from_radians(f(angle)))
+            })
+            .collect();
+        rec.log_static(
+            path("world/walls"),
+            &Boxes3D::from_centers_and_half_sizes(centres, half_sizes)
+                .with_rotation_axis_angles(rotations)
+                .with_fill_mode(FillMode::Solid)
+                .with_colors([wall_colour]),
+        )?;
+    }
+    if let Some(r) = geometry.last() {
+        let mut line = format!(
+            "{} target: came down through z = {:.3} m at ({:.4}, {:.4}) m, miss {:.3} mm",
+            r.kind, r.arrival_m[2], r.arrival_m[0], r.arrival_m[1], r.miss_mm
+        );
+        if let Some([rim, floor]) = r.box_clearance_mm {
+            line.push_str(&format!(
+                "; inside the rim by {rim:.1} mm, on the floor by {floor:.1} mm"
+            ));
+        }
+        for (k, c) in r.wall_clearance_mm.iter().enumerate() {
+            if let Some(c) = c {
+                line.push_str(&format!("; {c:.1} mm above wall {}", k + 1));
+            }
+        }
+        info(rec, &path("log"), line)?;
+    }
+    Ok(())
 }
 
 /// Landing minus goal distance in the ground plane, in millimetres.
@@ -184,6 +299,9 @@ pub fn log_throw(
             &path("log"),
             format!("goal {} m", fmt_position(&[gx, gy])),
         )?;
+    }
+    if let Some(geometry) = scene.geometry {
+        log_target_geometry(rec, &path, geometry, ground_z)?;
     }
     info(
         rec,

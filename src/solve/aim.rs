@@ -18,13 +18,16 @@ use super::goal::{
     inverse_answer, miss_m, refine, GoalSolver, InverseThrow, Refinement, Solution, SolveOptions,
     REFINE_MAX_THROWS, REFINE_TOLERANCE_OF_D,
 };
+use super::target::TargetSolver;
 use crate::actuation::{Actuation, Tau};
 use crate::dataset::workspace::{category, ReachableRegion};
-use crate::model::{InverseModel, Model, Predictor};
+use crate::model::{InverseModel, Model, Predictor, ReleaseModel, RELEASE};
 use crate::scenario::Scenario;
+use crate::target::{Flight, Target, TargetReport, Wall};
 use crate::throw::{Arm, SimulatedArm, ThrowOutcome};
 use crate::{Error, Result};
 use serde::Serialize;
+use std::sync::{Arc, Mutex};
 
 /// What to do with a target outside the reachable workspace.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -52,6 +55,8 @@ pub struct AimOptions {
     pub outside: Outside,
     /// Also throw the inverse's answer alone (needs an inverse), to compare.
     pub throw_inverse_alone: bool,
+    /// Targets off the ground: the clearance the search keeps from box walls and wall tops.
+    pub margin_m: f64,
 }
 
 impl Default for AimOptions {
@@ -65,6 +70,7 @@ impl Default for AimOptions {
             refine_max_throws: REFINE_MAX_THROWS,
             outside: Outside::Refuse,
             throw_inverse_alone: false,
+            margin_m: super::target::DEFAULT_MARGIN_M,
         }
     }
 }
@@ -111,6 +117,27 @@ pub struct Aim {
     pub open_loop: Thrown,
     /// The refinement, when asked for.
     pub refined: Option<Refinement>,
+    /// For a target off the ground plane (or with walls): how the throws met it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<Geometry>,
+}
+
+/// How the throws of an [`Aim`] met a target that is not a bare ground point.
+#[derive(Debug, Clone, Serialize)]
+pub struct Geometry {
+    pub target: Target,
+    pub walls: Vec<Wall>,
+    /// The open-loop throw's meeting with the target.
+    pub open_loop: Option<TargetReport>,
+    /// The refined throw's, when refined.
+    pub refined: Option<TargetReport>,
+}
+
+impl Geometry {
+    /// The final throw's meeting (refined when refined).
+    pub fn last(&self) -> Option<&TargetReport> {
+        self.refined.as_ref().or(self.open_loop.as_ref())
+    }
 }
 
 impl Aim {
@@ -184,6 +211,10 @@ pub struct Thrower {
     predictor: Predictor,
     pub inverse: Option<InverseModel>,
     pub region: ReachableRegion,
+    /// The release model, for targets off the ground plane ([`Thrower::with_release`]).
+    release: Option<(ReleaseModel, Predictor<RELEASE>)>,
+    /// Regions at heights found so far (z's bits, the region).
+    regions: Mutex<Vec<(u64, Arc<ReachableRegion>)>>,
 }
 
 impl Thrower {
@@ -209,7 +240,318 @@ impl Thrower {
             model,
             inverse,
             region,
+            release: None,
+            regions: Mutex::new(Vec::new()),
         })
+    }
+
+    /// The thrower with a release model: it then aims at any [`Target`] too.
+    pub fn with_release(mut self, release: ReleaseModel) -> Thrower {
+        let predictor = release.predictor();
+        self.release = Some((release, predictor));
+        self
+    }
+
+    /// The release model, if it has one.
+    pub fn release(&self) -> Option<&ReleaseModel> {
+        self.release.as_ref().map(|(m, _)| m)
+    }
+
+    /// The flight's world of the scenario: gravity, ground, the release time.
+    pub fn flight(&self) -> Flight {
+        let s = &self.scenario;
+        Flight {
+            gravity_m_s2: s.gravity_m_s2,
+            ground_z_m: s.ground_z_m,
+            release_time_s: s.release_step() as f64 * s.time_step_s,
+        }
+    }
+
+    /// Takes `region` as the region where throws come down through `z_m` (e.g. found from
+    /// a dataset's release states) instead of the release model's.
+    pub fn remember_region_at(&self, z_m: f64, region: ReachableRegion) {
+        let mut regions = self.regions.lock().unwrap_or_else(|e| e.into_inner());
+        regions.retain(|(z, _)| *z != z_m.to_bits());
+        regions.push((z_m.to_bits(), Arc::new(region)));
+    }
+
+    /// The region where throws come down through the height `z_m`: the ground's is the
+    /// thrower's region; others come from the release model over its grid (found once per
+    /// height). Refuses a height no throw comes down through, saying how high they go.
+    pub fn region_at(&self, z_m: f64) -> Result<Arc<ReachableRegion>> {
+        if z_m == self.scenario.ground_z_m {
+            return Ok(Arc::new(self.region.clone()));
+        }
+        if let Some((_, r)) = self
+            .regions
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .find(|(z, _)| *z == z_m.to_bits())
+        {
+            return Ok(r.clone());
+        }
+        let (release, _) = self.release.as_ref().ok_or_else(no_release_model)?;
+        let region = Arc::new(release.region_at(self.scenario.gravity_m_s2, z_m)?);
+        self.regions
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push((z_m.to_bits(), region.clone()));
+        Ok(region)
+    }
+
+    /// A solver for `target` with `walls` on the release model, warm-started (when asked and
+    /// there is an inverse) from the inverse's answer for the target's goal.
+    pub fn target_solver(
+        &self,
+        target: &Target,
+        walls: &[Wall],
+        options: &AimOptions,
+    ) -> Result<TargetSolver<'_>> {
+        let (_, predictor) = self.release.as_ref().ok_or_else(no_release_model)?;
+        let mut solver = TargetSolver::new(
+            predictor,
+            *target,
+            walls.to_vec(),
+            self.flight(),
+            self.scenario.actuation.tau_bound,
+            &options.solve,
+        )?;
+        solver.aimed.margin_m = options.margin_m;
+        if let (Some(inverse), true) = (&self.inverse, options.warm_start) {
+            solver.starts = vec![inverse.predict(target.goal())];
+        }
+        Ok(solver)
+    }
+
+    /// Aims at any target with `walls` standing and throws on `arm`: a ground point without
+    /// walls goes through [`Thrower::aim_on`] (the direct model, the paper's way); anything
+    /// else through the release model and the exact flight ([`TargetSolver`]). The target is
+    /// refused, with the reason, when it is out of reach: too high, outside the workspace at
+    /// its height, behind a wall, or too fast.
+    pub fn aim_target(
+        &self,
+        target: &Target,
+        walls: &[Wall],
+        options: &AimOptions,
+        arm: &mut dyn Arm,
+    ) -> Result<Aim> {
+        if let (Target::Ground(p), []) = (target, walls) {
+            return self.aim_on(*p, options, arm, &mut |_, _| {});
+        }
+        let (mut solver, solution, d_m) = self.plan_target(target, walls, options, true)?;
+        let outcome = arm.throw(&Actuation::mirrored(solution.tau))?;
+        let mut aim = self.open_loop_target(&solver, solution, outcome, d_m);
+        if options.refine {
+            let refined = refine(
+                arm,
+                &mut solver,
+                aim.goal,
+                aim.open_loop.tau,
+                &outcome,
+                options.refine_tolerance_of_d * d_m,
+                options.refine_max_throws,
+            )?;
+            self.set_refined(&mut aim, refined);
+        }
+        Ok(aim)
+    }
+
+    /// Steps 1-3 of [`Thrower::aim_target`] for a target off the ground: its reachability
+    /// checked, its solver made and the model's solution found (checked against the
+    /// constraints when `check`), nothing thrown yet; with d of the region at its height.
+    pub fn plan_target(
+        &self,
+        target: &Target,
+        walls: &[Wall],
+        options: &AimOptions,
+        check: bool,
+    ) -> Result<(TargetSolver<'_>, Solution, f64)> {
+        let height = target.height_m(self.scenario.ground_z_m);
+        let region = self.reachable_at(target, height, check)?;
+        let mut solver = self.target_solver(target, walls, options)?;
+        let solution = solver.solve(target.goal(), &[])?;
+        if check {
+            self.check_solution(target, &solver, &solution, &region)?;
+        }
+        Ok((solver, solution, region.d_m))
+    }
+
+    /// Step 4 of [`Thrower::aim_target`]: the aim of a planned target from its open-loop
+    /// throw, not refined.
+    pub fn open_loop_target(
+        &self,
+        solver: &TargetSolver<'_>,
+        solution: Solution,
+        outcome: ThrowOutcome,
+        d_m: f64,
+    ) -> Aim {
+        let aimed = &solver.aimed;
+        let (target, goal) = (aimed.target, aimed.target.goal());
+        let (hit, _) = super::goal::Aiming::hit_point(solver, &outcome);
+        let open_loop = Thrown {
+            tau: solution.tau,
+            outcome,
+            error_mm: 1e3 * (hit[0] - goal[0]).hypot(hit[1] - goal[1]),
+        };
+        Aim {
+            target: goal,
+            goal,
+            moved_m: None,
+            category: category(goal, d_m),
+            d_m,
+            warm_started: solver.starts != [[0.0; 6]],
+            inverse_alone: None,
+            solution,
+            open_loop,
+            refined: None,
+            geometry: Some(Geometry {
+                target,
+                walls: aimed.walls.clone(),
+                open_loop: TargetReport::of(&target, &aimed.walls, &outcome, &aimed.flight),
+                refined: None,
+            }),
+        }
+    }
+
+    /// Step 5: the refinement of an aim, with its meeting when the target is off the ground.
+    pub fn set_refined(&self, aim: &mut Aim, refined: Refinement) {
+        if let Some(g) = aim.geometry.as_mut() {
+            g.refined = TargetReport::of(&g.target, &g.walls, &refined.outcome, &self.flight());
+        }
+        aim.refined = Some(refined);
+    }
+
+    /// The region a target's goal must lie in (at its height; a box's at its floor and rim),
+    /// or why it is out of reach.
+    fn reachable_at(
+        &self,
+        target: &Target,
+        height: f64,
+        check: bool,
+    ) -> Result<Arc<ReachableRegion>> {
+        let too_high = |e: Error| match &self.release {
+            Some((release, _)) => {
+                let apex = release.highest_apex_m(self.scenario.gravity_m_s2);
+                Error::invalid(
+                    "target",
+                    format!("too high: no throw comes down through z = {height} m (the highest any throw of the grid reaches is {apex:.3} m)"),
+                )
+            }
+            None => e,
+        };
+        let region = self.region_at(height).map_err(too_high)?;
+        let goal = target.goal();
+        let mut heights = vec![(height, region.clone())];
+        if let Target::Box(b) = target {
+            let rim = self.region_at(b.rim_z_m()).map_err(too_high)?;
+            heights.push((b.rim_z_m(), rim));
+        }
+        if check && !matches!(target, Target::Moving { .. }) {
+            for (z, r) in &heights {
+                if !r.contains(goal) {
+                    let (nearest, distance) = r.nearest_reachable(goal);
+                    return Err(Error::invalid(
+                        "target",
+                        format!(
+                            "({}, {}) is outside the reachable workspace at z = {z} m; the nearest reachable point there is ({:.3}, {:.3}), {:.3} m away",
+                            goal[0], goal[1], nearest[0], nearest[1], distance
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(region)
+    }
+
+    /// Refuses a solution that cannot meet the target: one that breaks a constraint (behind
+    /// a wall, cannot drop into the box) or, for a moving target, cannot catch it.
+    fn check_solution(
+        &self,
+        target: &Target,
+        solver: &TargetSolver<'_>,
+        solution: &Solution,
+        region: &ReachableRegion,
+    ) -> Result<()> {
+        let Some(meeting) = solver.aimed.predicted_meeting(&solution.tau) else {
+            return Err(Error::invalid(
+                "target",
+                "out of reach: no throw the model knows comes down through its height",
+            ));
+        };
+        for (k, c) in meeting.wall_clearance.iter().enumerate() {
+            if let Some(c) = c.filter(|c| c.value < 0.0) {
+                return Err(Error::invalid(
+                    "wall",
+                    format!(
+                        "behind a wall: the best throw the model finds passes {:.0} mm below the top of wall {} ({:?} to {:?})",
+                        -1e3 * c.value,
+                        k + 1,
+                        solver.aimed.walls[k].from,
+                        solver.aimed.walls[k].to
+                    ),
+                ));
+            }
+        }
+        if let Some([rim, floor]) = meeting.box_clearance {
+            if rim.value < 0.0 || floor.value < 0.0 {
+                return Err(Error::invalid(
+                    "box",
+                    format!(
+                        "out of reach: the best throw the model finds comes down {:.0} mm outside the opening (the box is too small or too far for the arm's steepest throws there)",
+                        -1e3 * rim.value.min(floor.value)
+                    ),
+                ));
+            }
+        }
+        // A goal the model cannot bring the hit point onto within a percent of d.
+        if solution.predicted_miss_m > 0.01 * region.d_m {
+            let why = match *target {
+                Target::Moving {
+                    start_m,
+                    velocity_m_s,
+                } => {
+                    let [.., t] = meeting.arrival.map(|d| d.value);
+                    let since = t + solver.aimed.flight.release_time_s;
+                    let at = [
+                        start_m[0] + velocity_m_s[0] * since,
+                        start_m[1] + velocity_m_s[1] * since,
+                    ];
+                    format!(
+                        "too fast: it would be at ({:.3}, {:.3}) when the object lands {:.3} s after the start, and no throw meets it there (the model's best misses by {:.0} mm)",
+                        at[0], at[1], since, 1e3 * solution.predicted_miss_m
+                    )
+                }
+                _ => {
+                    // A wall between the release and the goal that the throw stays short of.
+                    let [x0, y0, ..] = solver.aimed.predicted_release(&solution.tau);
+                    let blocking = solver
+                        .aimed
+                        .walls
+                        .iter()
+                        .position(|w| w.separates([x0, y0], target.goal()));
+                    match blocking {
+                        Some(k) => {
+                            return Err(Error::invalid(
+                                "wall",
+                                format!(
+                                    "behind a wall: no throw the model knows clears wall {} ({} m high) and comes down on the goal; the best misses by {:.0} mm",
+                                    k + 1,
+                                    solver.aimed.walls[k].height_m,
+                                    1e3 * solution.predicted_miss_m
+                                ),
+                            ))
+                        }
+                        None => format!(
+                            "out of reach: the model's best throw misses by {:.0} mm",
+                            1e3 * solution.predicted_miss_m
+                        ),
+                    }
+                }
+            };
+            return Err(Error::invalid("target", why));
+        }
+        Ok(())
     }
 
     /// The direct model's fast evaluator.
@@ -389,6 +731,7 @@ impl Thrower {
             solution,
             open_loop,
             refined: None,
+            geometry: None,
         };
         (aim, solver)
     }
@@ -405,6 +748,14 @@ pub struct Planned<'a> {
     pub inverse_alone: Option<(Tau, f64)>,
     solver: GoalSolver<'a>,
     pub solution: Solution,
+}
+
+/// The error of a target off the ground without a release model.
+fn no_release_model() -> Error {
+    Error::invalid(
+        "release model",
+        "none: targets off the ground plane, boxes, walls and moving targets need one (`elastoss train --release`, saved as release.json beside the model)",
+    )
 }
 
 /// Why a target is refused: "(x, y) is outside the reachable workspace; the nearest reachable

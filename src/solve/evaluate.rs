@@ -2,7 +2,7 @@
 //! model, thrown in the simulator and measured; errors by category of distance.
 
 use super::aim::{Aim, AimOptions, Outside, Thrower};
-use super::goal::{GoalSolver, Refining, SolveOptions};
+use super::goal::{Aiming, Refining, SolveOptions};
 use crate::actuation::Actuation;
 use crate::progress::Progress;
 use crate::rod::RodBatch;
@@ -200,19 +200,7 @@ pub fn evaluate(
 ) -> Result<Evaluation> {
     let region = &thrower.region;
     let inverse = thrower.inverse.as_ref();
-    if options.goals == 0 {
-        return Err(Error::invalid("goals", "must be at least 1"));
-    }
-    if options.goals > MAX_GOALS {
-        return Err(Error::invalid(
-            "goals",
-            format!(
-                "{} is more than the limit of {MAX_GOALS} (each goal is solved, thrown and kept \
-                 in memory for the tables; the paper's Table 2 has 1502)",
-                options.goals
-            ),
-        ));
-    }
+    check_goal_count(options.goals)?;
     let d_m = region.d_m;
     let mut rng = rand::rngs::StdRng::seed_from_u64(options.seed);
     let goals = region.sample(options.goals, &mut rng);
@@ -291,6 +279,23 @@ pub fn evaluate(
     })
 }
 
+/// Refuses no goals, or more than [`MAX_GOALS`].
+pub fn check_goal_count(goals: usize) -> Result<()> {
+    if goals == 0 {
+        return Err(Error::invalid("goals", "must be at least 1"));
+    }
+    if goals > MAX_GOALS {
+        return Err(Error::invalid(
+            "goals",
+            format!(
+                "{goals} is more than the limit of {MAX_GOALS} (each goal is solved, thrown and \
+                 kept in memory for the tables; the paper's Table 2 has 1502)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Draws `n` targets outside the workspace, uniformly in the square of side 4 d around the
 /// base, and aims at each (warm-started as the workbench does), one at a time so the times
 /// are not shared with other work.
@@ -348,6 +353,7 @@ fn goal_group(
         refine_max_throws: options.refine_max_throws,
         outside: Outside::Refuse,
         throw_inverse_alone: false,
+        margin_m: super::target::DEFAULT_MARGIN_M,
     };
     let warm = AimOptions {
         warm_start: true,
@@ -428,9 +434,9 @@ fn goal_group(
 /// Refines the open-loop aims of a group together: each round, every goal not yet done gives
 /// its next trial ([`Refining`]) and all the trials are thrown as batches; each goal goes
 /// through the very steps [`crate::solve::goal::refine`] takes alone.
-fn refine_together<T>(
+pub(super) fn refine_together<S: Aiming, T>(
     thrower: &Thrower,
-    aims: &mut [(Aim, GoalSolver<'_>, T)],
+    aims: &mut [(Aim, S, T)],
     options: &AimOptions,
 ) -> Result<()> {
     let mut refining: Vec<Option<Refining>> = aims
@@ -453,7 +459,11 @@ fn refine_together<T>(
             let Some(refinement) = state else { continue };
             match refinement.next_trial(solver)? {
                 Some(trial) => trials.push((index, trial)),
-                None => aim.refined = state.take().map(Refining::finish),
+                None => {
+                    if let Some(refined) = state.take().map(Refining::finish) {
+                        thrower.set_refined(aim, refined);
+                    }
+                }
             }
         }
         if trials.is_empty() {
@@ -466,7 +476,7 @@ fn refine_together<T>(
         let landed = throw_many(&thrower.scenario, &actuations, Extent::ToRelease);
         for ((index, trial), landed) in trials.into_iter().zip(landed) {
             let state = refining[index].as_mut().expect("a goal still refining");
-            state.observe(trial, &landed?);
+            state.observe(&aims[index].1, trial, &landed?);
         }
     }
 }

@@ -205,6 +205,41 @@ impl<'a> GoalSolver<'a> {
     }
 }
 
+/// What a refinement works through ([`Refining`]): the model's map from tau to the throw's
+/// hit point (for the ground, the landing's x, y; see [`crate::target`] for the others), its
+/// Jacobian, a search on it, and how a thrown outcome is judged.
+pub trait Aiming {
+    /// Actuation values stay within [-bound, bound].
+    fn tau_bound(&self) -> f64;
+    /// d(hit point)/d(tau) of the model at `tau`: 2 rows of 6.
+    fn jacobian(&self, tau: &Tau) -> [[f64; 6]; 2];
+    /// The model's actuation whose hit point lands on `aim`, searched from `start`.
+    fn solve_for(&mut self, aim: [f64; 2], start: &Tau) -> Result<Tau>;
+    /// Where a thrown `outcome` hit (x, y, to compare with the goal), and whether it met every
+    /// constraint (`false` also when it never reached the target's height).
+    fn hit_point(&self, outcome: &ThrowOutcome) -> ([f64; 2], bool);
+}
+
+impl Aiming for GoalSolver<'_> {
+    fn tau_bound(&self) -> f64 {
+        self.tau_bound
+    }
+
+    fn jacobian(&self, tau: &Tau) -> [[f64; 6]; 2] {
+        let (_, jacobian) = self.predictor.predict_with_jacobian(tau);
+        [jacobian[0], jacobian[1]]
+    }
+
+    fn solve_for(&mut self, aim: [f64; 2], start: &Tau) -> Result<Tau> {
+        Ok(self.solve(aim, &[*start])?.tau)
+    }
+
+    fn hit_point(&self, outcome: &ThrowOutcome) -> ([f64; 2], bool) {
+        let [x, y, _] = outcome.landing_point_m;
+        ([x, y], true)
+    }
+}
+
 /// The miss of a throw on the ground plane.
 pub fn miss_m(outcome: &ThrowOutcome, goal: [f64; 2]) -> f64 {
     (outcome.landing_point_m[0] - goal[0]).hypot(outcome.landing_point_m[1] - goal[1])
@@ -220,6 +255,9 @@ pub const REFINE_MAX_THROWS: usize = 16;
 pub struct Refinement {
     pub tau: Tau,
     pub landing: [f64; 3],
+    /// The best throw's whole outcome (its release state judges any target).
+    #[serde(skip)]
+    pub outcome: ThrowOutcome,
     pub miss_m: f64,
     /// Simulated throws it took (the open-loop one not counted).
     pub throws: usize,
@@ -234,7 +272,7 @@ pub struct Refinement {
 /// The steps are [`Refining`]'s, thrown one by one on `arm`.
 pub fn refine(
     arm: &mut dyn Arm,
-    solver: &mut GoalSolver<'_>,
+    solver: &mut dyn Aiming,
     goal: [f64; 2],
     tau: Tau,
     outcome: &ThrowOutcome,
@@ -244,7 +282,7 @@ pub fn refine(
     let mut refining = Refining::start(solver, goal, tau, outcome, tolerance_m, max_throws);
     while let Some(trial) = refining.next_trial(solver)? {
         let landed = arm.throw(&Actuation::mirrored(trial))?;
-        refining.observe(trial, &landed);
+        refining.observe(solver, trial, &landed);
     }
     Ok(refining.finish())
 }
@@ -260,7 +298,9 @@ pub struct Refining {
     max_throws: usize,
     jacobian: [[f64; 6]; 2],
     best_tau: Tau,
-    best_landing: [f64; 3],
+    best_outcome: ThrowOutcome,
+    /// The best throw's hit point (the landing's x, y on the ground).
+    best_hit: [f64; 2],
     best_miss: f64,
     misses: Vec<f64>,
     throws: usize,
@@ -273,22 +313,24 @@ pub struct Refining {
 impl Refining {
     /// The start of [`refine`]: `tau` landed `outcome` when aimed at `goal`.
     pub fn start(
-        solver: &GoalSolver<'_>,
+        solver: &dyn Aiming,
         goal: [f64; 2],
         tau: Tau,
         outcome: &ThrowOutcome,
         tolerance_m: f64,
         max_throws: usize,
     ) -> Refining {
-        let (_, network_jacobian) = solver.predictor.predict_with_jacobian(&tau);
+        let (hit, clear) = solver.hit_point(outcome);
         Refining {
             goal,
             tolerance_m,
             max_throws,
-            jacobian: [network_jacobian[0], network_jacobian[1]],
+            jacobian: solver.jacobian(&tau),
             best_tau: tau,
-            best_landing: outcome.landing_point_m,
-            best_miss: miss_m(outcome, goal),
+            best_outcome: *outcome,
+            best_hit: hit,
+            // A throw that breaks a constraint is never kept over one that does not.
+            best_miss: miss_of(hit, goal, clear),
             misses: Vec::new(),
             throws: 0,
             scale: 1.0,
@@ -298,23 +340,22 @@ impl Refining {
 
     /// The next actuation to throw, or `None` once the miss is within the tolerance or the
     /// throws are spent.
-    pub fn next_trial(&mut self, solver: &mut GoalSolver<'_>) -> Result<Option<Tau>> {
-        let bound = solver.tau_bound;
+    pub fn next_trial(&mut self, solver: &mut dyn Aiming) -> Result<Option<Tau>> {
+        let bound = solver.tau_bound();
         loop {
             // Written as refine's loop condition, so that a NaN miss stops it too.
             if !(self.best_miss > self.tolerance_m && self.throws < self.max_throws) {
                 return Ok(None);
             }
-            let (goal, best) = (self.goal, self.best_landing);
+            let (goal, best) = (self.goal, self.best_hit);
             let r = [goal[0] - best[0], goal[1] - best[1]];
             if self.scale < 0.1 {
                 // Local steps are stuck (often against the bounds): aim the model past the goal
                 // by the remaining miss and search globally again, from the best tau so far.
                 self.aim = [self.aim[0] + r[0], self.aim[1] + r[1]];
-                let (_, fresh) = solver.predictor.predict_with_jacobian(&self.best_tau);
-                self.jacobian = [fresh[0], fresh[1]];
+                self.jacobian = solver.jacobian(&self.best_tau);
                 self.scale = 1.0;
-                return Ok(Some(solver.solve(self.aim, &[self.best_tau])?.tau));
+                return Ok(Some(solver.solve_for(self.aim, &self.best_tau)?));
             }
             let step = bounded_min_norm_step(&self.jacobian, r, &self.best_tau, self.scale, bound);
             let Some(step) = step else {
@@ -328,19 +369,20 @@ impl Refining {
         }
     }
 
-    /// Where `trial` (the last [`Refining::next_trial`]) landed.
-    pub fn observe(&mut self, trial: Tau, landed: &ThrowOutcome) {
+    /// Where `trial` (the last [`Refining::next_trial`]) landed; `solver` judges it.
+    pub fn observe(&mut self, solver: &dyn Aiming, trial: Tau, landed: &ThrowOutcome) {
         self.throws += 1;
         let delta: [f64; 6] = std::array::from_fn(|k| trial[k] - self.best_tau[k]);
-        let moved = [
-            landed.landing_point_m[0] - self.best_landing[0],
-            landed.landing_point_m[1] - self.best_landing[1],
-        ];
-        broyden_update(&mut self.jacobian, &delta, moved);
-        let miss = miss_m(landed, self.goal);
+        let (hit, clear) = solver.hit_point(landed);
+        let moved = [hit[0] - self.best_hit[0], hit[1] - self.best_hit[1]];
+        if moved.iter().all(|m| m.is_finite()) {
+            broyden_update(&mut self.jacobian, &delta, moved);
+        }
+        let miss = miss_of(hit, self.goal, clear);
         if miss < self.best_miss {
             self.best_tau = trial;
-            self.best_landing = landed.landing_point_m;
+            self.best_outcome = *landed;
+            self.best_hit = hit;
             self.best_miss = miss;
             self.misses.push(miss);
             self.scale = 1.0;
@@ -354,11 +396,22 @@ impl Refining {
     pub fn finish(self) -> Refinement {
         Refinement {
             tau: self.best_tau,
-            landing: self.best_landing,
+            landing: self.best_outcome.landing_point_m,
+            outcome: self.best_outcome,
             miss_m: self.best_miss,
             throws: self.throws,
             misses_m: self.misses,
         }
+    }
+}
+
+/// The miss of a hit point: its distance from the goal, infinite when the throw broke a
+/// constraint or never reached the target (so that any clear throw is better).
+fn miss_of(hit: [f64; 2], goal: [f64; 2], clear: bool) -> f64 {
+    if clear {
+        (hit[0] - goal[0]).hypot(hit[1] - goal[1])
+    } else {
+        f64::INFINITY
     }
 }
 

@@ -33,6 +33,7 @@
 //! ```
 
 pub mod aim;
+pub mod anywhere;
 mod basin_hopping;
 mod bounds;
 pub mod evaluate;
@@ -40,6 +41,7 @@ pub mod goal;
 mod lbfgsb;
 mod local;
 mod objective;
+pub mod target;
 
 pub use basin_hopping::{BasinHopping, BasinHoppingOptions, BasinHoppingResult, HoppingStop};
 pub use bounds::Bounds;
