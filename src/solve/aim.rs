@@ -319,9 +319,44 @@ impl Thrower {
         )?;
         solver.aimed.margin_m = options.margin_m;
         if let (Some(inverse), true) = (&self.inverse, options.warm_start) {
-            solver.starts = vec![inverse.predict(target.goal())];
+            solver.starts = vec![inverse.predict(self.meeting_estimate(target))];
         }
         Ok(solver)
+    }
+
+    /// Where the throw will meet `target` on the ground, roughly: its goal, or for a moving
+    /// target where it will be after the inverse's throw there (two fixed-point rounds of the
+    /// flight time through the release model), so that the search starts near the meeting.
+    fn meeting_estimate(&self, target: &Target) -> [f64; 2] {
+        let Target::Moving {
+            start_m,
+            velocity_m_s,
+        } = *target
+        else {
+            return target.goal();
+        };
+        let (Some(inverse), Some((_, release))) = (&self.inverse, &self.release) else {
+            return start_m;
+        };
+        let flight = self.flight();
+        let mut meeting = start_m;
+        for _ in 0..2 {
+            let state = release.predict_tau(&inverse.predict(meeting));
+            let (_, t) = crate::throw::landing_point(
+                &crate::model::release_state(&state),
+                flight.gravity_m_s2,
+                flight.ground_z_m,
+            );
+            if !t.is_finite() {
+                break;
+            }
+            let since = flight.release_time_s + t;
+            meeting = [
+                start_m[0] + velocity_m_s[0] * since,
+                start_m[1] + velocity_m_s[1] * since,
+            ];
+        }
+        meeting
     }
 
     /// Aims at any target with `walls` standing and throws on `arm`: a ground point without

@@ -121,10 +121,12 @@ pub fn evaluate_targets(
         .map(|&[x, y]| match kind {
             GoalKind::AtHeight(z) => Target::Point([x, y, z]),
             GoalKind::Moving(speed) => {
-                // Met at (x, y) after a typical flight: the start is back along the velocity.
+                // Met at (x, y) by a throw that lands there (the direct model's answer): the
+                // start is back along the velocity by that throw's time, so a throw that meets
+                // the target exists.
                 let angle = rng.random_range(0.0..std::f64::consts::TAU);
                 let velocity = [speed * angle.cos(), speed * angle.sin()];
-                let since = flight.release_time_s + typical_flight_s(thrower, [x, y]);
+                let since = flight.release_time_s + flight_to(thrower, &options.solve, [x, y]);
                 Target::Moving {
                     start_m: [x - velocity[0] * since, y - velocity[1] * since],
                     velocity_m_s: velocity,
@@ -180,18 +182,25 @@ pub fn evaluate_targets(
     })
 }
 
-/// The flight time of the inverse's (or the centre's) throw for a ground goal, from the
-/// release model: how long a moving target has to travel.
-fn typical_flight_s(thrower: &Thrower, goal: [f64; 2]) -> f64 {
-    let tau = thrower
-        .inverse
-        .as_ref()
-        .map_or([0.0; 6], |inverse| inverse.predict(goal));
+/// The flight time of the throw the direct model finds for the ground goal `goal`, through
+/// the release model.
+fn flight_to(thrower: &Thrower, solve: &super::goal::SolveOptions, goal: [f64; 2]) -> f64 {
+    let options = AimOptions {
+        solve: solve.clone(),
+        warm_start: false,
+        ..AimOptions::default()
+    };
+    let tau = match thrower
+        .solver(&options)
+        .and_then(|mut s| s.solve(goal, &[]))
+    {
+        Ok(solution) => solution.tau,
+        Err(_) => return 0.0,
+    };
     let release = thrower.release().expect("a release model").predictor();
-    let state = release.predict_tau(&tau);
     let flight = thrower.flight();
     let (_, t) = crate::throw::landing_point(
-        &crate::model::release_state(&state),
+        &crate::model::release_state(&release.predict_tau(&tau)),
         flight.gravity_m_s2,
         flight.ground_z_m,
     );
