@@ -82,6 +82,8 @@ pub struct LearnOptions {
     pub resume: bool,
     /// Replace a thrower of another arm (or another grid) found in the folder.
     pub force: bool,
+    /// Also train the release model (`dir/release.json`) for targets off the ground.
+    pub release: bool,
 }
 
 impl LearnOptions {
@@ -98,6 +100,7 @@ impl LearnOptions {
             threads,
             resume: false,
             force: false,
+            release: false,
         }
     }
 }
@@ -241,6 +244,12 @@ pub struct LearnReport {
     /// The thrower: `dir/model.json`.
     pub model: PathBuf,
     pub inverse: PathBuf,
+    /// The release model, with `release`: `dir/release.json`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub release: Option<PathBuf>,
+    /// Its held-out ground landings through the exact flight, in mm (mean, max).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub release_test_mm: Option<[f64; 2]>,
     pub scenario: String,
     pub levels: Vec<f64>,
     pub dataset_rows: usize,
@@ -267,7 +276,11 @@ pub fn stages(options: &LearnOptions) -> Vec<&'static str> {
     if options.sweep {
         stages.push("sweep");
     }
-    stages.extend(["model", "inverse", "check"]);
+    stages.extend(["model", "inverse"]);
+    if options.release {
+        stages.push("release");
+    }
+    stages.push("check");
     stages
 }
 
@@ -398,7 +411,15 @@ pub fn learn(
         stop,
     )?;
 
-    // 5. The check: Table 2 on this arm, open loop and refined.
+    // 5. Optionally the release model, for targets off the ground (`release.json` beside the
+    // model, which `--model DIR/model.json` picks up).
+    let release = if options.release {
+        Some(run.release_model(&data, &config, options.threads, stop)?.0)
+    } else {
+        None
+    };
+
+    // 6. The check: Table 2 on this arm, open loop and refined.
     let check_path = dir.join("check.json");
     let evaluate_options = EvaluateOptions {
         goals: options.check_goals,
@@ -443,12 +464,15 @@ pub fn learn(
         },
     )?;
     drop(inverse);
+    let release_metrics = release.as_ref().and_then(|r| r.metrics);
 
     let metrics = model.metrics;
     let report = LearnReport {
         dir: dir.to_path_buf(),
         model: model_path,
         inverse: inverse_path,
+        release: release.as_ref().map(|_| dir.join("release.json")),
+        release_test_mm: release_metrics.map(|m| [m.test_mean_mm, m.test_max_mm]),
         scenario: scenario.name.clone(),
         levels: options.levels.clone(),
         dataset_rows: data.rows.len(),

@@ -13,7 +13,7 @@
 //! [`crate::progress::reporting_to`] (the workbench's panel).
 
 use crate::dataset::{self, Checksum, Dataset, GenerateOptions};
-use crate::model::{self, InverseModel, InverseRows, Model, TrainConfig};
+use crate::model::{self, InverseModel, InverseRows, Model, ReleaseModel, TrainConfig};
 use crate::scenario::Scenario;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -245,6 +245,44 @@ impl Run<'_> {
                 let text = model.to_json()?;
                 crate::files::write_atomically(&path, text.as_bytes())?;
                 Ok((model, digest(text.as_bytes())))
+            },
+        )
+    }
+
+    /// The stage "release": the release model of `config` on `data`, into `dir/release.json`.
+    /// The digest is the file's.
+    pub fn release_model(
+        &mut self,
+        data: &Dataset,
+        config: &TrainConfig,
+        threads: usize,
+        stop: &AtomicBool,
+    ) -> Result<(ReleaseModel, String)> {
+        let path = self.dir.join("release.json");
+        let interrupted = self.interrupted("the release model's training");
+        self.stage(
+            "release",
+            "actuation -> release state network",
+            &digest(format!("{}|release|{config:?}", data.checksum).as_bytes()),
+            |record| {
+                let text = std::fs::read_to_string(&path).ok()?;
+                (digest(text.as_bytes()) == record.digest)
+                    .then(|| ReleaseModel::from_json(&text).ok())?
+            },
+            || {
+                let mut bar = model::EpochBar::new(
+                    &format!("train release {}", model::label(config)),
+                    config.members * config.max_epochs,
+                );
+                let release =
+                    model::fit_release(data, config, threads, &mut |p| bar.update(p), stop)?;
+                bar.finish();
+                if stop.load(Ordering::Relaxed) {
+                    return Err(interrupted);
+                }
+                let text = release.to_json()?;
+                crate::files::write_atomically(&path, text.as_bytes())?;
+                Ok((release, digest(text.as_bytes())))
             },
         )
     }

@@ -459,7 +459,7 @@ fn numbers(name: &str, text: &str, counts: &[usize], form: &str) -> Result<Vec<f
                     Error::invalid(
                         name,
                         format!(
-                            "\"{text}\": \"{}\" is not a finite number (expected {form})",
+                            "'{}' is not a finite number (expected {form}, got '{text}')",
                             v.trim()
                         ),
                     )
@@ -469,7 +469,7 @@ fn numbers(name: &str, text: &str, counts: &[usize], form: &str) -> Result<Vec<f
     if !counts.contains(&values.len()) {
         return Err(Error::invalid(
             name,
-            format!("\"{text}\" has {} numbers (expected {form})", values.len()),
+            format!("expected {form}, got '{text}' ({} numbers)", values.len()),
         ));
     }
     Ok(values)

@@ -362,7 +362,8 @@ fn usage_errors_are_one_line_naming_the_flag_with_exit_code_2() {
         &["throw", "--json=1", "--tau", "0,0,0,0,0,0"],
         "--json: takes no value",
     );
-    assert_usage_error(&["solve"], "--target: required by `elastoss solve`");
+    // One of the three ways to name a goal.
+    assert_usage_error(&["solve"], "--target or --box or --moving: required");
     assert_usage_error(&["solve", "--target", "1"], "--target: expected x,y");
     assert_usage_error(
         &["solve", "--target", "0,0", "--iterations", "many"],

@@ -231,7 +231,7 @@ fn unreachable_and_malformed_goals_are_refused_clearly() {
     );
     for (target, expected) in [
         ("1", "--target: expected x,y"),
-        ("1,2,3", "--target: expected x,y"),
+        ("1,2,3,4", "--target: expected x,y"),
         ("a,1", "--target: 'a' is not a finite number"),
         ("inf,1", "--target: 'inf' is not a finite number"),
     ] {

@@ -187,7 +187,7 @@ fn bad_inverse_files_are_refused_with_the_json_path_and_reason() {
         (
             "unknown direction",
             Box::new(|v| v["direction"] = "sideways".into()),
-            "direction: unknown \"sideways\" (expected direct or inverse)",
+            "direction: unknown \"sideways\" (expected direct, inverse or release)",
         ),
         (
             "no direction: a direct model",

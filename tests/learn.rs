@@ -174,3 +174,49 @@ fn bad_grids_and_checks_are_refused_before_the_folder_is_claimed() {
         assert!(!dir.exists(), "{err}: the folder was claimed");
     }
 }
+
+/// `learn` with the release stage: `DIR/release.json` beside the model, which `solve --model
+/// DIR/model.json` then aims at a point above the ground with (refined on the arm).
+#[test]
+fn learn_with_the_release_stage_throws_at_heights() {
+    let scenario = Scenario::load(FAST.as_ref()).unwrap();
+    let dir = std::env::temp_dir().join(format!("elastoss-learn-release-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut options = options(&scenario, dir.clone());
+    options.release = true;
+    let report = learn(&scenario, &options, &AtomicBool::new(false)).unwrap();
+    assert_eq!(
+        report.release.as_deref(),
+        Some(dir.join("release.json").as_path())
+    );
+    let release = elastoss::model::ReleaseModel::load(&dir.join("release.json")).unwrap();
+    assert_eq!(release.levels.as_deref(), Some(&[0.5, 0.0, -0.5][..]));
+    assert!(report.stages.iter().any(|s| s.name == "release"));
+    let check: elastoss::solve::evaluate::Evaluation =
+        serde_json::from_slice(&std::fs::read(dir.join("check.json")).unwrap()).unwrap();
+    // A point of the region 5 cm up, as the release model sees it (the tiny grid's model is
+    // rough: the point is the pipeline, not the accuracy).
+    let z = scenario.ground_z_m + 0.05;
+    let region = release.region_at(scenario.gravity_m_s2, z).unwrap();
+    let goal = region.nearest_reachable(check.goals[0].goal).0;
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_elastoss"))
+        .args([
+            "solve",
+            "--model",
+            report.model.to_str().unwrap(),
+            "--refine",
+            "--json",
+        ])
+        .arg(format!("--target={},{},{z}", goal[0], goal[1]))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["meeting"]["arrival_m"][2], z, "{json}");
+    assert_eq!(json["meeting"]["clear"], true, "{json}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

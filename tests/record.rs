@@ -1242,3 +1242,60 @@ fn the_record_command_records_several_targets_as_a_session() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A box with a wall in front of it, recorded: the target at the floor's height, the box and
+/// the wall as static `Boxes3D` (the wall turned along its line), and the meeting in the log.
+#[test]
+fn targets_off_the_ground_are_recorded_as_static_geometry() {
+    use re_sdk_types::archetypes::Boxes3D;
+    use re_sdk_types::components::{HalfSize3D, RotationAxisAngle};
+    let dir = scratch("geometry");
+    let out = dir.join("box.rrd");
+    let status = Command::new(env!("CARGO_BIN_EXE_elastoss"))
+        .args([
+            "record",
+            "--box",
+            "0.9,0.2,-1.5,0.14,0.14,0.1",
+            "--wall",
+            "0.6,-1,0.6,1,0.3",
+        ])
+        .args(["--refine", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let recording = read(&out);
+    let target: Rows<Position3D> =
+        recording.rows("world/target", Points3D::descriptor_positions().component);
+    assert_eq!(target.len(), 1);
+    assert_eq!(target[0].0, None, "static");
+    assert_eq!(target[0].1[0].0 .0, [0.9, 0.2, -1.5]);
+    let box_sizes: Rows<HalfSize3D> =
+        recording.rows("world/box", Boxes3D::descriptor_half_sizes().component);
+    assert_eq!(box_sizes[0].1[0].0 .0, [0.07, 0.07, 0.05]);
+    let wall_sizes: Rows<HalfSize3D> =
+        recording.rows("world/walls", Boxes3D::descriptor_half_sizes().component);
+    assert_eq!(wall_sizes[0].1[0].0 .0, [1.0, 0.005, 0.15]);
+    let turns: Rows<RotationAxisAngle> = recording.rows(
+        "world/walls",
+        Boxes3D::descriptor_rotation_axis_angles().component,
+    );
+    let angle = turns[0].1[0].0.angle.radians();
+    assert!(
+        (angle - std::f32::consts::FRAC_PI_2).abs() < 1e-6,
+        "{angle}"
+    );
+    let log: Rows<Text> = recording.rows("log", TextLog::descriptor_text().component);
+    assert!(
+        log.iter().any(|(_, t)| t[0]
+            .as_str()
+            .starts_with("box target: came down through z = -1.500 m")),
+        "{:?}",
+        log.iter().map(|(_, t)| t[0].as_str()).collect::<Vec<_>>()
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -53,11 +53,18 @@ pub struct ModelArg {
 }
 
 impl ModelArg {
-    /// The files read: the model file and the inverse beside it ([`ModelArg::inverse`]).
+    /// The files read: the model file and the inverse and release model beside it
+    /// ([`ModelArg::inverse`], [`TargetArgs::release`]).
     pub fn files(&self) -> Vec<PathBuf> {
         self.model
             .iter()
-            .flat_map(|path| [path.clone(), path.with_file_name("inverse.json")])
+            .flat_map(|path| {
+                [
+                    path.clone(),
+                    path.with_file_name("inverse.json"),
+                    path.with_file_name("release.json"),
+                ]
+            })
             .collect()
     }
 

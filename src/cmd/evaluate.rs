@@ -105,9 +105,15 @@ pub fn run(args: Args) -> Outcome {
         if let Some(InverseSource::File(path)) = &args.inverse {
             inputs.push(path);
         }
+        inputs.extend(args.release_model.as_deref());
         check_output(dir, &inputs, Product::Folder, true)
             .map_err(|e| Failure::usage("--report", e))?;
-        check_quick_output(&dir.join("evaluation.json"), &inputs, "--report")?;
+        let written = if args.boxes.is_some() {
+            "boxes.json"
+        } else {
+            "evaluation.json"
+        };
+        check_quick_output(&dir.join(written), &inputs, "--report")?;
     }
     let data = args.data.as_deref().map(Dataset::load).transpose()?;
     let model = args.model.open(data.as_ref())?;

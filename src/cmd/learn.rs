@@ -49,6 +49,10 @@ pub struct Args {
     /// Run the paper's 12-configuration sweep first and train the ensemble of its best
     #[arg(long)]
     pub sweep: bool,
+    /// Also train the release model (DIR/release.json, the direct model's configuration) for
+    /// targets off the ground: points at heights, boxes, walls, moving targets
+    #[arg(long)]
+    pub release: bool,
     /// Only continue an earlier run in DIR (refused when there is none)
     #[arg(long)]
     pub resume: bool,
@@ -82,6 +86,7 @@ pub fn run(args: Args) -> Outcome {
     options.config.max_epochs = args.max_epochs.unwrap_or(options.config.max_epochs);
     options.config.patience = args.patience.unwrap_or(options.config.patience);
     options.sweep = args.sweep;
+    options.release = args.release;
     options.resume = args.resume;
     options.force = args.force;
     // The grid's limits before the folder is claimed (the library checks them at its dataset

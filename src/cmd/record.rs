@@ -108,6 +108,7 @@ pub fn run(args: Args) -> Outcome {
         let mut inputs: Vec<&std::path::Path> = read.iter().map(PathBuf::as_path).collect();
         inputs.extend(args.scenario.file());
         inputs.extend(args.solver.inverse_file());
+        inputs.extend(args.aimed.release_model.as_deref());
         check_quick_output(out, &inputs, "--out")?;
     }
     if let Some(targets) = &args.targets {

@@ -89,11 +89,16 @@ pub fn run(args: Args) -> Outcome {
         ..args.solver.aim_options(&args.outside)
     };
     if let Some(path) = &args.observations {
-        let inputs: Vec<&std::path::Path> = [&args.model.model, &args.data, &args.real_arm]
-            .into_iter()
-            .flatten()
-            .map(PathBuf::as_path)
-            .collect();
+        let inputs: Vec<&std::path::Path> = [
+            &args.model.model,
+            &args.data,
+            &args.real_arm,
+            &args.aimed.release_model,
+        ]
+        .into_iter()
+        .flatten()
+        .map(PathBuf::as_path)
+        .collect();
         check_output(path, &inputs, Product::Quick, false)
             .map_err(|e| Failure::usage("--observations", e))?;
     }
