@@ -98,6 +98,8 @@ impl Sub for Dual {
 
 impl Mul for Dual {
     type Output = Dual;
+    // The product rule: (uv)' = u'v + uv'.
+    #[allow(clippy::suspicious_arithmetic_impl)]
     fn mul(self, o: Dual) -> Dual {
         Dual {
             value: self.value * o.value,
@@ -110,6 +112,8 @@ impl Mul for Dual {
 
 impl Div for Dual {
     type Output = Dual;
+    // The quotient rule: (u/v)' = (u' - (u/v) v') / v.
+    #[allow(clippy::suspicious_arithmetic_impl)]
     fn div(self, o: Dual) -> Dual {
         let inverse = 1.0 / o.value;
         Dual {

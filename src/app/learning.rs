@@ -19,7 +19,8 @@ use std::time::Instant;
 /// What the learning thread sends back.
 pub(super) enum LearnUpdate {
     Progress(ProgressUpdate),
-    Done(crate::Result<LearnReport>),
+    /// Boxed: a report is large beside a progress update.
+    Done(Box<crate::Result<LearnReport>>),
 }
 
 /// A learn run in the background.
@@ -63,7 +64,7 @@ impl Learning {
                     };
                     let result =
                         crate::progress::reporting_to(sink, || learn(&scenario, &options, &stop));
-                    let _ = tx.send(LearnUpdate::Done(result));
+                    let _ = tx.send(LearnUpdate::Done(Box::new(result)));
                     repaint.request_repaint();
                 })?
         };
@@ -88,7 +89,7 @@ impl Learning {
                     if let Some(thread) = self.thread.take() {
                         let _ = thread.join();
                     }
-                    return Some(result);
+                    return Some(*result);
                 }
             }
         }

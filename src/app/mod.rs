@@ -789,7 +789,7 @@ impl Workbench {
                             Some([entry.solution.predicted[0], entry.solution.predicted[1]]),
                             region,
                         ));
-                        entry.refinement = Some(refinement);
+                        entry.refinement = Some(*refinement);
                     }
                 }
                 Update::Failed { id, message } => {

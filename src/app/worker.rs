@@ -87,7 +87,8 @@ pub(crate) enum Update {
     },
     Refined {
         id: u64,
-        refinement: Refinement,
+        /// Boxed: a refinement carries its best throw's whole outcome.
+        refinement: Box<Refinement>,
         capture: Capture,
     },
     Failed {
@@ -344,7 +345,7 @@ fn throw_at(
         .map_err(|e| e.to_string())?;
     send(Update::Refined {
         id,
-        refinement,
+        refinement: Box::new(refinement),
         capture,
     });
     Ok((aim.goal, refined, notes))

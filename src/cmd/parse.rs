@@ -79,7 +79,8 @@ pub fn non_negative(text: &str) -> Result<f64, String> {
     }
 }
 
-/// "x,y": a point on the ground, two finite numbers in metres.
+/// "x,y": a point on the ground, two finite numbers in metres (the workbench's clicks).
+#[cfg(feature = "workbench")]
 pub fn point(text: &str) -> Result<[f64; 2], String> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != 2 {

@@ -320,6 +320,7 @@ impl Thrower {
         solver.aimed.margin_m = options.margin_m;
         if let (Some(inverse), true) = (&self.inverse, options.warm_start) {
             solver.starts = vec![inverse.predict(self.meeting_estimate(target))];
+            solver.warm_started = true;
         }
         Ok(solver)
     }
@@ -435,7 +436,7 @@ impl Thrower {
             moved_m: None,
             category: category(goal, d_m),
             d_m,
-            warm_started: solver.starts != [[0.0; 6]],
+            warm_started: solver.warm_started,
             inverse_alone: None,
             solution,
             open_loop,

@@ -43,6 +43,8 @@ pub struct TargetSolver<'a> {
     tau_bound: f64,
     /// Start points of a search given none.
     pub starts: Vec<Tau>,
+    /// Whether `starts` are the inverse's answer (not the centre of the box).
+    pub warm_started: bool,
 }
 
 impl<'a> TargetSolver<'a> {
@@ -80,6 +82,7 @@ impl<'a> TargetSolver<'a> {
             bounds: Bounds::uniform(-tau_bound, tau_bound)?,
             tau_bound,
             starts: vec![[0.0; 6]],
+            warm_started: false,
         })
     }
 
