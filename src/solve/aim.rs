@@ -325,6 +325,19 @@ impl Thrower {
         Ok(solver)
     }
 
+    /// The release model's flight time of `tau`'s throw from the release to the ground, if it
+    /// has a release model and the flight is finite.
+    pub fn predicted_flight_s(&self, tau: &Tau) -> Option<f64> {
+        let (_, release) = self.release.as_ref()?;
+        let flight = self.flight();
+        let (_, t) = crate::throw::landing_point(
+            &crate::model::release_state(&release.predict_tau(tau)),
+            flight.gravity_m_s2,
+            flight.ground_z_m,
+        );
+        t.is_finite().then_some(t)
+    }
+
     /// Where the throw will meet `target` on the ground, roughly: its goal, or for a moving
     /// target where it will be after the inverse's throw there (two fixed-point rounds of the
     /// flight time through the release model), so that the search starts near the meeting.
@@ -336,22 +349,15 @@ impl Thrower {
         else {
             return target.goal();
         };
-        let (Some(inverse), Some((_, release))) = (&self.inverse, &self.release) else {
+        let Some(inverse) = &self.inverse else {
             return start_m;
         };
-        let flight = self.flight();
         let mut meeting = start_m;
         for _ in 0..2 {
-            let state = release.predict_tau(&inverse.predict(meeting));
-            let (_, t) = crate::throw::landing_point(
-                &crate::model::release_state(&state),
-                flight.gravity_m_s2,
-                flight.ground_z_m,
-            );
-            if !t.is_finite() {
+            let Some(t) = self.predicted_flight_s(&inverse.predict(meeting)) else {
                 break;
-            }
-            let since = flight.release_time_s + t;
+            };
+            let since = self.flight().release_time_s + t;
             meeting = [
                 start_m[0] + velocity_m_s[0] * since,
                 start_m[1] + velocity_m_s[1] * since,

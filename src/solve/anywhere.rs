@@ -190,24 +190,12 @@ fn flight_to(thrower: &Thrower, solve: &super::goal::SolveOptions, goal: [f64; 2
         warm_start: false,
         ..AimOptions::default()
     };
-    let tau = match thrower
+    match thrower
         .solver(&options)
         .and_then(|mut s| s.solve(goal, &[]))
     {
-        Ok(solution) => solution.tau,
-        Err(_) => return 0.0,
-    };
-    let release = thrower.release().expect("a release model").predictor();
-    let flight = thrower.flight();
-    let (_, t) = crate::throw::landing_point(
-        &crate::model::release_state(&release.predict_tau(&tau)),
-        flight.gravity_m_s2,
-        flight.ground_z_m,
-    );
-    if t.is_finite() {
-        t
-    } else {
-        0.0
+        Ok(solution) => thrower.predicted_flight_s(&solution.tau).unwrap_or(0.0),
+        Err(_) => 0.0,
     }
 }
 
