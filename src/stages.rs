@@ -207,6 +207,48 @@ impl Run<'_> {
         )
     }
 
+    /// A stage `name` that trains one network into `dir/file`, reused while `key` holds and
+    /// the file's digest is the record's; else `train` runs with an epoch bar (`label`,
+    /// `epochs`), `training` names it in the message of an interruption, and `to_json`'s text
+    /// is written. The digest is the file's.
+    #[allow(clippy::too_many_arguments)]
+    fn network_stage<T>(
+        &mut self,
+        name: &str,
+        what: &str,
+        key: &str,
+        file: &str,
+        training: &str,
+        (label, epochs): (&str, usize),
+        from_json: fn(&str) -> Result<T>,
+        to_json: fn(&T) -> Result<String>,
+        train: impl FnOnce(&mut dyn FnMut(&model::EpochProgress)) -> Result<T>,
+        stop: &AtomicBool,
+    ) -> Result<(T, String)> {
+        let path = self.dir.join(file);
+        let interrupted = self.interrupted(training);
+        self.stage(
+            name,
+            what,
+            key,
+            |record| {
+                let text = std::fs::read_to_string(&path).ok()?;
+                (digest(text.as_bytes()) == record.digest).then(|| from_json(&text).ok())?
+            },
+            || {
+                let mut bar = model::EpochBar::new(label, epochs);
+                let network = train(&mut |p| bar.update(p))?;
+                bar.finish();
+                if stop.load(Ordering::Relaxed) {
+                    return Err(interrupted);
+                }
+                let text = to_json(&network)?;
+                crate::files::write_atomically(&path, text.as_bytes())?;
+                Ok((network, digest(text.as_bytes())))
+            },
+        )
+    }
+
     /// A stage `name` that trains the direct model `config` on `data` (on at most `threads`)
     /// into `dir/file`; reused while `key` holds. The digest is the file's.
     #[allow(clippy::too_many_arguments)]
@@ -221,31 +263,20 @@ impl Run<'_> {
         threads: usize,
         stop: &AtomicBool,
     ) -> Result<(Model, String)> {
-        let path = self.dir.join(file);
-        let interrupted = self.interrupted(&format!("the {name}'s training"));
-        self.stage(
+        self.network_stage(
             name,
             what,
             key,
-            |record| {
-                let text = std::fs::read_to_string(&path).ok()?;
-                (digest(text.as_bytes()) == record.digest).then(|| Model::from_json(&text).ok())?
-            },
-            || {
-                let mut bar = model::EpochBar::new(
-                    &format!("train {}", model::label(config)),
-                    config.members * config.max_epochs,
-                );
-                let model =
-                    model::fit_with_threads(data, config, threads, &mut |p| bar.update(p), stop)?;
-                bar.finish();
-                if stop.load(Ordering::Relaxed) {
-                    return Err(interrupted);
-                }
-                let text = model.to_json()?;
-                crate::files::write_atomically(&path, text.as_bytes())?;
-                Ok((model, digest(text.as_bytes())))
-            },
+            file,
+            &format!("the {name}'s training"),
+            (
+                &format!("train {}", model::label(config)),
+                config.members * config.max_epochs,
+            ),
+            Model::from_json,
+            Model::to_json,
+            |progress| model::fit_with_threads(data, config, threads, progress, stop),
+            stop,
         )
     }
 
@@ -258,32 +289,20 @@ impl Run<'_> {
         threads: usize,
         stop: &AtomicBool,
     ) -> Result<(ReleaseModel, String)> {
-        let path = self.dir.join("release.json");
-        let interrupted = self.interrupted("the release model's training");
-        self.stage(
+        self.network_stage(
             "release",
             "actuation -> release state network",
             &digest(format!("{}|release|{config:?}", data.checksum).as_bytes()),
-            |record| {
-                let text = std::fs::read_to_string(&path).ok()?;
-                (digest(text.as_bytes()) == record.digest)
-                    .then(|| ReleaseModel::from_json(&text).ok())?
-            },
-            || {
-                let mut bar = model::EpochBar::new(
-                    &format!("train release {}", model::label(config)),
-                    config.members * config.max_epochs,
-                );
-                let release =
-                    model::fit_release(data, config, threads, &mut |p| bar.update(p), stop)?;
-                bar.finish();
-                if stop.load(Ordering::Relaxed) {
-                    return Err(interrupted);
-                }
-                let text = release.to_json()?;
-                crate::files::write_atomically(&path, text.as_bytes())?;
-                Ok((release, digest(text.as_bytes())))
-            },
+            "release.json",
+            "the release model's training",
+            (
+                &format!("train release {}", model::label(config)),
+                config.members * config.max_epochs,
+            ),
+            ReleaseModel::from_json,
+            ReleaseModel::to_json,
+            |progress| model::fit_release(data, config, threads, progress, stop),
+            stop,
         )
     }
 
@@ -299,36 +318,27 @@ impl Run<'_> {
         config: &TrainConfig,
         stop: &AtomicBool,
     ) -> Result<(InverseModel, String)> {
-        let path = self.dir.join("inverse.json");
-        let interrupted = self.interrupted("the inverse's training");
-        self.stage(
+        self.network_stage(
             "inverse",
             "goal -> tau network",
             &digest(format!("{}|{direct_digest}|{config:?}", data.checksum).as_bytes()),
-            |record| {
-                let text = std::fs::read_to_string(&path).ok()?;
-                (digest(text.as_bytes()) == record.digest)
-                    .then(|| InverseModel::from_json(&text).ok())?
-            },
-            || {
-                let mut bar = model::EpochBar::new("train inverse", config.max_epochs);
-                let inverse = model::fit_inverse(
+            "inverse.json",
+            "the inverse's training",
+            ("train inverse", config.max_epochs),
+            InverseModel::from_json,
+            InverseModel::to_json,
+            |progress| {
+                model::fit_inverse(
                     data,
                     direct,
                     tau_bound,
                     InverseRows::DEFAULT,
                     config,
-                    &mut |p| bar.update(p),
+                    progress,
                     stop,
-                )?;
-                bar.finish();
-                if stop.load(Ordering::Relaxed) {
-                    return Err(interrupted);
-                }
-                let text = inverse.to_json()?;
-                crate::files::write_atomically(&path, text.as_bytes())?;
-                Ok((inverse, digest(text.as_bytes())))
+                )
             },
+            stop,
         )
     }
 }
