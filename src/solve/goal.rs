@@ -73,6 +73,28 @@ impl Default for SolveOptions {
     }
 }
 
+impl SolveOptions {
+    /// Basin-Hopping with these settings on an objective f = miss^2 / 2 (plus penalties that
+    /// vanish at a solution), local L-BFGS stopping on the miss rather than on f's change.
+    pub fn hopper(&self) -> Result<BasinHopping<6>> {
+        let hopping = BasinHoppingOptions {
+            niter: self.iterations,
+            f_tol: half_squared_from_distance(self.predicted_miss_tolerance_m),
+            seed: self.seed,
+            niter_success: self.stall_hops,
+            // f = miss^2 / 2: a relative drop q of the miss is 1 - (1 - q)^2 of f.
+            min_relative_improvement: 1.0 - (1.0 - self.stall_improvement).powi(2),
+            ..BasinHoppingOptions::default()
+        };
+        let local = LbfgsbOptions {
+            ftol: 0.0,
+            pgtol: 1e-12,
+            ..LbfgsbOptions::default()
+        };
+        BasinHopping::new(hopping, local)
+    }
+}
+
 /// The actuation the search found for a goal, and what the model predicts for it.
 #[derive(Debug, Clone, Serialize)]
 pub struct Solution {
@@ -138,23 +160,9 @@ impl<'a> GoalSolver<'a> {
         tau_bound: f64,
         options: &SolveOptions,
     ) -> Result<GoalSolver<'a>> {
-        let hopping = BasinHoppingOptions {
-            niter: options.iterations,
-            f_tol: half_squared_from_distance(options.predicted_miss_tolerance_m),
-            seed: options.seed,
-            niter_success: options.stall_hops,
-            // f = miss^2 / 2: a relative drop q of the miss is 1 - (1 - q)^2 of f.
-            min_relative_improvement: 1.0 - (1.0 - options.stall_improvement).powi(2),
-            ..BasinHoppingOptions::default()
-        };
-        let local = LbfgsbOptions {
-            ftol: 0.0,
-            pgtol: 1e-12,
-            ..LbfgsbOptions::default()
-        };
         Ok(GoalSolver {
             predictor,
-            hopper: BasinHopping::new(hopping, local)?,
+            hopper: options.hopper()?,
             bounds: Bounds::uniform(-tau_bound, tau_bound)?,
             tau_bound,
             inverse: None,

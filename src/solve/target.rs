@@ -11,7 +11,7 @@
 //! release model's Jacobian.
 
 use super::goal::{Aiming, Solution, SolveOptions};
-use super::{half_squared_from_distance, BasinHopping, BasinHoppingOptions, Bounds, LbfgsbOptions};
+use super::{BasinHopping, Bounds};
 use crate::actuation::Tau;
 use crate::model::{Predictor, RELEASE};
 use crate::target::{constant_state, Dual, DualState, Flight, Meeting, Target, Wall};
@@ -57,19 +57,6 @@ impl<'a> TargetSolver<'a> {
         tau_bound: f64,
         options: &SolveOptions,
     ) -> Result<TargetSolver<'a>> {
-        let hopping = BasinHoppingOptions {
-            niter: options.iterations,
-            f_tol: half_squared_from_distance(options.predicted_miss_tolerance_m),
-            seed: options.seed,
-            niter_success: options.stall_hops,
-            min_relative_improvement: 1.0 - (1.0 - options.stall_improvement).powi(2),
-            ..BasinHoppingOptions::default()
-        };
-        let local = LbfgsbOptions {
-            ftol: 0.0,
-            pgtol: 1e-12,
-            ..LbfgsbOptions::default()
-        };
         Ok(TargetSolver {
             aimed: Aimed {
                 predictor,
@@ -78,7 +65,7 @@ impl<'a> TargetSolver<'a> {
                 flight,
                 margin_m: DEFAULT_MARGIN_M,
             },
-            hopper: BasinHopping::new(hopping, local)?,
+            hopper: options.hopper()?,
             bounds: Bounds::uniform(-tau_bound, tau_bound)?,
             tau_bound,
             starts: vec![[0.0; 6]],
