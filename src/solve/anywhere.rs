@@ -161,25 +161,7 @@ pub fn evaluate_targets(
             }
         })
         .collect();
-    let open: Vec<(char, f64)> = results.iter().map(|g| (g.category, g.error_mm)).collect();
-    let refined_categories = options.refine.then(|| {
-        let refined: Vec<(char, f64)> = results
-            .iter()
-            .map(|g| (g.category, g.refined_error_mm.expect("refined")))
-            .collect();
-        category_stats(&refined, d_m)
-    });
-    let times: Vec<f64> = results.iter().map(|g| g.solve_ms).collect();
-    Ok(Evaluation {
-        d_m,
-        categories: category_stats(&open, d_m),
-        refined_categories,
-        solve_ms_median: median(&times),
-        solve_ms_max: times.iter().fold(0.0f64, |m, &t| m.max(t)),
-        inverse: None,
-        rim: None,
-        goals: results,
-    })
+    Ok(Evaluation::of_goals(results, d_m, options.refine))
 }
 
 /// The flight time of the throw the direct model finds for the ground goal `goal`, through
@@ -289,20 +271,21 @@ pub fn evaluate_boxes(
         }
         (hits, misses)
     };
-    let geometry = |a: &Aim| a.geometry.clone().expect("a box");
-    let (open_loop_hits, open_loop_misses) = count(
-        &mut aims
-            .iter()
-            .map(|a| a.geometry.as_ref().and_then(|g| g.open_loop.as_ref())),
-    );
-    let (hits, misses) = count(
-        &mut aims
-            .iter()
-            .map(|a| a.geometry.as_ref().and_then(|g| g.last())),
-    );
-    let mut clearances: Vec<f64> = aims
-        .iter()
-        .filter_map(|a| geometry(a).last().cloned())
+    // Each box's open-loop and final throws' meetings.
+    let meetings = |last: bool| {
+        aims.iter().map(move |a| {
+            let g = a.geometry.as_ref().expect("a box");
+            if last {
+                g.last()
+            } else {
+                g.open_loop.as_ref()
+            }
+        })
+    };
+    let (open_loop_hits, open_loop_misses) = count(&mut meetings(false));
+    let (hits, misses) = count(&mut meetings(true));
+    let mut clearances: Vec<f64> = meetings(true)
+        .flatten()
         .filter(|r| box_miss_reason(Some(r)).is_none())
         .filter_map(|r| r.box_clearance_mm.map(|[a, b]| a.min(b)))
         .collect();

@@ -230,15 +230,6 @@ pub fn evaluate(
         all.extend(results?);
     }
     let goals: Vec<GoalResult> = all;
-    let open: Vec<(char, f64)> = goals.iter().map(|g| (g.category, g.error_mm)).collect();
-    let refined_categories = options.refine.then(|| {
-        let refined: Vec<(char, f64)> = goals
-            .iter()
-            .map(|g| (g.category, g.refined_error_mm.expect("refined")))
-            .collect();
-        category_stats(&refined, d_m)
-    });
-    let times: Vec<f64> = goals.iter().map(|g| g.solve_ms).collect();
     let inverse = inverse.map(|_| {
         let with: Vec<(char, &InverseGoalResult)> = goals
             .iter()
@@ -269,14 +260,35 @@ pub fn evaluate(
     };
     Ok(Evaluation {
         rim,
-        d_m,
-        categories: category_stats(&open, d_m),
-        refined_categories,
-        solve_ms_median: median(&times),
-        solve_ms_max: times.iter().fold(0.0f64, |m, &t| m.max(t)),
         inverse,
-        goals,
+        ..Evaluation::of_goals(goals, d_m, options.refine)
     })
+}
+
+impl Evaluation {
+    /// The tables of `goals` (open loop, and refined when `refined`) by category of `d_m`,
+    /// and their solve times; no inverse rows, no rim timing.
+    pub fn of_goals(goals: Vec<GoalResult>, d_m: f64, refined: bool) -> Evaluation {
+        let open: Vec<(char, f64)> = goals.iter().map(|g| (g.category, g.error_mm)).collect();
+        let refined_categories = refined.then(|| {
+            let refined: Vec<(char, f64)> = goals
+                .iter()
+                .map(|g| (g.category, g.refined_error_mm.expect("refined")))
+                .collect();
+            category_stats(&refined, d_m)
+        });
+        let times: Vec<f64> = goals.iter().map(|g| g.solve_ms).collect();
+        Evaluation {
+            d_m,
+            categories: category_stats(&open, d_m),
+            refined_categories,
+            solve_ms_median: median(&times),
+            solve_ms_max: times.iter().fold(0.0f64, |m, &t| m.max(t)),
+            inverse: None,
+            rim: None,
+            goals,
+        }
+    }
 }
 
 /// Refuses no goals, or more than [`MAX_GOALS`].
