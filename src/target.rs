@@ -332,6 +332,20 @@ impl Target {
         }
     }
 
+    /// Where a moving target is `since_start_s` after the run-up began (`None` for the others).
+    pub fn moving_at(&self, since_start_s: f64) -> Option<[f64; 2]> {
+        match *self {
+            Target::Moving {
+                start_m,
+                velocity_m_s,
+            } => Some([
+                start_m[0] + velocity_m_s[0] * since_start_s,
+                start_m[1] + velocity_m_s[1] * since_start_s,
+            ]),
+            _ => None,
+        }
+    }
+
     /// A short name of the kind.
     pub fn kind(&self) -> &'static str {
         match self {
@@ -510,19 +524,7 @@ impl TargetReport {
     ) -> Option<TargetReport> {
         let meeting = target.meet(&constant_state(&outcome.release), flight, walls)?;
         let [x, y, t] = meeting.arrival.map(|d| d.value);
-        let target_at_arrival_m = match *target {
-            Target::Moving {
-                start_m,
-                velocity_m_s,
-            } => {
-                let since = t + flight.release_time_s;
-                Some([
-                    start_m[0] + velocity_m_s[0] * since,
-                    start_m[1] + velocity_m_s[1] * since,
-                ])
-            }
-            _ => None,
-        };
+        let target_at_arrival_m = target.moving_at(t + flight.release_time_s);
         Some(TargetReport {
             kind: target.kind(),
             miss_mm: 1e3 * meeting.miss_m(),

@@ -213,7 +213,7 @@ pub struct Thrower {
     pub region: ReachableRegion,
     /// The release model, for targets off the ground plane ([`Thrower::with_release`]).
     release: Option<(ReleaseModel, Predictor<RELEASE>)>,
-    /// Regions at heights found so far (z's bits, the region).
+    /// Regions at heights found so far (z's bits, the region), the ground's from the start.
     regions: Mutex<Vec<(u64, Arc<ReachableRegion>)>>,
 }
 
@@ -234,6 +234,7 @@ impl Thrower {
                 ))
             }
         };
+        let ground = (height_key(scenario.ground_z_m), Arc::new(region.clone()));
         Ok(Thrower {
             predictor: Predictor::new(&model),
             scenario,
@@ -241,7 +242,7 @@ impl Thrower {
             inverse,
             region,
             release: None,
-            regions: Mutex::new(Vec::new()),
+            regions: Mutex::new(vec![ground]),
         })
     }
 
@@ -271,23 +272,20 @@ impl Thrower {
     /// a dataset's release states) instead of the release model's.
     pub fn remember_region_at(&self, z_m: f64, region: ReachableRegion) {
         let mut regions = self.regions.lock().unwrap_or_else(|e| e.into_inner());
-        regions.retain(|(z, _)| *z != z_m.to_bits());
-        regions.push((z_m.to_bits(), Arc::new(region)));
+        regions.retain(|(z, _)| *z != height_key(z_m));
+        regions.push((height_key(z_m), Arc::new(region)));
     }
 
     /// The region where throws come down through the height `z_m`: the ground's is the
     /// thrower's region; others come from the release model over its grid (found once per
     /// height). Refuses a height no throw comes down through, saying how high they go.
     pub fn region_at(&self, z_m: f64) -> Result<Arc<ReachableRegion>> {
-        if z_m == self.scenario.ground_z_m {
-            return Ok(Arc::new(self.region.clone()));
-        }
         if let Some((_, r)) = self
             .regions
             .lock()
             .unwrap_or_else(|e| e.into_inner())
             .iter()
-            .find(|(z, _)| *z == z_m.to_bits())
+            .find(|(z, _)| *z == height_key(z_m))
         {
             return Ok(r.clone());
         }
@@ -296,7 +294,7 @@ impl Thrower {
         self.regions
             .lock()
             .unwrap_or_else(|e| e.into_inner())
-            .push((z_m.to_bits(), region.clone()));
+            .push((height_key(z_m), region.clone()));
         Ok(region)
     }
 
@@ -342,26 +340,17 @@ impl Thrower {
     /// target where it will be after the inverse's throw there (two fixed-point rounds of the
     /// flight time through the release model), so that the search starts near the meeting.
     fn meeting_estimate(&self, target: &Target) -> [f64; 2] {
-        let Target::Moving {
-            start_m,
-            velocity_m_s,
-        } = *target
-        else {
+        let (Target::Moving { .. }, Some(inverse)) = (target, &self.inverse) else {
             return target.goal();
         };
-        let Some(inverse) = &self.inverse else {
-            return start_m;
-        };
-        let mut meeting = start_m;
+        let mut meeting = target.goal();
         for _ in 0..2 {
             let Some(t) = self.predicted_flight_s(&inverse.predict(meeting)) else {
                 break;
             };
-            let since = self.flight().release_time_s + t;
-            meeting = [
-                start_m[0] + velocity_m_s[0] * since,
-                start_m[1] + velocity_m_s[1] * since,
-            ];
+            meeting = target
+                .moving_at(self.flight().release_time_s + t)
+                .expect("a moving target");
         }
         meeting
     }
@@ -548,23 +537,16 @@ impl Thrower {
         }
         // A goal the model cannot bring the hit point onto within a percent of d.
         if solution.predicted_miss_m > 0.01 * region.d_m {
-            let why = match *target {
-                Target::Moving {
-                    start_m,
-                    velocity_m_s,
-                } => {
-                    let [.., t] = meeting.arrival.map(|d| d.value);
-                    let since = t + solver.aimed.flight.release_time_s;
-                    let at = [
-                        start_m[0] + velocity_m_s[0] * since,
-                        start_m[1] + velocity_m_s[1] * since,
-                    ];
+            let [.., t] = meeting.arrival.map(|d| d.value);
+            let since = t + solver.aimed.flight.release_time_s;
+            let why = match target.moving_at(since) {
+                Some(at) => {
                     format!(
                         "too fast: it would be at ({:.3}, {:.3}) when the object lands {:.3} s after the start, and no throw meets it there (the model's best misses by {:.0} mm)",
                         at[0], at[1], since, 1e3 * solution.predicted_miss_m
                     )
                 }
-                _ => {
+                None => {
                     // A wall between the release and the goal that the throw stays short of.
                     let [x0, y0, ..] = solver.aimed.predicted_release(&solution.tau);
                     let blocking = solver
@@ -790,6 +772,11 @@ pub struct Planned<'a> {
     pub inverse_alone: Option<(Tau, f64)>,
     solver: GoalSolver<'a>,
     pub solution: Solution,
+}
+
+/// The key of a height in the thrower's regions: its bits, -0 counted as 0.
+fn height_key(z_m: f64) -> u64 {
+    (z_m + 0.0).to_bits()
 }
 
 /// The error of a target off the ground without a release model.
