@@ -96,6 +96,31 @@ impl ModelArg {
         Ok(model)
     }
 
+    /// The release model for targets off the ground: `explicit` (`--release-model`) when given,
+    /// else the one that goes with the model (the shipped one with the shipped model,
+    /// `release.json` beside a model file trained on the same data); without one, a usage error
+    /// saying it is needed for `needed_for`. `model` is the model [`open`](Self::open) read.
+    pub fn release(
+        &self,
+        explicit: Option<&std::path::Path>,
+        model: &Model,
+        needed_for: &str,
+    ) -> Result<ReleaseModel, Failure> {
+        let release = match (explicit, &self.model) {
+            (Some(path), _) => Some(ReleaseModel::load(path)?),
+            (None, None) => Some(ReleaseModel::shipped()),
+            (None, Some(path)) => ReleaseModel::beside(path, model)?,
+        };
+        release.ok_or_else(|| {
+            Failure::usage(
+                "--release-model",
+                format!(
+                    "needed for {needed_for}, and none goes with the model (train one with `elastoss train --release` and save it as release.json beside the model)"
+                ),
+            )
+        })
+    }
+
     /// The amortised inverse that goes with the model: the shipped one with the shipped model;
     /// `inverse.json` beside a model file when it was trained on the same data (as `learn`
     /// leaves them); none otherwise.
@@ -175,29 +200,8 @@ impl TargetArgs {
         if !self.needs_release() {
             return Ok(None);
         }
-        let release = self.release(model_arg, model)?.ok_or_else(|| {
-            Failure::usage(
-                "--release-model",
-                "needed for this target, and none goes with the model (train one with `elastoss train --release` and save it as release.json beside the model)",
-            )
-        })?;
+        let release = model_arg.release(self.release_model.as_deref(), model, "this target")?;
         Ok(Some(release))
-    }
-
-    /// The release model: the one given, else the one that goes with the model (the shipped
-    /// one with the shipped model, release.json beside a model file).
-    pub fn release(
-        &self,
-        model_arg: &ModelArg,
-        model: &Model,
-    ) -> elastoss::Result<Option<ReleaseModel>> {
-        if let Some(path) = &self.release_model {
-            return ReleaseModel::load(path).map(Some);
-        }
-        match &model_arg.model {
-            None => Ok(Some(ReleaseModel::shipped())),
-            Some(path) => ReleaseModel::beside(path, model),
-        }
     }
 }
 

@@ -8,7 +8,7 @@ use super::solve::reachable_region;
 use super::{output, parse};
 use elastoss::dataset::Dataset;
 use elastoss::files::{check_output, Product};
-use elastoss::model::{dataset_region_at, ReleaseModel};
+use elastoss::model::dataset_region_at;
 use elastoss::solve::aim::Thrower;
 use elastoss::solve::anywhere::{
     evaluate_boxes, evaluate_targets, BoxEvaluation, BoxOptions, GoalKind,
@@ -134,22 +134,13 @@ pub fn run(args: Args) -> Outcome {
     elastoss::interrupt::install_ctrl_c_handler();
     let off_ground =
         args.target_height.is_some() || args.target_speed.is_some() || args.boxes.is_some();
-    let release = if off_ground {
-        let release = match &args.release_model {
-            Some(path) => Some(ReleaseModel::load(path)?),
-            None => match &args.model.model {
-                None => Some(ReleaseModel::shipped()),
-                Some(path) => ReleaseModel::beside(path, &model)?,
-            },
-        };
-        Some(release.ok_or_else(|| {
-            Failure::usage(
-                "--release-model",
-                "needed off the ground, and none goes with the model (`elastoss train --release`, saved as release.json beside the model)",
-            )
-        })?)
-    } else {
-        None
+    let release = match off_ground {
+        true => Some(args.model.release(
+            args.release_model.as_deref(),
+            &model,
+            "goals off the ground",
+        )?),
+        false => None,
     };
     let mut thrower = Thrower::new(scenario, model, inverse, Some(region))?;
     if let Some(release) = release {
