@@ -21,6 +21,7 @@ pub use super::camera::{Camera, Ray};
 use crate::dataset::workspace::{category, ReachableRegion};
 use crate::record::{Capture, RodFrame};
 use crate::scenario::Scenario;
+use crate::target::{Flight, Target, TargetReport, Wall};
 use crate::throw::{flight_position, ReleaseState};
 use egui::{Align2, Color32, FontId, Mesh, Painter, Pos2, Rect, Shape, Stroke, Vec2};
 use std::sync::Arc;
@@ -51,6 +52,14 @@ pub struct ThrowAnimation {
     goal: Option<[f64; 2]>,
     predicted_landing_m: Option<[f64; 2]>,
     region: Option<Arc<ReachableRegion>>,
+    /// The target when it is more than a ground point, with the walls standing and how the
+    /// throw met it ([`ThrowAnimation::with_target`]).
+    placed: Option<Target>,
+    walls: Vec<Wall>,
+    meeting: Option<TargetReport>,
+    /// Where the object comes to rest before the ground (a box's floor, a point's height):
+    /// seconds after the release, and the point.
+    stop: Option<(f64, [f64; 3])>,
 }
 
 /// The scene at one time: everything [`draw_scene`] shows.
@@ -79,6 +88,13 @@ pub struct SceneAt {
     pub targets: Vec<[f64; 2]>,
     /// The ground the dataset's throws reach.
     pub region: Option<Arc<ReachableRegion>>,
+    /// The current throw's target when it is more than a ground point (a point at a height,
+    /// a box, a moving target); drawn instead of the goal's ground marker.
+    pub placed: Option<Target>,
+    /// Walls standing in the scene.
+    pub walls: Vec<Wall>,
+    /// How the throw met its target (shown once it has come down): miss, clearances.
+    pub meeting: Option<TargetReport>,
 }
 
 impl SceneAt {
@@ -103,6 +119,9 @@ impl SceneAt {
             predicted_landing_m: None,
             targets: Vec::new(),
             region,
+            placed: None,
+            walls: Vec::new(),
+            meeting: None,
         }
     }
 
@@ -111,10 +130,29 @@ impl SceneAt {
         *self.rod_nodes_m.last().expect("a rod has nodes")
     }
 
-    /// Landing minus goal on the ground plane, once landed with a goal.
+    /// Landing minus goal on the ground plane, once landed with a goal; for a placed target,
+    /// the miss of its hit point (see [`Target::meet`]).
     pub fn miss_m(&self) -> Option<f64> {
-        let (landing, goal) = (self.landing_m?, self.goal?);
+        let landing = self.landing_m?;
+        if let (Some(_), Some(meeting)) = (self.placed, &self.meeting) {
+            return Some(1e-3 * meeting.miss_mm);
+        }
+        let goal = self.goal?;
         Some((landing[0] - goal[0]).hypot(landing[1] - goal[1]))
+    }
+
+    /// Where the miss is measured from: the goal at the target's height, or where a moving
+    /// target was when the object came down.
+    pub fn aimed_point_m(&self) -> Option<[f64; 3]> {
+        let goal = self.goal?;
+        match self.placed {
+            Some(Target::Moving { .. }) => {
+                let at = self.meeting.as_ref()?.target_at_arrival_m?;
+                Some([at[0], at[1], self.ground_z_m])
+            }
+            Some(t) => Some([goal[0], goal[1], t.height_m(self.ground_z_m)]),
+            None => Some([goal[0], goal[1], self.ground_z_m]),
+        }
     }
 }
 
@@ -139,7 +177,43 @@ impl ThrowAnimation {
             goal,
             predicted_landing_m,
             region,
+            placed: None,
+            walls: Vec::new(),
+            meeting: None,
+            stop: None,
         }
+    }
+
+    /// The animation of a throw at `target` with `walls` standing: the target and walls drawn,
+    /// how the throw met them shown after it came down, and the object resting on a box's
+    /// floor or at a point's height when it got there (clearing the rim, for a box).
+    pub fn with_target(mut self, target: Target, walls: Vec<Wall>) -> ThrowAnimation {
+        let outcome = &self.capture.outcome;
+        let flight = Flight {
+            gravity_m_s2: self.gravity_m_s2,
+            ground_z_m: self.ground_z_m,
+            release_time_s: outcome.release.time_s,
+        };
+        let meeting = TargetReport::of(&target, &walls, outcome, &flight);
+        self.stop = meeting.as_ref().and_then(|m| {
+            let rests = match target {
+                Target::Point(_) => true,
+                Target::Box(_) => m
+                    .box_clearance_mm
+                    .is_some_and(|c| c.iter().all(|&c| c > 0.0)),
+                Target::Ground(_) | Target::Moving { .. } => false,
+            };
+            rests.then_some((m.flight_s, m.arrival_m))
+        });
+        self.placed = (!matches!(target, Target::Ground(_))).then_some(target);
+        self.walls = walls;
+        self.meeting = meeting;
+        self
+    }
+
+    /// How the throw met its target, for a throw [`ThrowAnimation::with_target`].
+    pub fn meeting(&self) -> Option<&TargetReport> {
+        self.meeting.as_ref()
     }
 
     /// The simulated throw.
@@ -155,9 +229,18 @@ impl ThrowAnimation {
         self.capture.outcome.release.time_s
     }
 
-    /// When the object reaches the ground.
+    /// When the object comes to rest: on the ground, or at its target before it.
     pub fn landing_s(&self) -> f64 {
-        self.release_s() + self.capture.outcome.flight_time_s
+        let flight_s = self
+            .stop
+            .map_or(self.capture.outcome.flight_time_s, |s| s.0);
+        self.release_s() + flight_s
+    }
+
+    /// Where the object comes to rest.
+    pub fn landing_point_m(&self) -> [f64; 3] {
+        self.stop
+            .map_or(self.capture.outcome.landing_point_m, |s| s.1)
     }
 
     /// The end of the animation: the later of the landing and the arm's last frame.
@@ -179,7 +262,7 @@ impl ThrowAnimation {
         } else if t_s < self.landing_s() {
             flight_position(release, self.gravity_m_s2, t_s - release.time_s)
         } else {
-            self.capture.outcome.landing_point_m
+            self.landing_point_m()
         }
     }
 
@@ -215,11 +298,16 @@ impl ThrowAnimation {
             phase,
             release: (phase != Phase::Held).then_some(release),
             flight_path_m,
-            landing_m: (phase == Phase::Landed).then_some(outcome.landing_point_m),
+            landing_m: (phase == Phase::Landed).then_some(self.landing_point_m()),
             goal: self.goal,
             predicted_landing_m: self.predicted_landing_m,
             targets: Vec::new(),
             region: self.region.clone(),
+            placed: self.placed,
+            walls: self.walls.clone(),
+            meeting: (phase == Phase::Landed)
+                .then(|| self.meeting.clone())
+                .flatten(),
         }
     }
 
@@ -283,6 +371,10 @@ mod palette {
     pub const PREDICTED: Color32 = Color32::from_rgb(200, 120, 240);
     pub const LANDING: Color32 = Color32::from_rgb(120, 230, 140);
     pub const MISS: Color32 = Color32::from_rgb(255, 255, 255);
+    pub const BOX_FACE: Color32 = Color32::from_rgba_premultiplied(60, 40, 40, 90);
+    pub const WALL_FACE: Color32 = Color32::from_rgba_premultiplied(70, 70, 80, 110);
+    pub const WALL_EDGE: Color32 = Color32::from_rgb(190, 190, 205);
+    pub const TRACK: Color32 = Color32::from_rgb(200, 110, 110);
 }
 
 /// Half side of the drawn ground square: 1.5 d rounded up to 0.5 m (2 m without a region).
@@ -310,8 +402,13 @@ pub fn draw_scene(painter: &Painter, rect: Rect, camera: &Camera, scene: &SceneA
     for &target in &scene.targets {
         view.target_marker(target, palette::OTHER_TARGET, 0.04);
     }
-    if let Some(goal) = scene.goal {
-        view.target_marker(goal, palette::GOAL, 0.06);
+    for wall in &scene.walls {
+        draw_wall(&view, wall);
+    }
+    match (scene.placed, scene.goal) {
+        (Some(target), _) => draw_placed(&view, &target, scene.time_s),
+        (None, Some(goal)) => view.target_marker(goal, palette::GOAL, 0.06),
+        (None, None) => {}
     }
     if let Some(p) = scene.predicted_landing_m {
         view.diamond(p, palette::PREDICTED);
@@ -374,18 +471,42 @@ impl View<'_> {
 
     /// A target: a ring with a cross, `radius_m` on the ground.
     fn target_marker(&self, p: [f64; 2], color: Color32, radius_m: f64) {
+        self.marker_at(self.ground(p), color, radius_m);
+    }
+
+    /// A ring with a cross, `radius_m`, level at the height of `p`.
+    fn marker_at(&self, p: [f64; 3], color: Color32, radius_m: f64) {
         let stroke = Stroke::new(2.0, color);
-        self.ground_circle(p, radius_m, stroke);
-        self.ground_circle(p, 0.5 * radius_m, stroke);
+        self.circle_at(p, radius_m, stroke);
+        self.circle_at(p, 0.5 * radius_m, stroke);
         let r = 1.4 * radius_m;
-        self.segment(
-            self.ground([p[0] - r, p[1]]),
-            self.ground([p[0] + r, p[1]]),
-            stroke,
-        );
-        self.segment(
-            self.ground([p[0], p[1] - r]),
-            self.ground([p[0], p[1] + r]),
+        self.segment([p[0] - r, p[1], p[2]], [p[0] + r, p[1], p[2]], stroke);
+        self.segment([p[0], p[1] - r, p[2]], [p[0], p[1] + r, p[2]], stroke);
+    }
+
+    /// A level circle about `centre`.
+    fn circle_at(&self, centre: [f64; 3], radius_m: f64, stroke: Stroke) {
+        let points: Vec<[f64; 3]> = (0..=48)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 48.0;
+                [
+                    centre[0] + radius_m * a.cos(),
+                    centre[1] + radius_m * a.sin(),
+                    centre[2],
+                ]
+            })
+            .collect();
+        self.polyline(&points, stroke);
+    }
+
+    /// A filled quad (when all four corners are in front of the camera) with its outline.
+    fn quad(&self, corners: [[f64; 3]; 4], fill: Color32, stroke: Stroke) {
+        if let [Some(a), Some(b), Some(c), Some(d)] = corners.map(|p| self.project(p)) {
+            self.painter
+                .add(Shape::convex_polygon(vec![a, b, c, d], fill, Stroke::NONE));
+        }
+        self.polyline(
+            &[corners[0], corners[1], corners[2], corners[3], corners[0]],
             stroke,
         );
     }
@@ -573,16 +694,99 @@ fn draw_arm(view: &View, scene: &SceneAt) {
 fn draw_flight(view: &View, scene: &SceneAt) {
     view.polyline(&scene.flight_path_m, Stroke::new(2.0, palette::FLIGHT));
     if let Some(landing) = scene.landing_m {
-        view.target_marker([landing[0], landing[1]], palette::LANDING, 0.03);
-        if let (Some(goal), Some(miss)) = (scene.goal, scene.miss_m()) {
-            view.segment(landing, view.ground(goal), Stroke::new(1.5, palette::MISS));
-            view.label(
-                landing,
-                Align2::LEFT_BOTTOM,
-                &format!("  miss {:.1} mm", 1e3 * miss),
-                13.0,
-                palette::MISS,
+        view.marker_at(landing, palette::LANDING, 0.03);
+        if let (Some(aimed), Some(miss)) = (scene.aimed_point_m(), scene.miss_m()) {
+            view.segment(landing, aimed, Stroke::new(1.5, palette::MISS));
+            let mut text = format!("  miss {:.1} mm", 1e3 * miss);
+            if let Some(m) = &scene.meeting {
+                if let Some([rim, floor]) = m.box_clearance_mm {
+                    text += &format!(", inside the rim by {rim:.0} mm, the floor by {floor:.0} mm");
+                }
+                for c in m.wall_clearance_mm.iter().flatten() {
+                    text += &format!(", {c:.0} mm over the wall");
+                }
+            }
+            view.label(landing, Align2::LEFT_BOTTOM, &text, 13.0, palette::MISS);
+        }
+    }
+}
+
+/// A wall: its face from the ground to its top, outlined.
+fn draw_wall(view: &View, wall: &Wall) {
+    let (g, h) = (view.ground_z_m, view.ground_z_m + wall.height_m);
+    let [a, b] = [wall.from, wall.to];
+    view.quad(
+        [
+            [a[0], a[1], g],
+            [b[0], b[1], g],
+            [b[0], b[1], h],
+            [a[0], a[1], h],
+        ],
+        palette::WALL_FACE,
+        Stroke::new(1.5, palette::WALL_EDGE),
+    );
+}
+
+/// A target more than a ground point: a point at its height (a ring, with a plumb line to
+/// its spot on the ground), an open box (its four walls, the floor outlined, a plumb line when
+/// it stands above the ground), a moving target where it is at `time_s` with its track.
+fn draw_placed(view: &View, target: &Target, time_s: f64) {
+    let goal_stroke = Stroke::new(2.0, palette::GOAL);
+    let plumb = |p: [f64; 3]| {
+        if p[2] > view.ground_z_m {
+            view.segment(
+                p,
+                view.ground([p[0], p[1]]),
+                Stroke::new(1.0, palette::GOAL),
             );
+            view.target_marker([p[0], p[1]], palette::OTHER_TARGET, 0.02);
+        }
+    };
+    match *target {
+        Target::Ground(p) => view.target_marker(p, palette::GOAL, 0.06),
+        Target::Point(p) => {
+            plumb(p);
+            view.marker_at(p, palette::GOAL, 0.06);
+        }
+        Target::Box(b) => {
+            let [x, y, z] = b.floor_m;
+            let (w, d) = (0.5 * b.width_m, 0.5 * b.depth_m);
+            let rim = b.rim_z_m();
+            let corners = [
+                [x - w, y - d],
+                [x + w, y - d],
+                [x + w, y + d],
+                [x - w, y + d],
+            ];
+            plumb([x, y, z]);
+            view.quad(
+                corners.map(|c| [c[0], c[1], z]),
+                palette::BOX_FACE,
+                goal_stroke,
+            );
+            for k in 0..4 {
+                let (p, q) = (corners[k], corners[(k + 1) % 4]);
+                view.quad(
+                    [
+                        [p[0], p[1], z],
+                        [q[0], q[1], z],
+                        [q[0], q[1], rim],
+                        [p[0], p[1], rim],
+                    ],
+                    palette::BOX_FACE,
+                    goal_stroke,
+                );
+            }
+            view.marker_at([x, y, z], palette::GOAL, 0.25 * w.min(d));
+        }
+        Target::Moving { start_m, .. } => {
+            let now = target.moving_at(time_s).unwrap_or(start_m);
+            view.segment(
+                view.ground(start_m),
+                view.ground(now),
+                Stroke::new(1.5, palette::TRACK),
+            );
+            view.target_marker(now, palette::GOAL, 0.06);
         }
     }
 }
@@ -666,6 +870,44 @@ mod tests {
         let last = *end.flight_path_m.last().unwrap();
         let landing = a.capture().outcome.landing_point_m;
         assert!((0..3).all(|k| (last[k] - landing[k]).abs() < 1e-9));
+    }
+
+    /// A box around where the throw comes down through z = -1.3 m: the object rests on its
+    /// floor (not on the ground below), at the arrival's time, and the scene reports the
+    /// clearances; a box beside it is missed and the object falls on to the ground.
+    #[test]
+    fn the_object_rests_in_a_box_it_enters() {
+        let plain = animation();
+        let release = plain.capture().outcome.release;
+        let state = crate::target::constant_state(&release);
+        let [x, y, t] =
+            crate::target::descent_through(&state, Scenario::paper().gravity_m_s2, -1.3)
+                .unwrap()
+                .map(|d| d.value);
+        let open_box = |cx: f64| {
+            Target::Box(crate::target::OpenBox {
+                floor_m: [cx, y, -1.3],
+                width_m: 0.3,
+                depth_m: 0.3,
+                wall_height_m: 0.05,
+            })
+        };
+        let a = animation().with_target(open_box(x), Vec::new());
+        // Within 1e-9 s and m: the same closed-form flight as `descent_through`.
+        assert!((a.landing_s() - (release.time_s + t)).abs() < 1e-9);
+        assert!(a.landing_s() < plain.landing_s());
+        let end = a.at(a.duration_s());
+        let rest = end.landing_m.unwrap();
+        assert!((rest[0] - x).abs() < 1e-9 && (rest[2] + 1.3).abs() < 1e-12);
+        let meeting = end.meeting.as_ref().unwrap();
+        assert!(meeting.clear && end.miss_m().unwrap() < 0.15);
+        let missed = animation().with_target(open_box(x + 1.0), Vec::new());
+        assert!(!missed.meeting().unwrap().clear);
+        assert_eq!(missed.landing_s(), plain.landing_s());
+        assert_eq!(
+            missed.at(missed.duration_s()).landing_m,
+            Some(plain.capture().outcome.landing_point_m)
+        );
     }
 
     #[test]

@@ -367,10 +367,24 @@ impl Thrower {
         options: &AimOptions,
         arm: &mut dyn Arm,
     ) -> Result<Aim> {
+        self.aim_target_on(target, walls, options, arm, &mut |_, _| {})
+    }
+
+    /// [`Thrower::aim_target`], with `on_solved` seeing the goal aimed at and the solution
+    /// before the first throw (as in [`Thrower::aim_on`]).
+    pub fn aim_target_on(
+        &self,
+        target: &Target,
+        walls: &[Wall],
+        options: &AimOptions,
+        arm: &mut dyn Arm,
+        on_solved: &mut dyn FnMut([f64; 2], &Solution),
+    ) -> Result<Aim> {
         if let (Target::Ground(p), []) = (target, walls) {
-            return self.aim_on(*p, options, arm, &mut |_, _| {});
+            return self.aim_on(*p, options, arm, on_solved);
         }
         let (mut solver, solution, d_m) = self.plan_target(target, walls, options, true)?;
+        on_solved(target.goal(), &solution);
         let outcome = arm.throw(&Actuation::mirrored(solution.tau))?;
         let mut aim = self.open_loop_target(&solver, solution, outcome, d_m);
         if options.refine {
