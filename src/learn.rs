@@ -18,7 +18,7 @@
 //! (open loop 0.099 % of d against 0.068 % with four members; see the README).
 
 use crate::dataset::workspace::ReachableRegion;
-use crate::model::{self, Activation, InverseModel, Model, NormalizationKind};
+use crate::model::{self, Activation, InverseModel, Model, NormalizationKind, ReleaseModel};
 use crate::model::{SweepResult, TrainConfig};
 use crate::scenario::Scenario;
 use crate::solve::aim::Thrower;
@@ -213,6 +213,9 @@ pub struct FinishedThrower {
     pub model: Model,
     /// `inverse.json` when it goes with the model (see [`InverseModel::beside`]).
     pub inverse: Option<InverseModel>,
+    /// `release.json` when it goes with the model (`learn --release`; see
+    /// [`ReleaseModel::beside`]).
+    pub release: Option<ReleaseModel>,
     /// `dir/model.json`.
     pub model_path: PathBuf,
 }
@@ -230,9 +233,11 @@ pub fn finished_thrower(dir: &Path, scenario: &Scenario) -> Result<Option<Finish
         return Ok(None);
     }
     let inverse = InverseModel::beside(&model_path, &model)?;
+    let release = ReleaseModel::beside(&model_path, &model)?;
     Ok(Some(FinishedThrower {
         model,
         inverse,
+        release,
         model_path,
     }))
 }

@@ -714,3 +714,154 @@ fn the_workbench_learns_a_loaded_arm_cancels_resumes_and_throws_with_it() {
         "open loop {error_mm} mm"
     );
 }
+
+/// A left drag in the viewport from `from` to `to`, in steps (egui tells a drag from a click
+/// by the distance moved).
+fn drag(harness: &mut Harness<'_, Workbench>, from: Pos2, to: Pos2) {
+    let button = |pos, pressed| Event::PointerButton {
+        pos,
+        button: PointerButton::Primary,
+        pressed,
+        modifiers: Modifiers::NONE,
+    };
+    harness.event(Event::PointerMoved(from));
+    harness.step();
+    harness.event(button(from, true));
+    harness.step();
+    for k in 1..=8 {
+        let s = k as f32 / 8.0;
+        harness.event(Event::PointerMoved(from + s * (to - from)));
+        harness.step();
+    }
+    harness.event(button(to, false));
+    harness.step();
+}
+
+/// Where the world point `p` is on screen in the last frame's viewport.
+fn screen_of(harness: &Harness<'_, Workbench>, p: [f64; 3]) -> Pos2 {
+    let wb = harness.state();
+    let rect = wb.viewport_rect().expect("laid out");
+    wb.camera().project(rect, p).expect("in view")
+}
+
+/// The box tool: pressed on the ground and dragged up, the box's floor goes to the height
+/// pointed at; let go, the throw lands on its floor inside the walls, the scene rests the
+/// object there, and the session's recording holds the box.
+#[test]
+fn a_box_dragged_up_from_the_ground_is_thrown_into() {
+    use elastoss::app::Tool;
+    use elastoss::target::Target;
+    let dir = scratch("box");
+    let mut harness = Harness::builder()
+        .with_size(SIZE)
+        .with_step_dt(STEP_S)
+        .build_ui_state(
+            |ui, wb: &mut Workbench| wb.ui(ui),
+            Workbench::new(WorkbenchConfig::shipped(Some(dir.clone()))),
+        );
+    harness.step();
+    harness.step();
+    harness.state_mut().placing_mut().tool = Tool::Box;
+    let ground = harness.state().scenario().ground_z_m;
+    let spot = [0.9, 0.2];
+    let from = screen_of(&harness, [spot[0], spot[1], ground]);
+    let to = screen_of(&harness, [spot[0], spot[1], ground + 0.15]);
+    drag(&mut harness, from, to);
+    step_until(&mut harness, |wb| {
+        wb.history().first().is_some_and(|e| e.recorded.is_some())
+    });
+    let entry = harness.state().history()[0].clone();
+    let Target::Box(b) = entry.placed else {
+        panic!("placed {:?}", entry.placed);
+    };
+    // The pointer is at f32 pixels, a pixel is a few mm here: within 5 mm of the height
+    // dragged to, and on the spot pressed within the pick tolerance.
+    assert!((b.floor_m[2] - (ground + 0.15)).abs() < 5e-3, "{b:?}");
+    assert!((b.floor_m[0] - spot[0]).hypot(b.floor_m[1] - spot[1]) < PICK_TOLERANCE_M);
+    assert_eq!((b.width_m, b.wall_height_m), (0.14, 0.1));
+    let meeting = entry.animation.meeting().expect("met").clone();
+    let [rim, floor] = meeting.box_clearance_mm.unwrap();
+    assert!(rim > 0.0 && floor > 0.0, "{meeting:?}");
+    assert_eq!(entry.clear(), Some(true));
+    // The height the panel shows is the one dragged to.
+    assert_eq!(harness.state().placing().height_m, b.floor_m[2] - ground);
+    step_until(&mut harness, |wb| !wb.playback().playing);
+    let scene = harness.state().scene_now();
+    assert_eq!(scene.phase, Phase::Landed);
+    assert_eq!(scene.landing_m.unwrap()[2], b.floor_m[2]);
+    drop(harness);
+    let path = std::fs::read_dir(&dir)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let entities = recorded_entities(&path);
+    assert!(
+        entities.iter().any(|e| e == "/throws/0/world/box"),
+        "{entities:?}"
+    );
+}
+
+/// The wall tool: a drag along the ground stands a wall; a later click on a ground point
+/// behind it throws over it (clearing it, with the clearance shown); the point and moving
+/// tools place where clicked, at the panel's height and velocity.
+#[test]
+fn a_dragged_wall_is_cleared_and_points_and_moving_targets_are_placed_by_clicks() {
+    use elastoss::app::Tool;
+    use elastoss::target::Target;
+    let mut harness = harness();
+    let ground = harness.state().scenario().ground_z_m;
+    harness.state_mut().placing_mut().tool = Tool::Wall;
+    harness.state_mut().placing_mut().wall_height_m = 0.3;
+    let a = screen_of(&harness, [0.6, -0.6, ground]);
+    let b = screen_of(&harness, [0.6, 0.6, ground]);
+    drag(&mut harness, a, b);
+    let walls = harness.state().walls().to_vec();
+    assert_eq!(walls.len(), 1, "{}", harness.state().status());
+    assert!((walls[0].from[0] - 0.6).abs() < PICK_TOLERANCE_M);
+    assert!((walls[0].to[1] - 0.6).abs() < PICK_TOLERANCE_M);
+    assert_eq!(walls[0].height_m, 0.3);
+
+    harness.state_mut().placing_mut().tool = Tool::Ground;
+    let pos = screen_of(&harness, [1.0, 0.1, ground]);
+    click(&mut harness, pos);
+    step_until(&mut harness, |wb| !wb.history().is_empty());
+    let entry = harness.state().history()[0].clone();
+    assert_eq!(entry.walls, walls);
+    let meeting = entry.animation.meeting().expect("met").clone();
+    assert!(
+        meeting.wall_clearance_mm[0].is_some_and(|c| c > 0.0),
+        "{meeting:?}"
+    );
+    assert_eq!(entry.clear(), Some(true));
+    harness.state_mut().clear_walls();
+
+    harness.state_mut().placing_mut().tool = Tool::Point;
+    harness.state_mut().placing_mut().height_m = 0.2;
+    let pos = screen_of(&harness, [0.8, -0.3, ground]);
+    click(&mut harness, pos);
+    step_until(&mut harness, |wb| wb.history().len() == 2);
+    let entry = harness.state().history()[1].clone();
+    assert!(matches!(entry.placed, Target::Point([.., z]) if z == ground + 0.2));
+    assert!(entry.walls.is_empty());
+    // The release model's held-out landings are 1.4 mm off on average: 20 mm is a broken aim.
+    assert!(entry.error_mm() < 20.0, "{} mm", entry.error_mm());
+    let arrival = entry.animation.meeting().unwrap().arrival_m;
+    assert_eq!(entry.animation.landing_point_m(), arrival);
+
+    harness.state_mut().placing_mut().tool = Tool::Moving;
+    harness.state_mut().placing_mut().velocity_m_s = [0.0, 0.4];
+    let pos = screen_of(&harness, [0.7, -0.4, ground]);
+    click(&mut harness, pos);
+    step_until(&mut harness, |wb| wb.history().len() == 3);
+    let entry = harness.state().history()[2].clone();
+    assert!(
+        matches!(entry.placed, Target::Moving { velocity_m_s, .. } if velocity_m_s == [0.0, 0.4])
+    );
+    let meeting = entry.animation.meeting().unwrap();
+    let at = meeting.target_at_arrival_m.unwrap();
+    let landing = entry.landing_m();
+    assert!(1e3 * (landing[0] - at[0]).hypot(landing[1] - at[1]) < 20.0);
+    assert!(at[1] > -0.4 + 0.1, "it moved: {at:?}");
+}

@@ -314,3 +314,51 @@ fn kittest_harness_renders_with_the_rasteriser() {
     changed.run();
     assert_ne!(changed.render().expect("rasteriser renders"), image);
 }
+
+/// Targets off the ground in the workbench's scene: a box's walls and a standing wall are
+/// painted over the ground where the camera sees them, and nothing changes elsewhere.
+#[test]
+fn boxes_and_walls_are_drawn_in_the_scene() {
+    use elastoss::render::scene::{draw_scene, Camera, SceneAt};
+    use elastoss::scenario::Scenario;
+    use elastoss::target::{OpenBox, Target, Wall};
+    let scenario = Scenario::paper();
+    let camera = Camera::orbit();
+    let size = [480, 320];
+    let draw = |scene: SceneAt| {
+        let mut offscreen = opaque_offscreen();
+        render_canvas(&mut offscreen, size, 1.0, move |ui| {
+            let rect = ui.max_rect();
+            draw_scene(ui.painter(), rect, &camera, &scene);
+        })
+    };
+    let plain = SceneAt::idle(&scenario, None);
+    let mut placed = plain.clone();
+    let floor = [0.9, 0.2, -1.35];
+    placed.placed = Some(Target::Box(OpenBox {
+        floor_m: floor,
+        width_m: 0.3,
+        depth_m: 0.3,
+        wall_height_m: 0.2,
+    }));
+    placed.walls = vec![Wall {
+        from: [-0.8, -0.8],
+        to: [-0.8, 0.8],
+        height_m: 0.4,
+    }];
+    let (a, b) = (draw(plain), draw(placed));
+    let rect = Rect::from_min_size(pos2(0.0, 0.0), egui::vec2(size[0] as f32, size[1] as f32));
+    let at = |p: [f64; 3]| {
+        let s = camera.project(rect, p).unwrap();
+        (s.x as u32, s.y as u32)
+    };
+    // Inside the box's faces (a point between its floor and rim), and on the wall's face.
+    for p in [[0.9, 0.2, -1.25], [-0.8, 0.0, -1.3]] {
+        let (x, y) = at(p);
+        assert_ne!(a.pixel(x, y), b.pixel(x, y), "nothing drawn at {p:?}");
+    }
+    // Far from both (the ground in front of the base): the same pixels.
+    let (x, y) = at([0.3, -1.0, -1.5]);
+    assert!(x < size[0] && y < size[1], "in view");
+    assert_eq!(a.pixel(x, y), b.pixel(x, y));
+}

@@ -331,6 +331,52 @@ fn video_command_writes_the_frames_it_reports() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `elastoss video` with targets off the ground: a box and a point at a height, a wall
+/// standing; the throws are reported with their kind and how they met the target (inside the
+/// box's walls, over the wall).
+#[test]
+fn video_command_throws_at_boxes_and_points_over_walls() {
+    let dir = temp_dir("cli-box");
+    let out = dir.join("box.mp4");
+    let (ok, stdout, stderr) = elastoss(&[
+        "video",
+        "--box",
+        "0.9,0.2,-1.35,0.14,0.14,0.1",
+        "--target",
+        "0.7,-0.4,-1.2",
+        "--wall",
+        "0.55,-0.2,0.55,0.7,0.35",
+        "--out",
+        out.to_str().unwrap(),
+        "--size",
+        "160x96",
+        "--fps",
+        "10",
+        "--slowmo",
+        "1",
+        "--json",
+    ]);
+    assert!(ok, "video failed: {stderr}");
+    let json: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    let throws = json["throws"].as_array().unwrap();
+    let kinds: Vec<&str> = throws.iter().map(|t| t["kind"].as_str().unwrap()).collect();
+    // The points are thrown before the boxes.
+    assert_eq!(kinds, ["point", "box"]);
+    for t in throws {
+        let meeting = &t["meeting"];
+        assert_eq!(meeting["clear"], true, "{t}");
+        // The release model's held-out landings are 1.4 mm off on average.
+        assert!(t["error_mm"].as_f64().unwrap() < 20.0, "{t}");
+    }
+    let the_box = &throws[1];
+    assert!(the_box["meeting"]["box_clearance_mm"][0].as_f64().unwrap() > 0.0);
+    assert!(the_box["meeting"]["wall_clearance_mm"][0].as_f64().unwrap() > 0.0);
+    // It came to rest on the box's floor.
+    assert_eq!(the_box["landing"][2].as_f64(), Some(-1.35));
+    assert!(out.is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn video_command_refuses_bad_flags_in_one_line() {
     let dir = temp_dir("cli-bad");

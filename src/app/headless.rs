@@ -7,8 +7,9 @@
 //! throw: then frames are repeated at the same time (with a short real sleep), so the
 //! playback is the same whatever the machine's speed.
 
-use super::{Workbench, WorkbenchConfig};
+use super::{Tool, Workbench, WorkbenchConfig};
 use crate::render::offscreen::{save_png, OutputRenderer};
+use crate::target::{Target, Wall};
 use crate::{Error, Result};
 use egui::{Event, Modifiers, PointerButton, Pos2, RawInput, Rect, Vec2};
 use serde::Serialize;
@@ -18,8 +19,12 @@ use std::time::{Duration, Instant};
 /// How a headless run goes.
 #[derive(Debug, Clone)]
 pub struct HeadlessOptions {
-    /// Ground points to click, in order.
-    pub targets: Vec<[f64; 2]>,
+    /// Targets to place, in order: a ground point is clicked; any other is placed with its
+    /// tool (the panel's sizes set to its own) by a click on the ground below it.
+    pub targets: Vec<Target>,
+    /// Walls to stand before the first throw, each dragged along the ground with the wall
+    /// tool.
+    pub walls: Vec<Wall>,
     /// The window's size in points (= pixels: one pixel per point).
     pub size: [u32; 2],
     /// Where to write the rendered window.
@@ -43,6 +48,7 @@ impl Default for HeadlessOptions {
     fn default() -> Self {
         HeadlessOptions {
             targets: Vec::new(),
+            walls: Vec::new(),
             size: [1440, 900],
             screenshot: None,
             pause_at_s: None,
@@ -59,6 +65,11 @@ impl Default for HeadlessOptions {
 #[derive(Debug, Clone, Serialize)]
 pub struct HeadlessThrow {
     pub target: [f64; 2],
+    /// What was placed: "ground", "point", "box" or "moving".
+    pub kind: &'static str,
+    /// How the throw met a target off the ground (miss, clearances), when it was one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub meeting: Option<crate::target::TargetReport>,
     pub goal: [f64; 2],
     pub category: String,
     pub predicted: [f64; 2],
@@ -133,6 +144,57 @@ impl Driver {
         self.frames += 1;
     }
 
+    /// A left drag from `from` to `to` in eight moves (a drag, not a click, to egui).
+    pub fn drag(&mut self, from: Pos2, to: Pos2, dt_s: f64) {
+        let button = |pos, pressed| Event::PointerButton {
+            pos,
+            button: PointerButton::Primary,
+            pressed,
+            modifiers: Modifiers::NONE,
+        };
+        self.frame(vec![Event::PointerMoved(from)], dt_s);
+        self.frame(vec![button(from, true)], dt_s);
+        for k in 1..=8 {
+            let s = k as f32 / 8.0;
+            self.frame(vec![Event::PointerMoved(from + s * (to - from))], dt_s);
+        }
+        self.frame(vec![button(to, false)], dt_s);
+    }
+
+    /// Where the ground point `p` is on screen, or an error naming `field`.
+    fn on_screen(&self, p: [f64; 2], field: &str) -> Result<Pos2> {
+        self.workbench.screen_point_of(p).ok_or_else(|| {
+            Error::invalid(
+                field,
+                format!("({}, {}) is not in view of the camera", p[0], p[1]),
+            )
+        })
+    }
+
+    /// Sets the tool (and the panel's sizes) that places `target` by a click at its goal.
+    fn choose_tool_for(&mut self, target: &Target) {
+        let ground_z = self.workbench.scenario().ground_z_m;
+        let placing = self.workbench.placing_mut();
+        match *target {
+            Target::Ground(_) => placing.tool = Tool::Ground,
+            Target::Point([.., z]) => {
+                placing.tool = Tool::Point;
+                placing.height_m = z - ground_z;
+            }
+            Target::Box(b) => {
+                placing.tool = Tool::Box;
+                placing.height_m = b.floor_m[2] - ground_z;
+                placing.box_width_m = b.width_m;
+                placing.box_depth_m = b.depth_m;
+                placing.box_wall_m = b.wall_height_m;
+            }
+            Target::Moving { velocity_m_s, .. } => {
+                placing.tool = Tool::Moving;
+                placing.velocity_m_s = velocity_m_s;
+            }
+        }
+    }
+
     /// A left click at `pos`: the pointer moves there, presses, then releases a frame later.
     pub fn click(&mut self, pos: Pos2, dt_s: f64) {
         let button = |pressed| Event::PointerButton {
@@ -185,28 +247,34 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
     // Two frames lay the window out: the viewport's rectangle is known after them.
     driver.frame(Vec::new(), dt);
     driver.frame(Vec::new(), dt);
-    for (k, &target) in options.targets.iter().enumerate() {
-        let pos = driver.workbench.screen_point_of(target).ok_or_else(|| {
-            Error::invalid(
-                "targets",
-                format!(
-                    "({}, {}) is not in view of the camera",
-                    target[0], target[1]
-                ),
-            )
-        })?;
+    for wall in &options.walls {
+        let (from, to) = (
+            driver.on_screen(wall.from, "walls")?,
+            driver.on_screen(wall.to, "walls")?,
+        );
+        let placing = driver.workbench.placing_mut();
+        placing.tool = Tool::Wall;
+        placing.wall_height_m = wall.height_m;
+        let before = driver.workbench.walls().len();
+        driver.drag(from, to, dt);
+        if driver.workbench.walls().len() != before + 1 {
+            return Err(Error::invalid(
+                "walls",
+                driver.workbench.status().to_string(),
+            ));
+        }
+    }
+    for (k, target) in options.targets.iter().enumerate() {
+        let goal = target.goal();
+        let pos = driver.on_screen(goal, "targets")?;
+        driver.choose_tool_for(target);
         let throws_before = driver.workbench.history().len();
         driver.click(pos, dt);
         driver.wait_for_worker(options.timeout)?;
         if driver.workbench.history().len() != throws_before + 1 {
             return Err(Error::invalid(
                 "targets",
-                format!(
-                    "({}, {}): {}",
-                    target[0],
-                    target[1],
-                    driver.workbench.status()
-                ),
+                format!("({}, {}): {}", goal[0], goal[1], driver.workbench.status()),
             ));
         }
         let last = k + 1 == options.targets.len();
@@ -245,6 +313,8 @@ pub fn run_headless(config: WorkbenchConfig, options: &HeadlessOptions) -> Resul
         .iter()
         .map(|e| HeadlessThrow {
             target: e.target,
+            kind: e.placed.kind(),
+            meeting: e.animation.meeting().cloned(),
             goal: e.goal,
             category: e.category.to_string(),
             predicted: [e.solution.predicted[0], e.solution.predicted[1]],

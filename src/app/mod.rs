@@ -1,5 +1,11 @@
 //! The workbench: click a target on the ground, watch the arm throw at it.
 //!
+//! Targets off the ground are placed with the side panel's tool ([`Tool`]): a point at a
+//! height or an open box (press on the ground and drag up to set its height), a wall (drag
+//! along the ground from one end to the other; it stands for the later throws), a target
+//! moving at the panel's velocity. They are aimed at through the goal pipeline's
+//! [`Thrower::aim_target`](crate::solve::aim::Thrower::aim_target) with the release model.
+//!
 //! [`Workbench`] holds the state and draws the whole window into an [`egui::Ui`]
 //! ([`Workbench::ui`]); it knows nothing of eframe, so the native window ([`native`]), the
 //! headless runner ([`headless`]) and the tests (egui_kittest) all drive the same code with
@@ -26,13 +32,14 @@ pub use worker::SolverSettings;
 use crate::actuation::Tau;
 use crate::dataset::workspace::{category, ReachableRegion};
 use crate::learn::LearnOptions;
-use crate::model::{InverseModel, Model};
+use crate::model::{InverseModel, Model, ReleaseModel};
 use crate::progress::ProgressUpdate;
 use crate::record::{Capture, RodFrame};
 use crate::render::camera::Camera;
 use crate::render::scene::{draw_scene, rod_between_frames, SceneAt, ThrowAnimation};
 use crate::scenario::Scenario;
 use crate::solve::goal::{Refinement, Solution};
+use crate::target::{OpenBox, Target, Wall};
 use crate::throw::ThrowOutcome;
 use egui::{PointerButton, Pos2, Rect, Sense};
 use std::path::PathBuf;
@@ -61,6 +68,8 @@ pub struct WorkbenchConfig {
     pub model_source: String,
     /// The amortised inverse that goes with the model (the search's warm start), if any.
     pub inverse: Option<crate::model::InverseModel>,
+    /// The release model that goes with the model, for targets off the ground, if any.
+    pub release: Option<ReleaseModel>,
     /// Where the session's recording is written (`recordings/`); `None`: not recorded.
     pub recordings_dir: Option<PathBuf>,
     /// The folder of learnt throwers (`throwers/`): the thrower of an arm is learnt into, and
@@ -80,6 +89,7 @@ impl WorkbenchConfig {
             model: Model::shipped(),
             model_source: SHIPPED_MODEL_SOURCE.to_string(),
             inverse: Some(crate::model::InverseModel::shipped()),
+            release: Some(ReleaseModel::shipped()),
             recordings_dir,
             throwers_dir: PathBuf::from("throwers"),
             learn_options: None,
@@ -95,6 +105,10 @@ pub struct ThrowEntry {
     pub scenario: Arc<Scenario>,
     /// Where the user clicked.
     pub target: [f64; 2],
+    /// What was placed there (a ground point, a point at a height, a box, a moving target).
+    pub placed: Target,
+    /// The walls standing when it was thrown.
+    pub walls: Vec<Wall>,
     /// What was aimed at: the target, or the nearest reachable point to it.
     pub goal: [f64; 2],
     /// A, B or C by distance (see [`category`]); '-' without a reachable region.
@@ -123,15 +137,26 @@ impl ThrowEntry {
             .map_or(self.solution.tau, |r| r.tau)
     }
 
-    /// The simulated landing of the throw shown.
+    /// Where the throw shown came to rest: its landing on the ground, or on a box's floor or
+    /// at a point's height when it got there.
     pub fn landing_m(&self) -> [f64; 3] {
-        self.animation.capture().outcome.landing_point_m
+        self.animation.landing_point_m()
     }
 
-    /// The miss of the throw shown, in mm.
+    /// The miss of the throw shown, in mm: of its target's hit point when more than a ground
+    /// point (see [`Target::meet`]), else of the landing.
     pub fn error_mm(&self) -> f64 {
+        if let Some(meeting) = self.animation.meeting() {
+            return meeting.miss_mm;
+        }
         let landing = self.landing_m();
         1e3 * (landing[0] - self.goal[0]).hypot(landing[1] - self.goal[1])
+    }
+
+    /// Whether it met every constraint of its target (entered the box and landed on its
+    /// floor, cleared the walls); `None` for a bare ground point.
+    pub fn clear(&self) -> Option<bool> {
+        self.animation.meeting().map(|m| m.clear)
     }
 }
 
@@ -151,6 +176,8 @@ struct Pending {
     id: u64,
     scenario: Arc<Scenario>,
     target: [f64; 2],
+    placed: Target,
+    walls: Vec<Wall>,
     goal: [f64; 2],
     clicked_at: Instant,
     solution: Option<Solution>,
@@ -164,7 +191,86 @@ struct Pending {
 struct KnownThrower {
     model: Arc<Model>,
     inverse: Option<InverseModel>,
+    release: Option<ReleaseModel>,
     source: String,
+}
+
+/// What a click (or a drag) in the viewport places.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tool {
+    /// A point on the ground: a click throws at it (the paper's goals).
+    Ground,
+    /// A point at a height: a click places it at the panel's height; press on the ground and
+    /// drag up to raise it.
+    Point,
+    /// An open box of the panel's size: its floor at the panel's height, or dragged up.
+    Box,
+    /// A wall of the panel's height: press at one end, drag to the other.
+    Wall,
+    /// A target on the ground moving at the panel's velocity from where it is clicked.
+    Moving,
+}
+
+/// The tool and the sizes of what it places (the side panel's "Target" section).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Placing {
+    pub tool: Tool,
+    /// Height above the ground of a point or a box's floor.
+    pub height_m: f64,
+    /// A box's inside width (along x) and depth (along y).
+    pub box_width_m: f64,
+    pub box_depth_m: f64,
+    pub box_wall_m: f64,
+    pub wall_height_m: f64,
+    pub velocity_m_s: [f64; 2],
+}
+
+impl Default for Placing {
+    /// Ground points; boxes the size of SofToss's (14 cm, 10 cm walls) on the ground.
+    fn default() -> Self {
+        Placing {
+            tool: Tool::Ground,
+            height_m: 0.0,
+            box_width_m: 0.14,
+            box_depth_m: 0.14,
+            box_wall_m: 0.1,
+            wall_height_m: 0.3,
+            velocity_m_s: [0.0, 0.3],
+        }
+    }
+}
+
+impl Placing {
+    /// What the tool places at the ground point `p` with its floor `height_m` above a ground
+    /// at `ground_z_m`; `None` for walls (dragged, not clicked).
+    pub fn target_at(&self, p: [f64; 2], height_m: f64, ground_z_m: f64) -> Option<Target> {
+        let z = ground_z_m + height_m.max(0.0);
+        match self.tool {
+            Tool::Ground => Some(Target::Ground(p)),
+            Tool::Point => Some(Target::Point([p[0], p[1], z])),
+            Tool::Box => Some(Target::Box(OpenBox {
+                floor_m: [p[0], p[1], z],
+                width_m: self.box_width_m,
+                depth_m: self.box_depth_m,
+                wall_height_m: self.box_wall_m,
+            })),
+            Tool::Moving => Some(Target::Moving {
+                start_m: p,
+                velocity_m_s: self.velocity_m_s,
+            }),
+            Tool::Wall => None,
+        }
+    }
+}
+
+/// A placement being dragged in the viewport: from the ground point pressed on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Drag {
+    from: [f64; 2],
+    /// The height dragged to (points, boxes) above the ground.
+    height_m: f64,
+    /// The ground point dragged to (walls).
+    to: [f64; 2],
 }
 
 /// The workbench's state; draw it with [`Workbench::ui`].
@@ -175,6 +281,12 @@ pub struct Workbench {
     scenario_path_text: String,
     model: Arc<Model>,
     model_source: String,
+    /// Whether the thrower in use has a release model (targets off the ground need one).
+    has_release: bool,
+    placing: Placing,
+    /// The walls standing: every later throw clears them.
+    walls: Vec<Wall>,
+    drag: Option<Drag>,
     /// The throwers of this session (the model it started with, those learnt since), looked
     /// at first when another arm is loaded.
     known: Vec<KnownThrower>,
@@ -225,14 +337,18 @@ impl Workbench {
         let known = vec![KnownThrower {
             model: model.clone(),
             inverse: config.inverse.clone(),
+            release: config.release.clone(),
             source: config.model_source.clone(),
         }];
+        let has_release = config.release.is_some();
         let worker = {
             let (model, region, path) = (model.clone(), region.clone(), recording_path.clone());
-            let inverse = config.inverse;
+            let (inverse, release) = (config.inverse, config.release);
             std::thread::Builder::new()
                 .name("elastoss-workbench".to_string())
-                .spawn(move || worker::run(model, inverse, region, path, job_rx, update_tx))
+                .spawn(move || {
+                    worker::run(model, inverse, release, region, path, job_rx, update_tx)
+                })
                 .expect("the workbench thread starts")
         };
         let mut workbench = Workbench {
@@ -241,6 +357,10 @@ impl Workbench {
             scenario_source: config.scenario_source,
             model,
             model_source: config.model_source,
+            has_release,
+            placing: Placing::default(),
+            walls: Vec::new(),
+            drag: None,
             known,
             throwers_dir: config.throwers_dir,
             learn_options: config.learn_options,
@@ -339,6 +459,35 @@ impl Workbench {
         self.region.as_deref()
     }
 
+    /// The target tool and its sizes (the side panel's "Target" section).
+    pub fn placing_mut(&mut self) -> &mut Placing {
+        &mut self.placing
+    }
+
+    pub fn placing(&self) -> &Placing {
+        &self.placing
+    }
+
+    /// The walls standing.
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+
+    /// Stands `wall` for the later throws (what a wall dragged in the viewport does).
+    pub fn add_wall(&mut self, wall: Wall) {
+        self.status = format!(
+            "wall from ({:.3}, {:.3}) to ({:.3}, {:.3}) m, {:.2} m high: later throws clear it",
+            wall.from[0], wall.from[1], wall.to[0], wall.to[1], wall.height_m
+        );
+        self.walls.push(wall);
+    }
+
+    /// Takes the walls down.
+    pub fn clear_walls(&mut self) {
+        self.walls.clear();
+        self.status = "walls removed".to_string();
+    }
+
     /// The targets clicked whose throw is still being solved or simulated.
     pub fn pending_targets(&self) -> Vec<[f64; 2]> {
         self.pending.iter().map(|p| p.target).collect()
@@ -389,6 +538,8 @@ impl Workbench {
                 scene.rod_nodes_m = rod_between_frames(&pending.frames, self.playback.time_s);
                 scene.object_m = Some(scene.tip_m());
                 scene.goal = Some(pending.goal);
+                scene.placed = placed_shown(&pending.placed);
+                scene.walls = pending.walls.clone();
                 scene.predicted_landing_m = pending
                     .solution
                     .as_ref()
@@ -397,11 +548,35 @@ impl Workbench {
             }
             (None, Some(entry)) => entry.animation.at(self.playback.time_s),
             // The workspace drawn is the model's: not shown on an arm the model is not for.
-            (None, None) => SceneAt::idle(
-                &self.scenario,
-                self.region.clone().filter(|_| self.arm_mismatch().is_ok()),
-            ),
+            (None, None) => {
+                let mut scene = SceneAt::idle(
+                    &self.scenario,
+                    self.region.clone().filter(|_| self.arm_mismatch().is_ok()),
+                );
+                scene.walls = self.walls.clone();
+                scene
+            }
         };
+        // What is being placed, drawn as it is dragged, over the throw shown.
+        if let Some(drag) = &self.drag {
+            match self.placing.tool {
+                Tool::Wall => scene.walls.push(Wall {
+                    from: drag.from,
+                    to: drag.to,
+                    height_m: self.placing.wall_height_m,
+                }),
+                _ => {
+                    let dragged =
+                        self.placing
+                            .target_at(drag.from, drag.height_m, self.scenario.ground_z_m);
+                    if let Some(target) = dragged {
+                        scene.placed = Some(target);
+                        scene.goal = Some(target.goal());
+                        scene.meeting = None;
+                    }
+                }
+            }
+        }
         let shown = self.streaming.or(self.selected().map(|e| e.id));
         scene.targets = self
             .history
@@ -434,22 +609,49 @@ impl Workbench {
             .find(|p| p.id == id && !p.frames.is_empty())
     }
 
-    /// Aims a throw at the ground point `target` (what a click in the viewport does).
+    /// Aims a throw at the ground point `target` (what a click in the viewport does with the
+    /// ground tool).
     pub fn throw_at(&mut self, ctx: &egui::Context, target: [f64; 2]) {
+        self.throw_at_target(ctx, Target::Ground(target));
+    }
+
+    /// Aims a throw at `placed` with the walls standing.
+    pub fn throw_at_target(&mut self, ctx: &egui::Context, placed: Target) {
         // A model knows only its own arm: another scenario gets no throw, and says why.
         if let Err(why) = self.arm_mismatch() {
             self.status = why;
             return;
         }
+        let off_ground = !matches!(placed, Target::Ground(_)) || !self.walls.is_empty();
+        if off_ground && !self.has_release {
+            self.status = format!(
+                "a {} target{} needs a release model, and none goes with {} (`elastoss learn --release`, or `elastoss train --release` saved as release.json beside the model)",
+                placed.kind(),
+                if self.walls.is_empty() { "" } else { " with walls" },
+                self.model_source
+            );
+            return;
+        }
         // The goal pipeline decides where to aim (the nearest reachable point when outside);
         // until it has, the clicked point is shown.
+        let target = placed.goal();
         let goal = target;
-        self.status = format!("throwing at ({:.3}, {:.3})", target[0], target[1]);
+        self.status = match placed {
+            Target::Ground(_) => format!("throwing at ({:.3}, {:.3})", target[0], target[1]),
+            _ => format!(
+                "throwing at a {} at ({:.3}, {:.3}), z = {:.3} m",
+                placed.kind(),
+                target[0],
+                target[1],
+                placed.height_m(self.scenario.ground_z_m)
+            ),
+        };
         let id = self.next_id;
         self.next_id += 1;
         let job = Job::Throw {
             id,
-            target,
+            target: placed,
+            walls: self.walls.clone(),
             scenario: self.scenario.clone(),
             settings: self.settings,
             repaint: ctx.clone(),
@@ -460,6 +662,8 @@ impl Workbench {
                 id,
                 scenario: self.scenario.clone(),
                 target,
+                placed,
+                walls: self.walls.clone(),
                 goal,
                 clicked_at: Instant::now(),
                 solution: None,
@@ -555,6 +759,7 @@ impl Workbench {
                 found = Some(KnownThrower {
                     model: Arc::new(shipped),
                     inverse: Some(InverseModel::shipped()),
+                    release: Some(ReleaseModel::shipped()),
                     source: SHIPPED_MODEL_SOURCE.to_string(),
                 });
             }
@@ -566,6 +771,7 @@ impl Workbench {
                     found = Some(KnownThrower {
                         model: Arc::new(t.model),
                         inverse: t.inverse,
+                        release: t.release,
                         source: t.model_path.display().to_string(),
                     });
                 }
@@ -602,9 +808,11 @@ impl Workbench {
         self.region = thrower.model.workspace.clone().map(Arc::new);
         self.model = thrower.model.clone();
         self.model_source = thrower.source;
+        self.has_release = thrower.release.is_some();
         self.send(Job::UseModel {
             model: thrower.model,
             inverse: thrower.inverse.map(Box::new),
+            release: thrower.release.map(Box::new),
         });
     }
 
@@ -684,6 +892,7 @@ impl Workbench {
             Ok(Some(t)) => KnownThrower {
                 model: Arc::new(t.model),
                 inverse: t.inverse,
+                release: t.release,
                 source: t.model_path.display().to_string(),
             },
             Ok(None) => {
@@ -782,12 +991,14 @@ impl Workbench {
                 } => {
                     let region = self.region.clone();
                     if let Some(entry) = self.history.iter_mut().find(|e| e.id == id) {
-                        entry.animation = Arc::new(ThrowAnimation::new(
+                        entry.animation = Arc::new(animation_of(
                             capture,
                             &entry.scenario,
-                            Some(entry.goal),
-                            Some([entry.solution.predicted[0], entry.solution.predicted[1]]),
+                            entry.goal,
+                            &entry.solution,
                             region,
+                            &entry.placed,
+                            &entry.walls,
                         ));
                         entry.refinement = Some(*refinement);
                     }
@@ -850,17 +1061,21 @@ impl Workbench {
             return;
         };
         let open_loop = capture.outcome;
-        let animation = ThrowAnimation::new(
+        let animation = animation_of(
             capture,
             &pending.scenario,
-            Some(pending.goal),
-            Some([solution.predicted[0], solution.predicted[1]]),
+            pending.goal,
+            &solution,
             self.region.clone(),
+            &pending.placed,
+            &pending.walls,
         );
         self.history.push(ThrowEntry {
             id,
             scenario: pending.scenario,
             target: pending.target,
+            placed: pending.placed,
+            walls: pending.walls,
             goal: pending.goal,
             category: self
                 .region
@@ -923,13 +1138,22 @@ impl Workbench {
     }
 
     /// The 3D view: orbit (left drag), pan (right or middle drag, or shift + left drag),
-    /// zoom (scroll), and a click on the ground sets a target.
+    /// zoom (scroll), and a click on the ground sets a target. With a tool that places (all
+    /// but the ground point), a left drag places instead and the right drag orbits.
     fn viewport(&mut self, ui: &mut egui::Ui) {
         let rect = ui.available_rect_before_wrap();
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
         self.viewport_rect = Some(rect);
         let shift = ui.input(|i| i.modifiers.shift);
-        if response.dragged_by(PointerButton::Primary) && !shift {
+        let places = self.placing.tool != Tool::Ground;
+        if places && !shift {
+            self.drag_placement(ui.ctx(), rect, &response);
+            if response.dragged_by(PointerButton::Secondary) {
+                self.camera.orbit_by(rect, response.drag_delta());
+            } else if response.dragged_by(PointerButton::Middle) {
+                self.camera.pan_by(rect, response.drag_delta());
+            }
+        } else if response.dragged_by(PointerButton::Primary) && !shift {
             self.camera.orbit_by(rect, response.drag_delta());
         } else if response.dragged_by(PointerButton::Secondary)
             || response.dragged_by(PointerButton::Middle)
@@ -948,8 +1172,13 @@ impl Workbench {
             let picked = response
                 .interact_pointer_pos()
                 .and_then(|pos| self.camera.pick_ground(rect, pos, self.scenario.ground_z_m));
-            match picked {
-                Some(target) => self.throw_at(ui.ctx(), target),
+            let ground_z = self.scenario.ground_z_m;
+            match picked.map(|p| self.placing.target_at(p, self.placing.height_m, ground_z)) {
+                Some(Some(target)) => self.throw_at_target(ui.ctx(), target),
+                Some(None) => {
+                    self.status =
+                        "drag along the ground from one end of the wall to the other".to_string()
+                }
                 None => self.status = "that is above the horizon: click on the ground".to_string(),
             }
         }
@@ -971,6 +1200,74 @@ impl Workbench {
     }
 }
 
+impl Workbench {
+    /// A left drag with a placing tool: pressed on the ground at a point, it raises a point or
+    /// a box to the height pointed at above it (and throws when let go), or draws a wall from
+    /// there to the ground point under the pointer (and stands it when let go).
+    fn drag_placement(&mut self, ctx: &egui::Context, rect: Rect, response: &egui::Response) {
+        let ground_z = self.scenario.ground_z_m;
+        let pointer = response.interact_pointer_pos();
+        if response.drag_started_by(PointerButton::Primary) {
+            // Where the press was (the drag starts a few points later).
+            let pressed = ctx.input(|i| i.pointer.press_origin()).or(pointer);
+            self.drag = pressed
+                .and_then(|pos| self.camera.pick_ground(rect, pos, ground_z))
+                .map(|from| Drag {
+                    from,
+                    height_m: self.placing.height_m,
+                    to: from,
+                });
+            if self.drag.is_none() {
+                self.status = "start on the ground to place a target".to_string();
+            }
+        }
+        let Some(mut drag) = self.drag else {
+            return;
+        };
+        if let Some(pos) = pointer {
+            match self.placing.tool {
+                Tool::Wall => {
+                    if let Some(to) = self.camera.pick_ground(rect, pos, ground_z) {
+                        drag.to = to;
+                    }
+                }
+                _ => {
+                    if let Some(z) = self.camera.pick_height(rect, pos, drag.from) {
+                        drag.height_m = (z - ground_z).max(0.0);
+                    }
+                }
+            }
+            self.drag = Some(drag);
+        }
+        if !response.drag_stopped_by(PointerButton::Primary) {
+            return;
+        }
+        self.drag = None;
+        match self.placing.tool {
+            Tool::Wall => {
+                let length = (drag.to[0] - drag.from[0]).hypot(drag.to[1] - drag.from[1]);
+                if length < 0.01 {
+                    self.status =
+                        "a wall needs two ends: drag further along the ground".to_string();
+                } else {
+                    self.add_wall(Wall {
+                        from: drag.from,
+                        to: drag.to,
+                        height_m: self.placing.wall_height_m,
+                    });
+                }
+            }
+            _ => {
+                // The height dragged to becomes the panel's, for the next clicks.
+                self.placing.height_m = drag.height_m;
+                if let Some(target) = self.placing.target_at(drag.from, drag.height_m, ground_z) {
+                    self.throw_at_target(ctx, target);
+                }
+            }
+        }
+    }
+}
+
 impl Drop for Workbench {
     /// Stops the worker after its last job, which completes the recording file.
     fn drop(&mut self) {
@@ -980,6 +1277,30 @@ impl Drop for Workbench {
         if let Some(worker) = self.worker.take() {
             let _ = worker.join();
         }
+    }
+}
+
+/// The target drawn for `placed`: none for a bare ground point (the goal's marker is).
+fn placed_shown(placed: &Target) -> Option<Target> {
+    (!matches!(placed, Target::Ground(_))).then_some(*placed)
+}
+
+/// The animation of a throw of the session: at its target with its walls when more than a
+/// bare ground point.
+fn animation_of(
+    capture: Capture,
+    scenario: &Scenario,
+    goal: [f64; 2],
+    solution: &Solution,
+    region: Option<Arc<ReachableRegion>>,
+    placed: &Target,
+    walls: &[Wall],
+) -> ThrowAnimation {
+    let predicted = [solution.predicted[0], solution.predicted[1]];
+    let animation = ThrowAnimation::new(capture, scenario, Some(goal), Some(predicted), region);
+    match (placed, walls) {
+        (Target::Ground(_), []) => animation,
+        _ => animation.with_target(*placed, walls.to_vec()),
     }
 }
 

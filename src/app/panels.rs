@@ -1,7 +1,7 @@
 //! The workbench's side panels: the current throw, solver settings, scenario, model and
 //! recording on the left; history and plots on the right; playback and camera at the bottom.
 
-use super::{Workbench, SLOWEST_SPEED};
+use super::{Tool, Workbench, SLOWEST_SPEED};
 use crate::render::camera::Camera;
 use egui::{Color32, RichText};
 use egui_plot::{Line, Plot, PlotPoints, Points, VLine};
@@ -47,6 +47,8 @@ fn left_panel(wb: &mut Workbench, ui: &mut egui::Ui) {
     ui.separator();
     current_throw(wb, ui);
     ui.separator();
+    target_section(wb, ui);
+    ui.separator();
     ui.strong("Solver");
     ui.checkbox(&mut wb.settings.refine, "Refine on the simulator");
     ui.checkbox(
@@ -84,6 +86,34 @@ fn current_throw(wb: &mut Workbench, ui: &mut egui::Ui) {
         .show(ui, |ui| {
             grid_row(ui, "throw", format!("#{}", entry.id));
             grid_row(ui, "goal", fmt_point(entry.goal));
+            let ground_z = entry.scenario.ground_z_m;
+            if !matches!(entry.placed, crate::target::Target::Ground(_)) {
+                grid_row(
+                    ui,
+                    "target",
+                    format!(
+                        "{} at z = {:.3} m",
+                        entry.placed.kind(),
+                        entry.placed.height_m(ground_z)
+                    ),
+                );
+            }
+            if let Some(m) = entry.animation.meeting() {
+                if let Some([rim, floor]) = m.box_clearance_mm {
+                    grid_row(
+                        ui,
+                        "inside the walls",
+                        format!("rim {rim:.1} mm, floor {floor:.1} mm"),
+                    );
+                }
+                for (k, c) in m.wall_clearance_mm.iter().enumerate() {
+                    let text =
+                        c.map_or("not passed over".to_string(), |c| format!("{c:.1} mm over"));
+                    grid_row(ui, &format!("wall {}", k + 1), text);
+                }
+                let verdict = if m.clear { "yes" } else { "no" };
+                grid_row(ui, "constraints met", verdict);
+            }
             if entry.target != entry.goal {
                 grid_row(ui, "clicked", fmt_point(entry.target));
             }
@@ -122,6 +152,87 @@ fn current_throw(wb: &mut Workbench, ui: &mut egui::Ui) {
                 grid_row(ui, "click to first frame", format!("{ms:.1} ms"));
             }
         });
+}
+
+/// The target tool: what a click or a drag in the viewport places, and its sizes.
+fn target_section(wb: &mut Workbench, ui: &mut egui::Ui) {
+    ui.strong("Target");
+    let placing = &mut wb.placing;
+    ui.horizontal_wrapped(|ui| {
+        for (tool, name) in [
+            (Tool::Ground, "Ground point"),
+            (Tool::Point, "Point"),
+            (Tool::Box, "Box"),
+            (Tool::Wall, "Wall"),
+            (Tool::Moving, "Moving"),
+        ] {
+            ui.selectable_value(&mut placing.tool, tool, name);
+        }
+    });
+    let metres = |ui: &mut egui::Ui, label: &str, value: &mut f64, max: f64| {
+        ui.horizontal(|ui| {
+            let label = ui.label(label);
+            ui.add(
+                egui::DragValue::new(value)
+                    .range(0.0..=max)
+                    .speed(0.005)
+                    .fixed_decimals(3)
+                    .suffix(" m"),
+            )
+            .labelled_by(label.id);
+        });
+    };
+    match placing.tool {
+        Tool::Ground => {
+            ui.label("click on the ground to throw; drag to orbit");
+        }
+        Tool::Point | Tool::Box => {
+            let what = if placing.tool == Tool::Box {
+                "floor"
+            } else {
+                "point"
+            };
+            metres(
+                ui,
+                &format!("{what} above the ground"),
+                &mut placing.height_m,
+                10.0,
+            );
+            if placing.tool == Tool::Box {
+                metres(ui, "box width (x)", &mut placing.box_width_m, 2.0);
+                metres(ui, "box depth (y)", &mut placing.box_depth_m, 2.0);
+                metres(ui, "box wall height", &mut placing.box_wall_m, 2.0);
+            }
+            ui.label("click on the ground to place it, or press there and drag up to raise it; right drag orbits");
+        }
+        Tool::Wall => {
+            metres(ui, "wall height", &mut placing.wall_height_m, 10.0);
+            ui.label("drag along the ground from one end to the other; right drag orbits");
+        }
+        Tool::Moving => {
+            ui.horizontal(|ui| {
+                ui.label("velocity");
+                for v in &mut placing.velocity_m_s {
+                    ui.add(
+                        egui::DragValue::new(v)
+                            .range(-5.0..=5.0)
+                            .speed(0.01)
+                            .fixed_decimals(2),
+                    );
+                }
+                ui.label("m/s");
+            });
+            ui.label("click where it is when the run-up begins");
+        }
+    }
+    if !wb.walls.is_empty() {
+        ui.horizontal(|ui| {
+            ui.label(format!("{} wall(s) standing", wb.walls.len()));
+            if ui.small_button("Remove walls").clicked() {
+                wb.clear_walls();
+            }
+        });
+    }
 }
 
 fn scenario_section(wb: &mut Workbench, ui: &mut egui::Ui) {

@@ -5,11 +5,12 @@
 
 use crate::actuation::Actuation;
 use crate::dataset::workspace::ReachableRegion;
-use crate::model::{InverseModel, Model};
+use crate::model::{InverseModel, Model, ReleaseModel};
 use crate::record::{self, Capture, RecordOptions, RodFrame, Session};
 use crate::scenario::Scenario;
-use crate::solve::aim::{AimOptions, Outside, Thrower};
+use crate::solve::aim::{AimOptions, Geometry, Outside, Thrower};
 use crate::solve::goal::{Refinement, Solution, SolveOptions};
+use crate::target::{Target, Wall};
 use crate::throw::{Arm, SimulatedArm, ThrowOutcome};
 use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, Sender};
@@ -46,8 +47,11 @@ impl Default for SolverSettings {
 pub(crate) enum Job {
     Throw {
         id: u64,
-        /// Where the user clicked; the pipeline moves it into the workspace when outside.
-        target: [f64; 2],
+        /// What the user placed; a ground point outside the workspace is moved to the nearest
+        /// reachable point.
+        target: Target,
+        /// The walls standing.
+        walls: Vec<Wall>,
         scenario: Arc<Scenario>,
         settings: SolverSettings,
         /// Woken after each result.
@@ -59,6 +63,8 @@ pub(crate) enum Job {
         model: Arc<Model>,
         /// Boxed: an inverse is far larger than the other jobs.
         inverse: Option<Box<InverseModel>>,
+        /// For targets off the ground.
+        release: Option<Box<ReleaseModel>>,
     },
     /// Complete the session's recording file (it goes on recording afterwards).
     Save {
@@ -110,6 +116,8 @@ struct Logged {
     scenario: Arc<Scenario>,
     actuation: Actuation,
     goal: [f64; 2],
+    /// The target and walls, when more than a ground point.
+    geometry: Option<Geometry>,
     notes: Vec<String>,
 }
 
@@ -133,10 +141,11 @@ impl Recording {
         }
         let session = self.session.as_mut().expect("just opened");
         session
-            .add_throw(
+            .add_aimed_throw(
                 &throw.scenario,
                 &throw.actuation,
                 Some(throw.goal),
+                throw.geometry.as_ref(),
                 &throw.notes,
             )
             .map_err(|e| e.to_string())?;
@@ -154,7 +163,13 @@ impl Recording {
             Session::create(Some(path), &RecordOptions::default()).map_err(|e| e.to_string())?;
         for t in &self.logged {
             session
-                .add_throw(&t.scenario, &t.actuation, Some(t.goal), &t.notes)
+                .add_aimed_throw(
+                    &t.scenario,
+                    &t.actuation,
+                    Some(t.goal),
+                    t.geometry.as_ref(),
+                    &t.notes,
+                )
                 .map_err(|e| e.to_string())?;
         }
         Ok(session)
@@ -186,6 +201,7 @@ impl Recording {
 pub(crate) fn run(
     model: Arc<Model>,
     inverse: Option<InverseModel>,
+    release: Option<ReleaseModel>,
     region: Option<Arc<ReachableRegion>>,
     recording_path: Option<PathBuf>,
     jobs: Receiver<Job>,
@@ -197,7 +213,8 @@ pub(crate) fn run(
         (*model).clone(),
         inverse,
         region.map(|r| (*r).clone()),
-    );
+    )
+    .map(|t| with_release(t, release));
     let mut recording = Recording {
         path: recording_path,
         session: None,
@@ -208,6 +225,7 @@ pub(crate) fn run(
             Job::Throw {
                 id,
                 target,
+                walls,
                 scenario,
                 settings,
                 repaint,
@@ -221,16 +239,17 @@ pub(crate) fn run(
                         if thrower.scenario != *scenario {
                             thrower.scenario = (*scenario).clone();
                         }
-                        throw_at(id, thrower, &scenario, target, settings, &send)
+                        throw_at(id, thrower, &scenario, &target, &walls, settings, &send)
                     }
                     Err(e) => Err(e.to_string()),
                 };
                 match thrown {
-                    Ok((goal, actuation, notes)) => {
+                    Ok((goal, actuation, geometry, notes)) => {
                         let result = recording.add(Logged {
                             scenario,
                             actuation,
                             goal,
+                            geometry,
                             notes,
                         });
                         send(Update::Recorded { id, result });
@@ -238,10 +257,15 @@ pub(crate) fn run(
                     Err(message) => send(Update::Failed { id, message }),
                 }
             }
-            Job::UseModel { model, inverse } => {
+            Job::UseModel {
+                model,
+                inverse,
+                release,
+            } => {
                 let region = model.workspace.clone();
                 let inverse = inverse.map(|inverse| *inverse);
-                thrower = Thrower::new(Scenario::paper(), (*model).clone(), inverse, region);
+                thrower = Thrower::new(Scenario::paper(), (*model).clone(), inverse, region)
+                    .map(|t| with_release(t, release.map(|r| *r)));
             }
             Job::Save {
                 open_viewer,
@@ -257,6 +281,13 @@ pub(crate) fn run(
         }
     }
     recording.finish();
+}
+
+fn with_release(thrower: Thrower, release: Option<ReleaseModel>) -> Thrower {
+    match release {
+        Some(release) => thrower.with_release(release),
+        None => thrower,
+    }
 }
 
 /// The arm of the workbench: the first throw of a goal (the open loop) is simulated with its
@@ -300,17 +331,22 @@ impl Arm for StreamingArm<'_> {
     }
 }
 
-/// Aims at `target` through the goal pipeline (an unreachable target is moved to the nearest
-/// reachable point), sending each result as it comes. Returns the goal aimed at, the actuation
-/// finally thrown and the notes for the recording.
+/// What a throw leaves for the recording: the goal aimed at, the actuation finally thrown,
+/// the target's geometry (off the ground) and the notes.
+type Thrown = ([f64; 2], Actuation, Option<Geometry>, Vec<String>);
+
+/// Aims at `target` with `walls` standing through the goal pipeline (a ground point outside
+/// the workspace is moved to the nearest reachable point; any other target out of reach is
+/// refused with the reason), sending each result as it comes.
 fn throw_at(
     id: u64,
     thrower: &Thrower,
     scenario: &Scenario,
-    target: [f64; 2],
+    target: &Target,
+    walls: &[Wall],
     settings: SolverSettings,
     send: &dyn Fn(Update),
-) -> Result<([f64; 2], Actuation, Vec<String>), String> {
+) -> Result<Thrown, String> {
     let options = AimOptions {
         solve: SolveOptions {
             iterations: settings.iterations,
@@ -328,7 +364,7 @@ fn throw_at(
         streamed: false,
     };
     let aim = thrower
-        .aim_on(target, &options, &mut arm, &mut |goal, solution| {
+        .aim_target_on(target, walls, &options, &mut arm, &mut |goal, solution| {
             send(Update::Solved {
                 id,
                 goal,
@@ -337,8 +373,14 @@ fn throw_at(
         })
         .map_err(|e| e.to_string())?;
     let notes = aim.notes();
+    let geometry = aim.geometry;
     let Some(refinement) = aim.refined else {
-        return Ok((aim.goal, Actuation::mirrored(aim.open_loop.tau), notes));
+        return Ok((
+            aim.goal,
+            Actuation::mirrored(aim.open_loop.tau),
+            geometry,
+            notes,
+        ));
     };
     let refined = Actuation::mirrored(refinement.tau);
     let capture = record::capture(scenario, &refined, record::DEFAULT_FRAME_RATE_HZ)
@@ -348,5 +390,5 @@ fn throw_at(
         refinement: Box::new(refinement),
         capture,
     });
-    Ok((aim.goal, refined, notes))
+    Ok((aim.goal, refined, geometry, notes))
 }

@@ -1,10 +1,11 @@
 //! `elastoss app` (and plain `elastoss`): the workbench, in a window or headless.
 
-use super::args::{ArmArg, ModelArg};
+use super::args::{strip, ArmArg, ModelArg};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::app::{headless, native, SolverSettings, WorkbenchConfig, SLOWEST_SPEED};
 use elastoss::solve::goal::SolveOptions;
+use elastoss::target::{Target, Wall};
 use std::path::PathBuf;
 
 /// The workbench (also plain `elastoss`): click a target on the ground, watch the arm throw
@@ -20,10 +21,29 @@ pub struct Args {
     /// Run without a window, on the synthetic clicks of --target
     #[arg(long)]
     pub headless: bool,
-    /// With --headless: a ground point to click, in metres (repeat for several throws)
-    #[arg(long, value_name = "x,y", allow_hyphen_values = true, value_parser = parse::point,
-          requires = "headless")]
-    pub target: Vec<[f64; 2]>,
+    /// With --headless: a point to click, in metres: x,y on the ground, or x,y,z where the
+    /// object comes down through the height z (repeat for several throws)
+    #[arg(long, value_name = "x,y[,z]", allow_hyphen_values = true, requires = "headless",
+          value_parser = |t: &str| Target::parse_point("--target", t).map_err(strip("--target")))]
+    pub target: Vec<Target>,
+    /// With --headless: an open box to throw into, placed with the box tool after the
+    /// --target throws: floor centre x,y,z, width (along x), depth (along y), wall height, in
+    /// metres; repeat for several
+    #[arg(long = "box", value_name = "x,y,z,width,depth,wall_height", allow_hyphen_values = true,
+          requires = "headless",
+          value_parser = |t: &str| Target::parse_box("--box", t).map_err(strip("--box")))]
+    pub in_box: Vec<Target>,
+    /// With --headless: a target moving on the ground, placed with the moving tool after the
+    /// boxes: x,y when the run-up starts, vx,vy in m/s; repeat for several
+    #[arg(long, value_name = "x,y,vx,vy", allow_hyphen_values = true, requires = "headless",
+          value_parser = |t: &str| Target::parse_moving("--moving", t).map_err(strip("--moving")))]
+    pub moving: Vec<Target>,
+    /// With --headless: a wall dragged along the ground from x1,y1 to x2,y2, height metres
+    /// high, before the first throw; every throw clears it; repeat for several
+    #[arg(long, value_name = "x1,y1,x2,y2,height", allow_hyphen_values = true,
+          requires = "headless",
+          value_parser = |t: &str| Wall::parse("--wall", t).map_err(strip("--wall")))]
+    pub wall: Vec<Wall>,
     /// With --headless: write the rendered window, after the last throw, as a PNG
     #[arg(long, value_name = "F.png", requires = "headless")]
     pub screenshot: Option<PathBuf>,
@@ -67,7 +87,11 @@ pub struct Args {
     pub json: bool,
 }
 
-pub const FIELDS: Fields = &[("targets", "--target"), ("size", "--size")];
+pub const FIELDS: Fields = &[
+    ("targets", "--target"),
+    ("walls", "--wall"),
+    ("size", "--size"),
+];
 
 /// A playback speed in [SLOWEST_SPEED, 1].
 fn speed(text: &str) -> Result<f64, String> {
@@ -102,6 +126,7 @@ pub fn run(args: Args) -> Outcome {
         config.model = args.model.open(None)?;
         config.model_source = path.display().to_string();
         config.inverse = args.model.inverse(&config.model)?;
+        config.release = elastoss::model::ReleaseModel::beside(path, &config.model)?;
     }
     // The model's own arm unless another is named (shown, but not thrown, when it differs).
     let arm = ArmArg {
@@ -141,8 +166,12 @@ pub fn run(args: Args) -> Outcome {
         return Ok(());
     }
     let defaults = headless::HeadlessOptions::default();
+    let mut targets = args.target;
+    targets.extend(args.in_box);
+    targets.extend(args.moving);
     let options = headless::HeadlessOptions {
-        targets: args.target,
+        targets,
+        walls: args.wall,
         size: args.size.unwrap_or(defaults.size),
         screenshot: args.screenshot,
         pause_at_s: args.pause_at,

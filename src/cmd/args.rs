@@ -170,7 +170,7 @@ pub struct TargetArgs {
 }
 
 /// A library error's message without its leading "flag: " (clap names the flag itself).
-fn strip(flag: &'static str) -> impl Fn(elastoss::Error) -> String {
+pub fn strip(flag: &'static str) -> impl Fn(elastoss::Error) -> String {
     move |e| {
         let message = e.to_string();
         message

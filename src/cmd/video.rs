@@ -1,9 +1,10 @@
 //! `elastoss video`: an off-screen demo video of throws at several goals.
 
-use super::args::{check_quick_output, ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
+use super::args::{check_quick_output, strip, ArmArg, JsonArg, ModelArg, OutsideArg, SolverArgs};
 use super::failure::{Failure, Fields, Outcome};
 use super::{output, parse};
 use elastoss::solve::aim::Thrower;
+use elastoss::target::{Target, Wall};
 use elastoss::video::{self, CameraPreset, VideoFormat, VideoOptions};
 use std::path::PathBuf;
 
@@ -30,14 +31,41 @@ impl From<CameraArg> for CameraPreset {
 ///
 /// H.264 in MP4 (plays in browsers and players), or a looping GIF with --gif. The file
 /// appears only when complete; Ctrl-C stops without leaving one. The goals are aimed at with
-/// the solver flags of `elastoss solve`.
+/// the solver flags of `elastoss solve`; targets off the ground (--target x,y,z, --box,
+/// --moving, --wall) as `elastoss solve` aims at them, after the --targets, and drawn with
+/// the throw.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     #[arg(long, value_name = "x,y;x,y", allow_hyphen_values = true,
           value_parser = parse::targets,
+          required_unless_present_any = ["target", "in_box", "moving"],
           help = format!("The goals on the ground, in metres, thrown in order (at most {})",
                          parse::MAX_TARGETS))]
-    pub targets: parse::Targets,
+    pub targets: Option<parse::Targets>,
+    /// A point to throw at: x,y on the ground, or x,y,z where the object comes down through
+    /// the height z (repeat for several; thrown after --targets)
+    #[arg(long, value_name = "x,y[,z]", allow_hyphen_values = true,
+          value_parser = |t: &str| Target::parse_point("--target", t).map_err(strip("--target")))]
+    pub target: Vec<Target>,
+    /// An open box to throw into: floor centre x,y,z, width (x), depth (y), wall height, in
+    /// metres (repeat for several; thrown after the points)
+    #[arg(long = "box", value_name = "x,y,z,width,depth,wall_height", allow_hyphen_values = true,
+          value_parser = |t: &str| Target::parse_box("--box", t).map_err(strip("--box")))]
+    pub in_box: Vec<Target>,
+    /// A target moving on the ground: x,y when the run-up starts, vx,vy in m/s (repeat for
+    /// several; thrown last)
+    #[arg(long, value_name = "x,y,vx,vy", allow_hyphen_values = true,
+          value_parser = |t: &str| Target::parse_moving("--moving", t).map_err(strip("--moving")))]
+    pub moving: Vec<Target>,
+    /// A wall from x1,y1 to x2,y2, height metres high, standing for every throw: each passes
+    /// above it (repeat for several)
+    #[arg(long, value_name = "x1,y1,x2,y2,height", allow_hyphen_values = true,
+          value_parser = |t: &str| Wall::parse("--wall", t).map_err(strip("--wall")))]
+    pub wall: Vec<Wall>,
+    /// The release model that aims at targets off the ground [default: release.json beside
+    /// the model; with the shipped model, the shipped one]
+    #[arg(long, value_name = "R.json")]
+    pub release_model: Option<PathBuf>,
     /// The video to write (.mp4, or .gif with --gif)
     #[arg(long, value_name = "V.mp4")]
     pub out: PathBuf,
@@ -73,7 +101,8 @@ pub struct Args {
 
 pub const FIELDS: Fields = &[
     ("targets", "--targets"),
-    ("target", "--targets"),
+    ("target", "--target"),
+    ("wall", "--wall"),
     ("slowmo", "--slowmo"),
     ("size_px", "--size"),
     ("fps", "--fps"),
@@ -107,16 +136,34 @@ pub fn run(args: Args) -> Outcome {
     let mut inputs: Vec<&std::path::Path> = read.iter().map(PathBuf::as_path).collect();
     inputs.extend(args.scenario.file());
     inputs.extend(args.solver.inverse_file());
+    inputs.extend(args.release_model.as_deref());
     check_quick_output(&args.out, &inputs, "--out")?;
     let model = args.model.open(None)?;
     let scenario = args.scenario.for_model(&model, None)?;
     let inverse = args.solver.inverse(&args.model, &model)?;
     // Unreachable goals are refused before any frame is drawn, naming the flag.
     let thrower = Thrower::new(scenario.clone(), model.clone(), None, None)?;
-    for &target in &args.targets.0 {
+    let ground = args.targets.map_or_else(Vec::new, |t| t.0);
+    for &target in &ground {
         args.outside.check(&thrower, target, "--targets")?;
     }
-    let mut options = VideoOptions::new(args.targets.0, args.out);
+    let mut targets: Vec<Target> = ground.into_iter().map(Target::Ground).collect();
+    targets.extend(args.target);
+    targets.extend(args.in_box);
+    targets.extend(args.moving);
+    let off_ground =
+        !args.wall.is_empty() || targets.iter().any(|t| !matches!(t, Target::Ground(_)));
+    let release = match off_ground {
+        true => Some(args.model.release(
+            args.release_model.as_deref(),
+            &model,
+            "targets off the ground and walls",
+        )?),
+        false => None,
+    };
+    let mut options = VideoOptions::new(targets, args.out);
+    options.walls = args.wall;
+    options.release = release;
     options.model = model;
     options.scenario = scenario;
     options.inverse = inverse;
@@ -159,11 +206,17 @@ pub fn run(args: Args) -> Outcome {
     );
     for (k, t) in report.throws.iter().enumerate() {
         outln!(
-            "throw {}           goal ({:.3}, {:.3}) m, error {:.1} mm",
+            "throw {}           {} ({:.3}, {:.3}) m, error {:.1} mm{}",
             k + 1,
+            if t.kind == "ground" { "goal" } else { t.kind },
             t.goal[0],
             t.goal[1],
-            t.error_mm
+            t.error_mm,
+            match &t.meeting {
+                Some(m) if m.clear => ", every constraint met",
+                Some(_) => ", a constraint broken",
+                None => "",
+            }
         );
     }
     Ok(())

@@ -43,7 +43,10 @@ pub use metrics::{landing_errors, LandingErrors};
 pub use mlp::Model;
 pub use network::{ArmChoice, Dense, Metrics, Network, TrainedOn};
 pub use normalization::{Normalization, NormalizationKind};
-pub use release::{dataset_region_at, fit_release, release_state, ReleaseModel};
+pub use release::{
+    dataset_region_at, fit_release, highest_apex_of_states, region_of_states, release_state,
+    ReleaseModel,
+};
 pub use split::{split_rows, Split, SPLIT_FORMAT};
 pub use sweep::{run_sweep, sweep_figure, Sweep, SweepResult};
 pub use train::{learning_rate_at, train, train_member, EpochBar, EpochProgress};

@@ -123,8 +123,9 @@ impl ReleaseModel {
         Ok(model)
     }
 
-    /// The predicted release states of the model's grid (none without levels).
-    fn grid_states(&self) -> Vec<[f64; RELEASE]> {
+    /// The predicted release states of the model's grid (none without levels); a caller that
+    /// asks for regions at many heights keeps them ([`region_of_states`]).
+    pub fn grid_states(&self) -> Vec<[f64; RELEASE]> {
         let Some(levels) = self.levels.as_deref() else {
             return Vec::new();
         };
@@ -145,10 +146,7 @@ impl ReleaseModel {
 
     /// The highest point any throw of the grid reaches (predicted), in z.
     pub fn highest_apex_m(&self, gravity_m_s2: f64) -> f64 {
-        self.grid_states()
-            .iter()
-            .map(|s| crate::target::apex_z(&release_state(s), gravity_m_s2))
-            .fold(f64::NEG_INFINITY, f64::max)
+        highest_apex_of_states(&self.grid_states(), gravity_m_s2)
     }
 
     /// The region where the throws of the grid cross the height `z_m` on their way down,
@@ -161,18 +159,35 @@ impl ReleaseModel {
                 "the release model records no grid levels",
             ));
         }
-        let crossings: Vec<[f64; 2]> = self
-            .grid_states()
-            .iter()
-            .filter_map(|s| crossing_of(s, gravity_m_s2, z_m))
-            .collect();
-        ReachableRegion::new(&crossings).map_err(|_| {
-            Error::invalid(
-                "target",
-                format!("no throw of the grid comes down through z = {z_m} m"),
-            )
-        })
+        region_of_states(&self.grid_states(), gravity_m_s2, z_m)
     }
+}
+
+/// The highest point the flights from `states` reach, in z.
+pub fn highest_apex_of_states(states: &[[f64; RELEASE]], gravity_m_s2: f64) -> f64 {
+    states
+        .iter()
+        .map(|s| crate::target::apex_z(&release_state(s), gravity_m_s2))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The region where the flights from the release `states` of a grid
+/// ([`ReleaseModel::grid_states`]) come down through the height `z_m`.
+pub fn region_of_states(
+    states: &[[f64; RELEASE]],
+    gravity_m_s2: f64,
+    z_m: f64,
+) -> Result<ReachableRegion> {
+    let crossings: Vec<[f64; 2]> = states
+        .iter()
+        .filter_map(|s| crossing_of(s, gravity_m_s2, z_m))
+        .collect();
+    ReachableRegion::new(&crossings).map_err(|_| {
+        Error::invalid(
+            "target",
+            format!("no throw of the grid comes down through z = {z_m} m"),
+        )
+    })
 }
 
 /// The region where the throws of `data` come down through the height `z_m`, from the exact

@@ -234,6 +234,7 @@ pub fn record_session(
             scenario,
             &throw.actuation,
             throw.goal,
+            None,
             &throw.notes,
             capture,
         )?;
@@ -317,8 +318,22 @@ impl Session {
         goal: Option<[f64; 2]>,
         notes: &[String],
     ) -> Result<&RecordedThrow> {
+        self.add_aimed_throw(scenario, actuation, goal, None, notes)
+    }
+
+    /// [`Session::add_throw`] of a throw at a target off the ground (`geometry`): the target,
+    /// a box and the walls shown with the throw (cleared when the next starts), the meeting's
+    /// figures in its log.
+    pub fn add_aimed_throw(
+        &mut self,
+        scenario: &Scenario,
+        actuation: &Actuation,
+        goal: Option<[f64; 2]>,
+        geometry: Option<&Geometry>,
+        notes: &[String],
+    ) -> Result<&RecordedThrow> {
         let capture = capture::capture(scenario, actuation, self.options.frame_rate_hz)?;
-        self.log_captured(scenario, actuation, goal, notes, &capture)
+        self.log_captured(scenario, actuation, goal, geometry, notes, &capture)
     }
 
     /// Logs the next throw from its capture (made at the session's display rate).
@@ -327,6 +342,7 @@ impl Session {
         scenario: &Scenario,
         actuation: &Actuation,
         goal: Option<[f64; 2]>,
+        geometry: Option<&Geometry>,
         notes: &[String],
         capture: &Capture,
     ) -> Result<&RecordedThrow> {
@@ -339,15 +355,20 @@ impl Session {
         if number > 0 {
             rec.set_duration_secs(TIMELINE, start_s);
             rec.set_time_sequence(THROW_TIMELINE, number as i64);
-            let had_goal = self.summaries[number - 1].goal.is_some();
-            scene::clear_scene(rec, &format!("throws/{}/", number - 1), had_goal)
-                .map_err(stream_error)?;
+            scene::clear_scene(
+                rec,
+                &format!("throws/{}/", number - 1),
+                &self.summaries[number - 1],
+            )
+            .map_err(stream_error)?;
         }
         let scene = ThrowScene {
             scenario,
             actuation,
-            goal,
-            geometry: None,
+            // A target off the ground is drawn by its geometry (at its height), not as a goal
+            // on the ground.
+            goal: goal.filter(|_| geometry.is_none()),
+            geometry,
             notes,
             frame_rate_hz: self.options.frame_rate_hz,
             number: Some(number),
@@ -358,6 +379,7 @@ impl Session {
         self.summaries.push(Summary {
             goal,
             landing_m: capture.outcome.landing_point_m,
+            geometry: geometry.map_or_else(Vec::new, scene::geometry_entities),
         });
         scene::log_overview(rec, &self.summaries).map_err(stream_error)?;
         self.throws.push(recorded(&scene, capture));

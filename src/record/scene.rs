@@ -71,7 +71,16 @@ fn log_target_geometry(
     path: &dyn Fn(&str) -> String,
     geometry: &Geometry,
     ground_z: f64,
+    timed: bool,
 ) -> re_sdk::RecordingStreamResult<()> {
+    // Alone, the target is part of the scene; in a session it is shown with its throw.
+    let put = |entity: String, what: &dyn re_sdk::AsComponents| {
+        if timed {
+            rec.log(entity, what)
+        } else {
+            rec.log_static(entity, what)
+        }
+    };
     let f = |v: f64| v as f32;
     let point = |p: [f64; 3]| {
         Points3D::new([[f(p[0]), f(p[1]), f(p[2])]])
@@ -81,13 +90,13 @@ fn log_target_geometry(
     };
     let wall_colour = Color::from_unmultiplied_rgba(150, 150, 160, 180);
     match geometry.target {
-        Target::Ground([x, y]) => rec.log_static(path("world/target"), &point([x, y, ground_z]))?,
-        Target::Point(p) => rec.log_static(path("world/target"), &point(p))?,
+        Target::Ground([x, y]) => put(path("world/target"), &point([x, y, ground_z]))?,
+        Target::Point(p) => put(path("world/target"), &point(p))?,
         Target::Box(b) => {
-            rec.log_static(path("world/target"), &point(b.floor_m))?;
+            put(path("world/target"), &point(b.floor_m))?;
             let [x, y, z] = b.floor_m;
             let h = b.wall_height_m;
-            rec.log_static(
+            put(
                 path("world/box"),
                 &Boxes3D::from_centers_and_half_sizes(
                     [[f(x), f(y), f(z + 0.5 * h)]],
@@ -105,9 +114,9 @@ fn log_target_geometry(
                 .last()
                 .and_then(|r| r.target_at_arrival_m)
                 .unwrap_or(start_m);
-            rec.log_static(path("world/target"), &point([at[0], at[1], ground_z]))?;
+            put(path("world/target"), &point([at[0], at[1], ground_z]))?;
             let _ = velocity_m_s;
-            rec.log_static(
+            put(
                 path("world/target/track"),
                 &LineStrips3D::new([[
                     [f(start_m[0]), f(start_m[1]), f(ground_z)],
@@ -146,7 +155,7 @@ fn log_target_geometry(
                 RotationAxisAngle::new([0.0, 0.0, 1.0], Angle::from_radians(f(angle)))
             })
             .collect();
-        rec.log_static(
+        put(
             path("world/walls"),
             &Boxes3D::from_centers_and_half_sizes(centres, half_sizes)
                 .with_rotation_axis_angles(rotations)
@@ -301,7 +310,7 @@ pub fn log_throw(
         )?;
     }
     if let Some(geometry) = scene.geometry {
-        log_target_geometry(rec, &path, geometry, ground_z)?;
+        log_target_geometry(rec, &path, geometry, ground_z, scene.number.is_some())?;
     }
     info(
         rec,
@@ -460,25 +469,44 @@ pub fn log_throw(
 }
 
 /// Clears the timed scene of the session throw below `prefix` (the next throw starts), at
-/// the stream's current time; `world/target` only if it had a goal (nothing is logged at
-/// paths the throw did not have).
+/// the stream's current time; `world/target` only if it had a goal, the target's geometry
+/// only if it had one (nothing is logged at paths the throw did not have).
 pub fn clear_scene(
     rec: &RecordingStream,
     prefix: &str,
-    had_goal: bool,
+    had: &Summary,
 ) -> re_sdk::RecordingStreamResult<()> {
     for name in TIMED_SCENE {
-        if name != "world/target" || had_goal {
+        if name != "world/target" || had.goal.is_some() {
             rec.log(format!("{prefix}{name}"), &Clear::flat())?;
         }
     }
+    for name in &had.geometry {
+        rec.log(format!("{prefix}{name}"), &Clear::flat())?;
+    }
     Ok(())
+}
+
+/// The entities the geometry of a target logs besides `world/target`.
+pub fn geometry_entities(geometry: &Geometry) -> Vec<&'static str> {
+    let mut names = Vec::new();
+    match geometry.target {
+        Target::Box(_) => names.push("world/box"),
+        Target::Moving { .. } => names.push("world/target/track"),
+        Target::Ground(_) | Target::Point(_) => {}
+    }
+    if !geometry.walls.is_empty() {
+        names.push("world/walls");
+    }
+    names
 }
 
 /// One throw of a session, as its overview shows it.
 pub struct Summary {
     pub goal: Option<[f64; 2]>,
     pub landing_m: [f64; 3],
+    /// The entities of its target's geometry ([`geometry_entities`]).
+    pub geometry: Vec<&'static str>,
 }
 
 /// The session's overview below `session/`, static and rewritten after each throw so that

@@ -213,6 +213,31 @@ impl Camera {
         })
     }
 
+    /// The height z on the vertical line through `base` (x, y) that the screen point points
+    /// at: where the ray from the eye passes closest to that line. `None` when the line is
+    /// seen end-on (looking straight down or up) or the point lies behind the eye.
+    ///
+    /// With the ray o + s d (|d| = 1) and the line (bx, by, 0) + z e_z, w = o - (bx, by, 0):
+    /// the closest z is (w_z - d_z (d . w)) / (1 - d_z^2).
+    pub fn pick_height(&self, rect: Rect, screen: Pos2, base: [f64; 2]) -> Option<f64> {
+        let ray = self.ray(rect, screen);
+        let d = ray.direction;
+        let w = [
+            ray.origin_m[0] - base[0],
+            ray.origin_m[1] - base[1],
+            ray.origin_m[2],
+        ];
+        let end_on = 1.0 - d[2] * d[2];
+        if end_on < 1e-6 {
+            return None;
+        }
+        let d_w = d[0] * w[0] + d[1] * w[1] + d[2] * w[2];
+        let z = (w[2] - d[2] * d_w) / end_on;
+        // The ray's parameter at the closest point: in front of the eye.
+        let s = z * d[2] - d_w;
+        (z.is_finite() && s > 0.0).then_some(z)
+    }
+
     /// Orbits by a screen drag of `delta` points (a full rect width turns by about 180 deg).
     pub fn orbit_by(&mut self, rect: Rect, delta: Vec2) {
         let per_point = std::f64::consts::PI / rect.width().max(1.0) as f64;
@@ -243,6 +268,25 @@ impl Camera {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A point at a height projected on the screen is picked back at that height (to 0.1 mm:
+    /// the screen position is f32), from the orbit and the side view; the top view sees the
+    /// line end-on.
+    #[test]
+    fn pick_height_inverts_the_projection() {
+        let rect = Rect::from_min_size(Pos2::ZERO, egui::vec2(800.0, 600.0));
+        for camera in [Camera::orbit(), Camera::side()] {
+            for z in [-1.5, -1.2, -0.4] {
+                let base = [0.7, -0.3];
+                let screen = camera.project(rect, [base[0], base[1], z]).unwrap();
+                let picked = camera.pick_height(rect, screen, base).unwrap();
+                assert!((picked - z).abs() < 1e-4, "{picked} vs {z}");
+            }
+        }
+        let top = Camera::top();
+        let screen = top.project(rect, [0.0, 0.0, -1.5]).unwrap();
+        assert!(top.pick_height(rect, screen, [0.0, 0.0]).is_none());
+    }
 
     fn rect() -> Rect {
         Rect::from_min_size(Pos2::new(200.0, 40.0), Vec2::new(800.0, 600.0))

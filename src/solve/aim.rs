@@ -213,6 +213,9 @@ pub struct Thrower {
     pub region: ReachableRegion,
     /// The release model, for targets off the ground plane ([`Thrower::with_release`]).
     release: Option<(ReleaseModel, Predictor<RELEASE>)>,
+    /// The release model's predicted release states over its grid, found once: the regions
+    /// at every height come from them.
+    grid_states: std::sync::OnceLock<Vec<[f64; RELEASE]>>,
     /// Regions at heights found so far (z's bits, the region), the ground's from the start.
     regions: Mutex<Vec<(u64, Arc<ReachableRegion>)>>,
 }
@@ -242,6 +245,7 @@ impl Thrower {
             inverse,
             region,
             release: None,
+            grid_states: std::sync::OnceLock::new(),
             regions: Mutex::new(vec![ground]),
         })
     }
@@ -250,12 +254,21 @@ impl Thrower {
     pub fn with_release(mut self, release: ReleaseModel) -> Thrower {
         let predictor = release.predictor();
         self.release = Some((release, predictor));
+        self.grid_states = std::sync::OnceLock::new();
         self
     }
 
     /// The release model, if it has one.
     pub fn release(&self) -> Option<&ReleaseModel> {
         self.release.as_ref().map(|(m, _)| m)
+    }
+
+    /// The release model's predicted states over its grid (found on first use), when it has
+    /// a release model that records its grid.
+    fn release_grid_states(&self) -> Option<&[[f64; RELEASE]]> {
+        let (release, _) = self.release.as_ref()?;
+        release.levels.as_ref()?;
+        Some(self.grid_states.get_or_init(|| release.grid_states()))
     }
 
     /// The flight's world of the scenario: gravity, ground, the release time.
@@ -290,7 +303,12 @@ impl Thrower {
             return Ok(r.clone());
         }
         let (release, _) = self.release.as_ref().ok_or_else(no_release_model)?;
-        let region = Arc::new(release.region_at(self.scenario.gravity_m_s2, z_m)?);
+        let gravity = self.scenario.gravity_m_s2;
+        let region = Arc::new(match self.release_grid_states() {
+            Some(states) => crate::model::region_of_states(states, gravity, z_m)?,
+            // Refused with the reason (no grid levels).
+            None => release.region_at(gravity, z_m)?,
+        });
         self.regions
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -477,7 +495,11 @@ impl Thrower {
     ) -> Result<Arc<ReachableRegion>> {
         let too_high = |e: Error| match &self.release {
             Some((release, _)) => {
-                let apex = release.highest_apex_m(self.scenario.gravity_m_s2);
+                let gravity = self.scenario.gravity_m_s2;
+                let apex = match self.release_grid_states() {
+                    Some(states) => crate::model::highest_apex_of_states(states, gravity),
+                    None => release.highest_apex_m(gravity),
+                };
                 Error::invalid(
                     "target",
                     format!("too high: no throw comes down through z = {height} m (the highest any throw of the grid reaches is {apex:.3} m)"),

@@ -6,14 +6,14 @@
 use super::{VideoFormat, VideoWriter};
 use crate::actuation::Actuation;
 use crate::dataset::workspace::ReachableRegion;
-use crate::model::{InverseModel, Model};
+use crate::model::{InverseModel, Model, ReleaseModel};
 use crate::progress::Progress;
 use crate::record::capture;
 use crate::render::offscreen::Offscreen;
 use crate::render::scene::{draw_scene, Camera, SceneAt, ThrowAnimation};
 use crate::scenario::Scenario;
 use crate::solve::aim::{AimOptions, Thrower};
-use crate::solve::goal::miss_m;
+use crate::target::{Target, Wall};
 use crate::{interrupt, Error, Result};
 use egui::{Align2, Color32, FontId, Stroke, Vec2};
 use serde::Serialize;
@@ -45,8 +45,13 @@ pub struct VideoOptions {
     /// The direct model the goals are solved on (and whose workspace they must lie in).
     pub model: Model,
     pub scenario: Scenario,
-    /// Goals on the ground, thrown in order.
-    pub targets: Vec<[f64; 2]>,
+    /// The targets, thrown in order: points on the ground or at a height, boxes, moving
+    /// targets.
+    pub targets: Vec<Target>,
+    /// Walls standing for every throw.
+    pub walls: Vec<Wall>,
+    /// The release model that aims at targets off the ground (needed for those and walls).
+    pub release: Option<ReleaseModel>,
     pub out: PathBuf,
     pub format: VideoFormat,
     pub fps: u32,
@@ -65,12 +70,14 @@ pub struct VideoOptions {
 }
 
 impl VideoOptions {
-    /// The defaults of `elastoss video` for these targets and output.
-    pub fn new(targets: Vec<[f64; 2]>, out: PathBuf) -> VideoOptions {
+    /// The defaults of `elastoss video` for these targets and output (the shipped models).
+    pub fn new(targets: Vec<Target>, out: PathBuf) -> VideoOptions {
         VideoOptions {
             model: Model::shipped(),
             scenario: Scenario::paper(),
             targets,
+            walls: Vec::new(),
+            release: Some(ReleaseModel::shipped()),
             out,
             format: VideoFormat::Mp4,
             fps: 60,
@@ -89,9 +96,16 @@ impl VideoOptions {
 #[derive(Debug, Clone, Serialize)]
 pub struct VideoThrow {
     pub goal: [f64; 2],
+    /// "ground", "point", "box" or "moving".
+    pub kind: &'static str,
     pub tau: [f64; 6],
+    /// Where the object came to rest (on the ground, a box's floor, a point's height).
     pub landing: [f64; 3],
+    /// The miss of the target's hit point (the landing's, on the ground).
     pub error_mm: f64,
+    /// How the throw met a target off the ground (clearances), when it was one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub meeting: Option<crate::target::TargetReport>,
 }
 
 /// What was written.
@@ -168,7 +182,7 @@ pub fn render_video(options: &VideoOptions) -> Result<VideoReport> {
         let image = offscreen.render(options.size_px, pixels_per_point, vec![], |ui| {
             let rect = ui.max_rect();
             draw_scene(ui.painter(), rect, &camera, scene);
-            overlay.draw(ui.painter(), rect, &camera, scene);
+            overlay.draw(ui.painter(), rect, &camera);
         });
         writer.push(&image)?;
         progress.update(writer.frames());
@@ -204,6 +218,8 @@ pub fn render_video(options: &VideoOptions) -> Result<VideoReport> {
     scene.release = None;
     scene.flight_path_m.clear();
     scene.landing_m = None;
+    scene.placed = None;
+    scene.meeting = None;
     scene.object_m = None;
     scene.targets = goals.clone();
     let overlay = Overlay {
@@ -245,36 +261,51 @@ fn throw_all(
     options: &VideoOptions,
     region: Option<&Arc<ReachableRegion>>,
 ) -> Result<Vec<(ThrowAnimation, VideoThrow)>> {
-    let thrower = Thrower::new(
+    let mut thrower = Thrower::new(
         options.scenario.clone(),
         options.model.clone(),
         options.inverse.clone(),
         None,
     )?;
+    if let Some(release) = &options.release {
+        thrower = thrower.with_release(release.clone());
+    }
     let sim_rate_hz = options.fps as f64 / options.slowmo;
     let mut throws = Vec::new();
-    for &target in &options.targets {
-        let aim = thrower.aim(target, &options.aim)?;
+    for target in &options.targets {
+        let mut arm = crate::throw::SimulatedArm::new(&options.scenario);
+        let aim = thrower.aim_target(target, &options.walls, &options.aim, &mut arm)?;
         // The throw again at the video's rate, for its frames (the same landing).
         let captured = capture(
             &options.scenario,
             &Actuation::mirrored(aim.tau()),
             sim_rate_hz,
         )?;
-        let thrown = VideoThrow {
-            goal: aim.goal,
-            tau: aim.tau(),
-            landing: captured.outcome.landing_point_m,
-            error_mm: 1e3 * miss_m(&captured.outcome, aim.goal),
-        };
         let predicted = [aim.solution.predicted[0], aim.solution.predicted[1]];
-        let animation = ThrowAnimation::new(
+        let mut animation = ThrowAnimation::new(
             captured,
             &options.scenario,
             Some(aim.goal),
             Some(predicted),
             region.cloned(),
         );
+        if aim.geometry.is_some() {
+            animation = animation.with_target(*target, options.walls.clone());
+        }
+        let landing = animation.landing_point_m();
+        let meeting = animation.meeting().cloned();
+        let error_mm = meeting.as_ref().map_or_else(
+            || 1e3 * (landing[0] - aim.goal[0]).hypot(landing[1] - aim.goal[1]),
+            |m| m.miss_mm,
+        );
+        let thrown = VideoThrow {
+            goal: aim.goal,
+            kind: target.kind(),
+            tau: aim.tau(),
+            landing,
+            error_mm,
+            meeting,
+        };
         throws.push((animation, thrown));
     }
     Ok(throws)
@@ -293,7 +324,7 @@ struct Overlay {
 }
 
 impl Overlay {
-    fn draw(&self, painter: &egui::Painter, rect: egui::Rect, camera: &Camera, scene: &SceneAt) {
+    fn draw(&self, painter: &egui::Painter, rect: egui::Rect, camera: &Camera) {
         let mut lines = Vec::new();
         match self.throw {
             Some((i, n)) => lines.push(format!("throw {i} of {n}   speed x{}", self.slowmo)),
@@ -323,8 +354,7 @@ impl Overlay {
             );
         }
         for (k, (_, landing, _)) in self.landings.iter().enumerate() {
-            let landing = [landing[0], landing[1], scene.ground_z_m];
-            if let Some(p) = camera.project(rect, landing) {
+            if let Some(p) = camera.project(rect, *landing) {
                 painter.circle(p, 5.0, LANDING, Stroke::new(1.0, Color32::BLACK));
                 painter.text(
                     p + Vec2::new(7.0, -7.0),
