@@ -8,6 +8,7 @@ use elastoss::app::headless::{run_headless, HeadlessOptions};
 use elastoss::app::WorkbenchConfig;
 use elastoss::render::camera::Camera;
 use elastoss::solve::evaluate::median;
+use elastoss::target::Target;
 use rand::{Rng, SeedableRng};
 
 fn main() -> elastoss::Result<()> {
@@ -16,8 +17,8 @@ fn main() -> elastoss::Result<()> {
     let (clicks, side_m, seed) = (arg(0, 200.0) as usize, arg(1, 5.0), arg(2, 1.0) as u64);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let half = 0.5 * side_m;
-    let targets: Vec<[f64; 2]> = (0..clicks)
-        .map(|_| [rng.random_range(-half..half), rng.random_range(-half..half)])
+    let targets: Vec<Target> = (0..clicks)
+        .map(|_| Target::Ground([rng.random_range(-half..half), rng.random_range(-half..half)]))
         .collect();
     // Straight down from far enough that the whole square is in view.
     let camera = Camera {

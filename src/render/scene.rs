@@ -700,10 +700,10 @@ fn draw_flight(view: &View, scene: &SceneAt) {
             let mut text = format!("  miss {:.1} mm", 1e3 * miss);
             if let Some(m) = &scene.meeting {
                 if let Some([rim, floor]) = m.box_clearance_mm {
-                    text += &format!(", inside the rim by {rim:.0} mm, the floor by {floor:.0} mm");
+                    text += &format!("\n  inside the walls by {rim:.0} mm at the rim, {floor:.0} mm at the floor");
                 }
                 for c in m.wall_clearance_mm.iter().flatten() {
-                    text += &format!(", {c:.0} mm over the wall");
+                    text += &format!("\n  {c:.0} mm over the wall");
                 }
             }
             view.label(landing, Align2::LEFT_BOTTOM, &text, 13.0, palette::MISS);
