@@ -300,3 +300,73 @@ fn throws_on_a_real_arm_are_observed_for_identify() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `evaluate --real-arm R --observe 5 --refine` on an arm other than the one in the identify
+/// tests above (8 % stiffer, 20 % more damped, 3 % weaker, releasing 1 ms later): the model's
+/// arm misses fresh goals by percents of d, five observations identify the arm, and then the
+/// open loop is within the paper's fractions (mean 0.07 %, max 0.83 % of d), the identified arm
+/// lands the fresh actuations where the real one does within 0.05 % of d, and refinement on
+/// the real arm takes every goal within 0.01 % of d; the learning curve, the report's JSON and
+/// its figure are written.
+#[test]
+fn five_observations_bring_the_open_loop_back_on_a_mismatched_arm() {
+    let dir = std::env::temp_dir().join(format!("elastoss-real-eval-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut real = Scenario::paper();
+    real.name = "hidden".to_string();
+    real.rod.youngs_modulus_pa *= 1.08;
+    real.rod.shear_modulus_pa *= 1.08;
+    real.rod.damping_per_s *= 1.2;
+    real.actuation.torque_density_scale_nm_per_m *= 0.97;
+    real.release_s += 40.0 * real.time_step_s;
+    let path = dir.join("hidden.json");
+    std::fs::write(&path, serde_json::to_string(&real).unwrap()).unwrap();
+    let report = dir.join("report");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_elastoss"))
+        .args(["evaluate", "--goals", "24", "--seed", "5", "--observe", "5"])
+        .args(["--refine", "--json", "--threads", "2"])
+        .args(["--real-arm", path.to_str().unwrap()])
+        .args(["--report", report.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["real_arm"], "hidden");
+    let curve = json["learning_curve"].as_array().unwrap();
+    let points: Vec<u64> = curve
+        .iter()
+        .map(|p| p["observations"].as_u64().unwrap())
+        .collect();
+    assert_eq!(points, [0, 1, 2, 5]);
+    let percent = |v: &serde_json::Value, key: &str| v[key].as_f64().unwrap();
+    assert!(
+        percent(&curve[0], "mean_percent") > 1.0,
+        "the mismatch is real: {}",
+        curve[0]
+    );
+    let open = &json["open_loop_categories"]["all"];
+    assert_eq!(open["throws"], 24);
+    assert!(percent(open, "mean_percent") <= 0.07, "{open}");
+    assert!(percent(open, "max_percent") <= 0.83, "{open}");
+    assert_eq!(
+        percent(&curve[3], "mean_percent"),
+        percent(open, "mean_percent")
+    );
+    let refined = &json["categories"]["all"];
+    assert!(percent(refined, "max_percent") <= 0.01, "{refined}");
+    assert!(json["refine_throws_median"].as_f64().unwrap() <= 2.0);
+    assert!(percent(&json["identified_check"], "max_percent") <= 0.05);
+    let identified = &json["identified"];
+    for key in ["parameters", "uncertainties", "residual_mm"] {
+        assert!(identified.get(key).is_some(), "{key} in {identified}");
+    }
+    assert_eq!(json["observation_errors_mm"].as_array().unwrap().len(), 5);
+    assert!(report.join("real_arm.json").is_file());
+    assert!(report.join("learning_curve.png").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

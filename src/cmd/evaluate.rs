@@ -9,11 +9,13 @@ use super::{output, parse};
 use elastoss::dataset::Dataset;
 use elastoss::files::{check_output, Product};
 use elastoss::model::dataset_region_at;
+use elastoss::plot::Series;
 use elastoss::solve::aim::Thrower;
 use elastoss::solve::anywhere::{
     evaluate_boxes, evaluate_targets, BoxEvaluation, BoxOptions, GoalKind,
 };
 use elastoss::solve::evaluate::{table_2, write_figures, EvaluateOptions};
+use elastoss::solve::real_arm::{evaluate_real_arm, CurvePoint, RealArmEvaluation, RealArmOptions};
 use elastoss::Error;
 use std::path::PathBuf;
 
@@ -78,6 +80,22 @@ pub struct Args {
     /// with the shipped model, the shipped one]
     #[arg(long, value_name = "R.json")]
     pub release_model: Option<PathBuf>,
+    /// The arm actually thrown, a scenario file standing in for hardware (never read by the
+    /// solver): --observe throws are observed on it, the arm identified from them, then Table
+    /// 2 on fresh goals it reaches (landings of random actuations on it), each solved on the
+    /// model and corrected on the identified arm before it is thrown; with the learning curve
+    #[arg(long, value_name = "R.json",
+          conflicts_with_all = ["boxes", "target_height", "target_speed", "inverse", "data"])]
+    pub real_arm: Option<PathBuf>,
+    /// With --real-arm: the throws observed before the table
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = parse::number::<usize>,
+          requires = "real_arm")]
+    pub observe: usize,
+    /// With --real-arm: the parameters identified, from stiffness, damping, torque and release
+    /// [default: all four]
+    #[arg(long, value_name = "P1,P2,...", value_delimiter = ',', requires = "real_arm",
+          value_parser = super::identify::parameter)]
+    pub fit: Vec<elastoss::identify::Parameter>,
     #[command(flatten)]
     pub threads: ThreadsArg,
     #[command(flatten)]
@@ -91,6 +109,9 @@ pub const FIELDS: Fields = &[
     ("box", "--boxes"),
     ("box size", "--box-size"),
     ("target", "--target-height"),
+    ("real arm", "--real-arm"),
+    ("observations", "--observe"),
+    ("parameters", "--fit"),
 ];
 
 pub fn run(args: Args) -> Outcome {
@@ -108,12 +129,17 @@ pub fn run(args: Args) -> Outcome {
         inputs.extend(args.release_model.as_deref());
         check_output(dir, &inputs, Product::Folder, true)
             .map_err(|e| Failure::usage("--report", e))?;
-        let written = if args.boxes.is_some() {
-            "boxes.json"
+        inputs.extend(args.real_arm.as_deref());
+        let written: &[&str] = if args.boxes.is_some() {
+            &["boxes.json"]
+        } else if args.real_arm.is_some() {
+            &["real_arm.json", "learning_curve.png"]
         } else {
-            "evaluation.json"
+            &["evaluation.json"]
         };
-        check_quick_output(&dir.join(written), &inputs, "--report")?;
+        for name in written {
+            check_quick_output(&dir.join(name), &inputs, "--report")?;
+        }
     }
     let data = args.data.as_deref().map(Dataset::load).transpose()?;
     let model = args.model.open(data.as_ref())?;
@@ -163,6 +189,23 @@ pub fn run(args: Args) -> Outcome {
         }
     }
     let stop = elastoss::interrupt::stop_flag();
+    if let Some(path) = &args.real_arm {
+        let mut parameters = args.fit.clone();
+        parameters.sort();
+        parameters.dedup();
+        let real = RealArmOptions {
+            real_arm: elastoss::scenario::Scenario::load(path)?,
+            observe: args.observe,
+            evaluate: options,
+            parameters: if parameters.is_empty() {
+                elastoss::identify::Parameter::ALL.to_vec()
+            } else {
+                parameters
+            },
+        };
+        let evaluation = evaluate_real_arm(&mut thrower, &real, stop)?;
+        return real_arm_output(&args, &evaluation);
+    }
     if let Some(count) = args.boxes {
         let boxes = BoxOptions {
             boxes: count,
@@ -258,6 +301,105 @@ pub fn run(args: Args) -> Outcome {
         );
     }
     Ok(())
+}
+
+/// `evaluate --real-arm`: the JSON (Table 2's, with the learning curve and what was
+/// identified), the report's real_arm.json and learning curve figure, or the tables.
+fn real_arm_output(args: &Args, e: &RealArmEvaluation) -> Outcome {
+    let mut json = serde_json::to_value(e).expect("an evaluation serialises");
+    // Table 2's fields as evaluate gives them: `categories` refined when refined.
+    json["categories"] = serde_json::to_value(
+        e.refined_categories
+            .as_ref()
+            .unwrap_or(&e.open_loop_categories),
+    )
+    .expect("stats serialise");
+    if let Some(dir) = &args.report {
+        let text = serde_json::to_string_pretty(&json).expect("an evaluation serialises");
+        std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
+        elastoss::files::write_atomically(&dir.join("real_arm.json"), text.as_bytes())?;
+        let series = |label: &str, f: fn(&CurvePoint) -> f64| Series {
+            label: label.to_string(),
+            points: e
+                .learning_curve
+                .iter()
+                .map(|p| (p.observations as f64, f(p)))
+                .collect(),
+        };
+        elastoss::plot::log_series_figure(
+            &dir.join("learning_curve.png"),
+            &format!("open loop on '{}', fresh goals", e.real_arm),
+            "observed throws",
+            "error (% of d)",
+            &[
+                series("mean", |p| p.mean_percent),
+                series("max", |p| p.max_percent),
+            ],
+        )?;
+    }
+    if args.output.json {
+        return output::json(&json);
+    }
+    outln!(
+        "real arm '{}': {} throws observed, then {} fresh goals it reaches (d = {:.4} m of the model's workspace)",
+        e.real_arm,
+        e.observe,
+        e.open_loop_categories["all"].throws,
+        e.d_m
+    );
+    outln!("learning curve (open loop on the fresh goals, % of d):");
+    for p in &e.learning_curve {
+        outln!(
+            "  {:>4} observed  mean {:.4}  max {:.4}  (fitted: {})",
+            p.observations,
+            p.mean_percent,
+            p.max_percent,
+            if p.fitted.is_empty() {
+                "nothing, the model's arm".to_string()
+            } else {
+                p.fitted.join(", ")
+            }
+        );
+    }
+    if let Some(fit) = &e.identified {
+        let values: Vec<String> = fit
+            .parameters
+            .iter()
+            .map(|(name, v)| {
+                let sd = fit.uncertainties.get(name).copied().unwrap_or(f64::NAN);
+                format!("{name} {} (+/- {})", significant(*v), significant(sd))
+            })
+            .collect();
+        outln!("identified        {}", values.join(", "));
+        for warning in &fit.warnings {
+            eprintln!("elastoss: warning: {warning}");
+        }
+    }
+    if let Some(c) = &e.identified_check {
+        outln!(
+            "identified arm vs real arm on the {} fresh actuations: mean {:.3} mm, max {:.3} mm ({:.4} % of d)",
+            c.actuations, c.mean_mm, c.max_mm, c.max_percent
+        );
+    }
+    output::text(&table_2(
+        "open loop, after the observations",
+        &e.open_loop_categories,
+    ))?;
+    if let Some(refined) = &e.refined_categories {
+        output::text(&table_2(
+            &format!(
+                "refined on the real arm (median {} throws per goal)",
+                e.refine_throws_median.unwrap_or(f64::NAN)
+            ),
+            refined,
+        ))?;
+    }
+    Ok(())
+}
+
+/// 4 significant digits.
+fn significant(v: f64) -> String {
+    format!("{v:.4e}")
 }
 
 /// `evaluate --boxes`: the JSON, the report's boxes.json, or the lines.

@@ -40,7 +40,7 @@ pub struct Args {
 pub const FIELDS: Fields = &[("observations", "--observations"), ("parameters", "--fit")];
 
 /// A parameter's name.
-fn parameter(text: &str) -> Result<Parameter, String> {
+pub fn parameter(text: &str) -> Result<Parameter, String> {
     Parameter::from_name(text.trim()).ok_or_else(|| {
         let names: Vec<&str> = Parameter::ALL.iter().map(|p| p.name()).collect();
         format!("'{text}' is not one of {}", names.join(", "))

@@ -43,7 +43,9 @@ pub struct Args {
     /// reads it, only the landings it produces are seen (and refined on)
     #[arg(long, value_name = "R.json")]
     pub real_arm: Option<PathBuf>,
-    /// Append every throw on the real arm to this observation file (for `elastoss identify`)
+    /// Append every throw on the real arm to this observation file (for `elastoss identify`);
+    /// the throws already in it identify the arm first, and the model's solution is corrected
+    /// on the identified arm before it is thrown
     #[arg(long, value_name = "OBS.csv", requires = "real_arm")]
     pub observations: Option<PathBuf>,
     #[command(flatten)]
@@ -106,6 +108,28 @@ pub fn run(args: Args) -> Outcome {
     if let Some(release) = release {
         thrower = thrower.with_release(release);
     }
+    // The throws observed so far identify the arm; the solution is corrected on it.
+    let mut identified_from = None;
+    if let Some(path) = args.observations.as_ref().filter(|p| p.is_file()) {
+        let observations = elastoss::identify::read_observations(path)?;
+        let (fit, fitted) = elastoss::solve::real_arm::identified_from(
+            &thrower.scenario,
+            &observations,
+            &elastoss::identify::Parameter::ALL,
+            2,
+        )?;
+        if let Some(fit) = fit {
+            eprintln!(
+                "elastoss: the model's solution is corrected on the arm identified from the {} throws in {} ({}; they land {:.3} mm rms from it)",
+                observations.len(),
+                path.display(),
+                fitted.join(", "),
+                fit.residual_mm
+            );
+            thrower.identified = Some(fit.scenario);
+            identified_from = Some(observations.len());
+        }
+    }
     let target = aimed.goal();
     if let Target::Ground(p) = aimed {
         args.outside.check(&thrower, p, "--target")?;
@@ -158,6 +182,10 @@ pub fn run(args: Args) -> Outcome {
         }
         if let Some(name) = &real_arm {
             json["real_arm"] = serde_json::json!(name);
+        }
+        if let (Some(n), Some(corrected)) = (identified_from, &aim.corrected) {
+            json["identified_from"] = serde_json::json!(n);
+            json["corrected"] = serde_json::to_value(corrected).expect("a correction serialises");
         }
         if let Some(geometry) = &aim.geometry {
             json["target"] = serde_json::to_value(geometry.target).expect("a target serialises");

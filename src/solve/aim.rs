@@ -120,6 +120,23 @@ pub struct Aim {
     /// For a target off the ground plane (or with walls): how the throws met it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub geometry: Option<Geometry>,
+    /// With an identified arm: the model's solution corrected on its simulator before the
+    /// open-loop throw ([`Thrower::identified`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub corrected: Option<Correction>,
+}
+
+/// How the model's solution was corrected on the identified arm's simulator before it was
+/// thrown (no throw of the arm itself).
+#[derive(Debug, Clone, Serialize)]
+pub struct Correction {
+    /// The model's solution, before the correction.
+    pub model_tau: Tau,
+    /// Simulated throws of the identified arm it took (the first, of the model's solution,
+    /// included).
+    pub simulated_throws: usize,
+    /// The corrected throw's miss on the identified arm, in mm.
+    pub identified_miss_mm: f64,
 }
 
 /// How the throws of an [`Aim`] met a target that is not a bare ground point.
@@ -141,6 +158,17 @@ impl Geometry {
 }
 
 impl Aim {
+    /// Records the correction of the solution on the identified arm (the open-loop throw is
+    /// of `corrected.tau`).
+    fn set_corrected(&mut self, corrected: Refinement) {
+        self.open_loop.tau = corrected.tau;
+        self.corrected = Some(Correction {
+            model_tau: self.solution.tau,
+            simulated_throws: 1 + corrected.throws,
+            identified_miss_mm: 1e3 * corrected.miss_m,
+        });
+    }
+
     /// The actuation finally thrown (refined when refined).
     pub fn tau(&self) -> Tau {
         self.refined.as_ref().map_or(self.open_loop.tau, |r| r.tau)
@@ -218,6 +246,15 @@ pub struct Thrower {
     grid_states: std::sync::OnceLock<Vec<[f64; RELEASE]>>,
     /// Regions at heights found so far (z's bits, the region), the ground's from the start.
     regions: Mutex<Vec<(u64, Arc<ReachableRegion>)>>,
+    /// The arm as identified from observed throws (`elastoss identify`): each solution of the
+    /// model is corrected on this arm's simulator (refined there, within the refinement's
+    /// tolerance) before it is thrown, so that the throw is the identified arm's answer, not
+    /// the model's arm's. `None`: the model's solution is thrown as it is.
+    pub identified: Option<Scenario>,
+    /// The arm the throws of [`Thrower::aim`] and the evaluations are made on when it is not
+    /// the model's (a scenario standing in for hardware): the solver never reads it, only the
+    /// landings it produces are seen.
+    pub real_arm: Option<Scenario>,
 }
 
 impl Thrower {
@@ -247,6 +284,8 @@ impl Thrower {
             release: None,
             grid_states: std::sync::OnceLock::new(),
             regions: Mutex::new(vec![ground]),
+            identified: None,
+            real_arm: None,
         })
     }
 
@@ -256,6 +295,39 @@ impl Thrower {
         self.release = Some((release, predictor));
         self.grid_states = std::sync::OnceLock::new();
         self
+    }
+
+    /// The arm thrown on: the real arm when there is one, else the model's.
+    pub fn thrown_arm(&self) -> &Scenario {
+        self.real_arm.as_ref().unwrap_or(&self.scenario)
+    }
+
+    /// With an identified arm, `tau` (the solution for `goal` of `solver`, on the model)
+    /// corrected on that arm's simulator: refined there until its miss is within the
+    /// refinement's tolerance of d or its throws are spent ([`refine`]).
+    fn correct(
+        &self,
+        solver: &mut dyn super::goal::Aiming,
+        goal: [f64; 2],
+        tau: Tau,
+        options: &AimOptions,
+        d_m: f64,
+    ) -> Result<Option<Refinement>> {
+        let Some(identified) = &self.identified else {
+            return Ok(None);
+        };
+        let mut arm = SimulatedArm::new(identified);
+        let outcome = arm.throw(&Actuation::mirrored(tau))?;
+        let corrected = refine(
+            &mut arm,
+            solver,
+            goal,
+            tau,
+            &outcome,
+            options.refine_tolerance_of_d * d_m,
+            options.refine_max_throws,
+        )?;
+        Ok(Some(corrected))
     }
 
     /// The release model, if it has one.
@@ -403,8 +475,13 @@ impl Thrower {
         }
         let (mut solver, solution, d_m) = self.plan_target(target, walls, options, true)?;
         on_solved(target.goal(), &solution);
-        let outcome = arm.throw(&Actuation::mirrored(solution.tau))?;
+        let corrected = self.correct(&mut solver, target.goal(), solution.tau, options, d_m)?;
+        let tau = corrected.as_ref().map_or(solution.tau, |c| c.tau);
+        let outcome = arm.throw(&Actuation::mirrored(tau))?;
         let mut aim = self.open_loop_target(&solver, solution, outcome, d_m);
+        if let Some(c) = corrected {
+            aim.set_corrected(c);
+        }
         if options.refine {
             let refined = refine(
                 arm,
@@ -474,6 +551,7 @@ impl Thrower {
                 open_loop: TargetReport::of(&target, &aimed.walls, &outcome, &aimed.flight),
                 refined: None,
             }),
+            corrected: None,
         }
     }
 
@@ -645,9 +723,10 @@ impl Thrower {
         })
     }
 
-    /// Aims at `target` and throws in the scenario's simulator.
+    /// Aims at `target` and throws in the simulator of the arm thrown on
+    /// ([`Thrower::thrown_arm`]).
     pub fn aim(&self, target: [f64; 2], options: &AimOptions) -> Result<Aim> {
-        let mut arm = SimulatedArm::new(&self.scenario);
+        let mut arm = SimulatedArm::new(self.thrown_arm());
         self.aim_on(target, options, &mut arm, &mut |_, _| {})
     }
 
@@ -669,7 +748,7 @@ impl Thrower {
             None => None,
         };
         on_solved(planned.goal, &planned.solution);
-        let open_loop = arm.throw(&Actuation::mirrored(planned.solution.tau))?;
+        let open_loop = arm.throw(&Actuation::mirrored(planned.tau()))?;
         self.finish(planned, inverse_alone, open_loop, options, arm)
     }
 
@@ -711,6 +790,7 @@ impl Thrower {
         let mut solver = self.solver(options)?;
         let warm_started = options.warm_start && self.inverse.is_some();
         let solution = solver.solve(goal, &[])?;
+        let corrected = self.correct(&mut solver, goal, solution.tau, options, self.region.d_m)?;
         Ok(Planned {
             target,
             goal,
@@ -719,6 +799,7 @@ impl Thrower {
             inverse_alone,
             solver,
             solution,
+            corrected,
         })
     }
 
@@ -766,6 +847,7 @@ impl Thrower {
             inverse_alone: inverse_answer,
             solver,
             solution,
+            corrected,
         } = planned;
         let inverse_alone = match (inverse_answer, inverse_alone) {
             (Some((tau, inverse_ms)), Some(thrown)) => {
@@ -775,12 +857,12 @@ impl Thrower {
             _ => panic!("the inverse's answer alone is thrown exactly when planned"),
         };
         let open_loop = Thrown {
-            tau: solution.tau,
+            tau: corrected.as_ref().map_or(solution.tau, |c| c.tau),
             outcome,
             error_mm: 1e3 * miss_m(&outcome, goal),
         };
         let d_m = self.region.d_m;
-        let aim = Aim {
+        let mut aim = Aim {
             target,
             goal,
             moved_m,
@@ -792,7 +874,11 @@ impl Thrower {
             open_loop,
             refined: None,
             geometry: None,
+            corrected: None,
         };
+        if let Some(c) = corrected {
+            aim.set_corrected(c);
+        }
         (aim, solver)
     }
 }
@@ -808,6 +894,15 @@ pub struct Planned<'a> {
     pub inverse_alone: Option<(Tau, f64)>,
     solver: GoalSolver<'a>,
     pub solution: Solution,
+    /// The solution corrected on the identified arm, when the thrower has one.
+    corrected: Option<Refinement>,
+}
+
+impl Planned<'_> {
+    /// The actuation to throw: the corrected solution, or the model's.
+    pub fn tau(&self) -> Tau {
+        self.corrected.as_ref().map_or(self.solution.tau, |c| c.tau)
+    }
 }
 
 /// The key of a height in the thrower's regions: its bits, -0 counted as 0.

@@ -76,7 +76,7 @@ fn aim_group(thrower: &Thrower, targets: &[Target], options: &AimOptions) -> Res
         .iter()
         .map(|(_, solution, _)| Actuation::mirrored(solution.tau))
         .collect();
-    let outcomes = throw_many(&thrower.scenario, &actuations, Extent::ToRelease);
+    let outcomes = throw_many(thrower.thrown_arm(), &actuations, Extent::ToRelease);
     let mut aims = Vec::with_capacity(targets.len());
     for ((solver, solution, d_m), outcome) in plans.into_iter().zip(outcomes) {
         let aim = thrower.open_loop_target(&solver, solution, outcome?, d_m);
@@ -158,6 +158,7 @@ pub fn evaluate_targets(
                 refined_throws: aim.refined.as_ref().map(|r| r.throws),
                 evaluations: aim.solution.evaluations,
                 inverse: None,
+                correction_throws: None,
             }
         })
         .collect();

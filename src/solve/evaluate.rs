@@ -68,6 +68,9 @@ pub struct GoalResult {
     pub evaluations: usize,
     /// With an inverse model: its answer alone and as the search's warm start.
     pub inverse: Option<InverseGoalResult>,
+    /// With an identified arm: the simulated throws of it that corrected the solution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correction_throws: Option<usize>,
 }
 
 /// One goal with the inverse model.
@@ -198,13 +201,28 @@ pub fn evaluate(
     options: &EvaluateOptions,
     stop: &AtomicBool,
 ) -> Result<Evaluation> {
-    let region = &thrower.region;
-    let inverse = thrower.inverse.as_ref();
     check_goal_count(options.goals)?;
-    let d_m = region.d_m;
     let mut rng = rand::rngs::StdRng::seed_from_u64(options.seed);
-    let goals = region.sample(options.goals, &mut rng);
-    let mut progress = Progress::new("evaluate", "goals", goals.len() as u64, 0);
+    let goals = thrower.region.sample(options.goals, &mut rng);
+    let evaluation = evaluate_goals(thrower, &goals, options, "evaluate", stop)?;
+    let rim = match options.rim_targets {
+        0 => None,
+        n => Some(rim_timing(thrower, n, options, &mut rng)?),
+    };
+    Ok(Evaluation { rim, ..evaluation })
+}
+
+/// [`evaluate`] on the given goals (no rim timing), its progress bar named `stage`.
+pub fn evaluate_goals(
+    thrower: &Thrower,
+    goals: &[[f64; 2]],
+    options: &EvaluateOptions,
+    stage: &str,
+    stop: &AtomicBool,
+) -> Result<Evaluation> {
+    let inverse = thrower.inverse.as_ref();
+    let d_m = thrower.region.d_m;
+    let mut progress = Progress::new(stage, "goals", goals.len() as u64, 0);
     let mut finished = 0;
     // Goals go to the workers a group at a time, so that a group's open-loop throws share
     // batched rods (as many goals as a batch has throws).
@@ -254,12 +272,7 @@ pub fn evaluate(
             cold_evaluations_median: median(&cold_evaluations),
         }
     });
-    let rim = match options.rim_targets {
-        0 => None,
-        n => Some(rim_timing(thrower, n, options, &mut rng)?),
-    };
     Ok(Evaluation {
-        rim,
         inverse,
         ..Evaluation::of_goals(goals, d_m, options.refine)
     })
@@ -390,11 +403,11 @@ fn goal_group(
                 .inverse_alone
                 .expect("asked for the inverse alone");
             actuations.push(Actuation::mirrored(alone));
-            actuations.push(Actuation::mirrored(warm_plan.solution.tau));
+            actuations.push(Actuation::mirrored(warm_plan.tau()));
         }
-        actuations.push(Actuation::mirrored(cold_plan.solution.tau));
+        actuations.push(Actuation::mirrored(cold_plan.tau()));
     }
-    let mut outcomes = throw_many(&thrower.scenario, &actuations, Extent::ToRelease).into_iter();
+    let mut outcomes = throw_many(thrower.thrown_arm(), &actuations, Extent::ToRelease).into_iter();
     let mut next = || outcomes.next().expect("one outcome per actuation");
     let mut aims = Vec::with_capacity(goals.len());
     for (cold_plan, warm_plan) in plans {
@@ -438,6 +451,7 @@ fn goal_group(
             refined_throws: aim.refined.as_ref().map(|r| r.throws),
             evaluations: aim.solution.evaluations,
             inverse,
+            correction_throws: aim.corrected.as_ref().map(|c| c.simulated_throws),
         });
     }
     Ok(results)
@@ -485,7 +499,7 @@ pub(super) fn refine_together<S: Aiming, T>(
             .iter()
             .map(|&(_, t)| Actuation::mirrored(t))
             .collect();
-        let landed = throw_many(&thrower.scenario, &actuations, Extent::ToRelease);
+        let landed = throw_many(thrower.thrown_arm(), &actuations, Extent::ToRelease);
         for ((index, trial), landed) in trials.into_iter().zip(landed) {
             let state = refining[index].as_mut().expect("a goal still refining");
             state.observe(&aims[index].1, trial, &landed?);

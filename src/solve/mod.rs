@@ -41,6 +41,7 @@ pub mod goal;
 mod lbfgsb;
 mod local;
 mod objective;
+pub mod real_arm;
 pub mod target;
 
 pub use basin_hopping::{BasinHopping, BasinHoppingOptions, BasinHoppingResult, HoppingStop};
