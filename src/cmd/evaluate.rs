@@ -362,18 +362,18 @@ fn real_arm_output(args: &Args, e: &RealArmEvaluation) -> Outcome {
         );
     }
     if let Some(fit) = &e.identified {
-        let values: Vec<String> = fit
-            .parameters
-            .iter()
-            .map(|(name, v)| {
-                let sd = fit.uncertainties.get(name).copied().unwrap_or(f64::NAN);
-                format!("{name} {} (+/- {})", significant(*v), significant(sd))
-            })
-            .collect();
-        outln!("identified        {}", values.join(", "));
-        for warning in &fit.warnings {
-            eprintln!("elastoss: warning: {warning}");
+        outln!(
+            "identified from the {} observed throws ({} iterations, {} simulated throws):",
+            fit.observations,
+            fit.iterations,
+            fit.throws
+        );
+        for line in super::identify::parameter_lines(fit) {
+            outln!("{line}");
         }
+    }
+    for warning in &e.warnings {
+        eprintln!("elastoss: warning: {warning}");
     }
     if let Some(c) = &e.identified_check {
         outln!(
@@ -395,11 +395,6 @@ fn real_arm_output(args: &Args, e: &RealArmEvaluation) -> Outcome {
         ))?;
     }
     Ok(())
-}
-
-/// 4 significant digits.
-fn significant(v: f64) -> String {
-    format!("{v:.4e}")
 }
 
 /// `evaluate --boxes`: the JSON, the report's boxes.json, or the lines.

@@ -47,6 +47,22 @@ pub fn parameter(text: &str) -> Result<Parameter, String> {
     })
 }
 
+/// The fitted values with one standard deviation, a line each.
+pub fn parameter_lines(fit: &elastoss::identify::Identified) -> Vec<String> {
+    fit.parameters
+        .iter()
+        .map(|(field, value)| {
+            let sd = fit.uncertainties.get(field).copied().unwrap_or(f64::NAN);
+            let value = if (1e-3..1e4).contains(&value.abs()) {
+                format!("{value:.6}")
+            } else {
+                format!("{value:.6e}")
+            };
+            format!("  {field:<32} {value:>14} +- {sd:.2e}")
+        })
+        .collect()
+}
+
 pub fn run(args: Args) -> Outcome {
     let model = args.model.open(None)?;
     let nominal = model.arm_for(None).map_err(Failure::Library)?.scenario;
@@ -120,14 +136,8 @@ pub fn run(args: Args) -> Outcome {
         fit.iterations,
         fit.throws
     );
-    for (field, value) in &fit.parameters {
-        let sd = fit.uncertainties.get(field).copied().unwrap_or(f64::NAN);
-        let value = if (1e-3..1e4).contains(&value.abs()) {
-            format!("{value:.6}")
-        } else {
-            format!("{value:.6e}")
-        };
-        outln!("  {field:<32} {value:>14} +- {sd:.2e}");
+    for line in parameter_lines(&fit) {
+        outln!("{line}");
     }
     let of_d = |mm: f64| d_m.map_or(String::new(), |d| format!(" ({:.4} % of d)", 0.1 * mm / d));
     outln!(

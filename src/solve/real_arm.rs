@@ -101,7 +101,14 @@ pub struct RealArmEvaluation {
     /// Median simulated throws of the identified arm spent correcting a solution.
     pub correction_throws_median: Option<f64>,
     pub solve_ms_median: f64,
+    /// What the numbers do not say by themselves: parameters the observations do not
+    /// separate, and a real arm the identified parameters cannot match.
+    pub warnings: Vec<String>,
 }
+
+/// The identified arm should land fresh actuations within this fraction of d of the real
+/// arm's landings (0.05 %); beyond it, the arm differs in what is not identified.
+pub const IDENTIFIED_TOLERANCE_OF_D: f64 = 5e-4;
 
 /// The numbers of observations the learning curve is measured at: 0, 1, 2, 5, 10, 20, 50, ...
 /// up to `observe`, and `observe` itself.
@@ -311,6 +318,18 @@ pub fn evaluate_real_arm(
             .collect();
         median(&throws)
     });
+    let mut warnings = identified
+        .as_ref()
+        .map_or_else(Vec::new, |fit| fit.warnings.clone());
+    if let Some(c) = identified_check
+        .as_ref()
+        .filter(|c| c.max_mm > 1e3 * IDENTIFIED_TOLERANCE_OF_D * d_m)
+    {
+        warnings.push(format!(
+            "the identified arm still lands fresh throws up to {:.3} mm ({:.3} % of d) from where the real arm does: it differs in what is not identified (radius, length, density, elements, ramps): measure those into its scenario and `elastoss learn --scenario` it",
+            c.max_mm, c.max_percent
+        ));
+    }
     let open: Vec<(char, f64)> = evaluation
         .goals
         .iter()
@@ -330,6 +349,7 @@ pub fn evaluate_real_arm(
         observation_errors_mm,
         correction_throws_median,
         solve_ms_median: evaluation.solve_ms_median,
+        warnings,
     })
 }
 
