@@ -197,6 +197,8 @@ fn solve_box_json_reports_the_meeting() {
 /// `evaluate --boxes` and `--target-height` run and give their JSON.
 #[test]
 fn evaluations_off_the_ground_give_their_json() {
+    let report = std::env::temp_dir().join(format!("elastoss-boxes-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&report);
     let out = elastoss(&[
         "evaluate",
         "--boxes",
@@ -205,6 +207,8 @@ fn evaluations_off_the_ground_give_their_json() {
         "0.14",
         "--refine",
         "--json",
+        "--report",
+        report.to_str().unwrap(),
     ]);
     assert!(
         out.status.success(),
@@ -215,6 +219,15 @@ fn evaluations_off_the_ground_give_their_json() {
     assert_eq!(json["boxes"], 16);
     assert_eq!(json["hits"], 16, "{json}");
     assert!(json["misses"].as_object().unwrap().is_empty(), "{json}");
+    // The report keeps every box's throw and draws them; the terminal gets the summary.
+    assert!(json.get("throws").is_none());
+    let kept: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("boxes.json")).unwrap()).unwrap();
+    assert_eq!(kept["throws"].as_array().unwrap().len(), 16);
+    for figure in ["boxes.png", "box_clearance.png"] {
+        assert!(report.join(figure).is_file(), "{figure}");
+    }
+    std::fs::remove_dir_all(&report).unwrap();
     let out = elastoss(&[
         "evaluate",
         "--target-height",

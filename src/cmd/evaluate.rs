@@ -131,7 +131,7 @@ pub fn run(args: Args) -> Outcome {
             .map_err(|e| Failure::usage("--report", e))?;
         inputs.extend(args.real_arm.as_deref());
         let written: &[&str] = if args.boxes.is_some() {
-            &["boxes.json"]
+            &["boxes.json", "boxes.png", "box_clearance.png"]
         } else if args.real_arm.is_some() {
             &["real_arm.json", "learning_curve.png"]
         } else {
@@ -403,9 +403,13 @@ fn boxes_output(args: &Args, evaluation: &BoxEvaluation) -> Outcome {
         let json = serde_json::to_string_pretty(evaluation).expect("an evaluation serialises");
         std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
         elastoss::files::write_atomically(&dir.join("boxes.json"), json.as_bytes())?;
+        elastoss::solve::anywhere::write_box_figures(evaluation, dir)?;
     }
     if args.output.json {
-        return output::json(&serde_json::to_value(evaluation).expect("an evaluation serialises"));
+        // Every box's throw goes to the report's boxes.json, not to the terminal.
+        let mut json = serde_json::to_value(evaluation).expect("an evaluation serialises");
+        json.as_object_mut().expect("an object").remove("throws");
+        return output::json(&json);
     }
     let e = evaluation;
     outln!(

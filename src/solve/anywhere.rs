@@ -216,6 +216,24 @@ pub struct BoxEvaluation {
     pub categories: BTreeMap<String, CategoryStats>,
     pub refine_throws_median: Option<f64>,
     pub solve_ms_median: f64,
+    /// Every box and its final throw.
+    #[serde(default)]
+    pub throws: Vec<BoxThrow>,
+}
+
+/// One box of [`evaluate_boxes`] and how its final throw met it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct BoxThrow {
+    /// The floor's centre (x, y).
+    pub centre: [f64; 2],
+    pub category: char,
+    /// The hit point's miss of the centre, in mm.
+    pub miss_mm: f64,
+    /// Inside the walls by (the smaller of the rim's and the floor's), in mm, when it came down
+    /// as high as the rim.
+    pub clearance_mm: Option<f64>,
+    /// `None` for a hit, else why not.
+    pub missed: Option<String>,
 }
 
 /// Why a throw did not land in its box, or `None` for a hit.
@@ -297,6 +315,18 @@ pub fn evaluate_boxes(
         .filter_map(|a| a.refined.as_ref().map(|r| r.throws as f64))
         .collect();
     let times: Vec<f64> = aims.iter().map(|a| a.solution.solve_ms).collect();
+    let each = aims
+        .iter()
+        .zip(&centres)
+        .zip(meetings(true))
+        .map(|((a, &centre), report)| BoxThrow {
+            centre,
+            category: a.category,
+            miss_mm: a.error_mm(),
+            clearance_mm: report.and_then(|r| r.box_clearance_mm.map(|[a, b]| a.min(b))),
+            missed: box_miss_reason(report).map(str::to_string),
+        })
+        .collect();
     Ok(BoxEvaluation {
         boxes: aims.len(),
         hits,
@@ -316,7 +346,47 @@ pub fn evaluate_boxes(
         categories: category_stats(&errors, floor.d_m),
         refine_throws_median: (!throws.is_empty()).then(|| median(&throws)),
         solve_ms_median: median(&times),
+        throws: each,
     })
+}
+
+/// The figures of a box evaluation into `dir`: `boxes.png`, the boxes' centres by category
+/// with their throws' misses (Figure 7's drawing), and `box_clearance.png`, the histogram of
+/// how far inside the walls the hits came down.
+pub fn write_box_figures(evaluation: &BoxEvaluation, dir: &std::path::Path) -> Result<()> {
+    let points: Vec<crate::plot::GoalPoint> = evaluation
+        .throws
+        .iter()
+        .map(|t| crate::plot::GoalPoint {
+            x: t.centre[0],
+            y: t.centre[1],
+            category: t.category,
+            error_mm: t.miss_mm,
+        })
+        .collect();
+    crate::plot::goals_figure(&dir.join("boxes.png"), &points, evaluation.d_m)?;
+    let clearances: Vec<f64> = evaluation
+        .throws
+        .iter()
+        .filter(|t| t.missed.is_none())
+        .filter_map(|t| t.clearance_mm)
+        .collect();
+    if !clearances.is_empty() {
+        crate::plot::histogram_figure(
+            &dir.join("box_clearance.png"),
+            &format!(
+                "{} boxes of {} m with {} m walls: clearance inside the walls of the {} hits",
+                evaluation.boxes,
+                evaluation.box_size_m,
+                evaluation.wall_height_m,
+                clearances.len()
+            ),
+            "clearance (mm)",
+            &clearances,
+            40,
+        )?;
+    }
+    Ok(())
 }
 
 /// `count` points drawn uniformly over `a` that `b` contains too.
