@@ -261,6 +261,9 @@ pub struct IdentifyOptions {
     pub max_iterations: usize,
     /// Worker threads for the trial throws.
     pub threads: usize,
+    /// Where the fit starts: an earlier fit of the same arm (its values of the parameters
+    /// fitted); `None`: the nominal arm.
+    pub start: Option<Scenario>,
 }
 
 impl Default for IdentifyOptions {
@@ -269,6 +272,7 @@ impl Default for IdentifyOptions {
             parameters: Parameter::ALL.to_vec(),
             max_iterations: 30,
             threads: 1,
+            start: None,
         }
     }
 }
@@ -444,12 +448,30 @@ pub fn identify(
         }
         Ok(jacobian)
     };
-    let Some(mut best) = evaluate(vec![vec![0.0; unknowns]]).pop().flatten() else {
+    let Some(nominal_trial) = evaluate(vec![vec![0.0; unknowns]]).pop().flatten() else {
         return Err(Error::new(
             "the nominal arm diverges on an observed actuation: nothing to fit from",
         ));
     };
-    let nominal_cost = best.cost;
+    let nominal_cost = nominal_trial.cost;
+    // From the start given, when it is valid and no worse than the nominal arm.
+    let mut best = nominal_trial;
+    if let Some(start) = &options.start {
+        let mut x: Vec<f64> = continuous
+            .iter()
+            .map(|p| (p.value(start) / p.value(nominal)).ln())
+            .collect();
+        if fit_release {
+            x.push(start.release_step() as f64 - nominal_step);
+        }
+        if x.iter().all(|v| v.is_finite()) {
+            if let Some(trial) = evaluate(vec![x]).pop().flatten() {
+                if trial.cost <= best.cost {
+                    best = trial;
+                }
+            }
+        }
+    }
     let mut lambda = 1e-3;
     let mut iterations = 0;
     // The Jacobian and the unknowns it was taken at.

@@ -865,3 +865,53 @@ fn a_dragged_wall_is_cleared_and_points_and_moving_targets_are_placed_by_clicks(
     assert!(1e3 * (landing[0] - at[0]).hypot(landing[1] - at[1]) < 20.0);
     assert!(at[1] > -0.4 + 0.1, "it moved: {at:?}");
 }
+
+/// A real arm behind the workbench (8 % stiffer, 20 % more damped, 3 % weaker, releasing 1 ms
+/// later; hidden from the solver): the first throw misses it by about a decimetre, each throw's
+/// landing identifies the arm anew (on a thread of its own), and from the third throw on the
+/// model's answers corrected on the identified arm land within a few millimetres.
+#[test]
+fn on_a_real_arm_each_throw_identifies_it_and_the_next_lands_closer() {
+    let mut real = elastoss::scenario::Scenario::paper();
+    real.name = "hidden".to_string();
+    real.rod.youngs_modulus_pa *= 1.08;
+    real.rod.shear_modulus_pa *= 1.08;
+    real.rod.damping_per_s *= 1.2;
+    real.actuation.torque_density_scale_nm_per_m *= 0.97;
+    real.release_s += 40.0 * real.time_step_s;
+    let config = WorkbenchConfig {
+        real_arm: Some(real),
+        ..WorkbenchConfig::shipped(None)
+    };
+    let mut harness = Harness::builder()
+        .with_size(SIZE)
+        .with_step_dt(STEP_S)
+        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(config));
+    harness.step();
+    harness.step();
+    let ground = harness.state().scenario().ground_z_m;
+    for (k, goal) in [[0.8, -0.3], [0.5, 0.4], [-0.6, 0.7], [0.2, -0.9]]
+        .into_iter()
+        .enumerate()
+    {
+        let pos = screen_of(&harness, [goal[0], goal[1], ground]);
+        click(&mut harness, pos);
+        step_until(&mut harness, |wb| wb.history().len() == k + 1 && !wb.busy());
+    }
+    let errors: Vec<f64> = harness
+        .state()
+        .history()
+        .iter()
+        .map(|e| e.error_mm())
+        .collect();
+    assert!(errors[0] > 50.0, "the arm is mismatched: {errors:?}");
+    assert!(errors[2] < 5.0 && errors[3] < 5.0, "{errors:?}");
+    let real = harness.state().real_arm().expect("a real arm");
+    assert_eq!(real.observations, 4);
+    let fit = real.identified.as_ref().expect("identified");
+    assert_eq!(fit.observations, 4);
+    assert!(fit.residual_mm < 1.0, "{}", fit.residual_mm);
+    // The panel says what is thrown on and what was identified.
+    harness.get_by_label_contains("throwing on 'hidden'");
+    harness.get_by_label_contains("youngs_modulus_pa");
+}

@@ -78,6 +78,10 @@ pub struct WorkbenchConfig {
     /// How "Learn to throw with this arm" learns (its `out` is replaced by the arm's folder);
     /// `None`: `elastoss learn`'s defaults ([`LearnOptions::new`]) on every core.
     pub learn_options: Option<LearnOptions>,
+    /// The arm actually thrown, standing in for hardware (`app --real-arm`): the solver never
+    /// reads it; its landings identify it as throws accumulate, and the model's answers are
+    /// corrected on the identified arm.
+    pub real_arm: Option<Scenario>,
 }
 
 impl WorkbenchConfig {
@@ -93,6 +97,7 @@ impl WorkbenchConfig {
             recordings_dir,
             throwers_dir: PathBuf::from("throwers"),
             learn_options: None,
+            real_arm: None,
         }
     }
 }
@@ -184,6 +189,21 @@ struct Pending {
     /// The rod so far, while the throw is being simulated.
     frames: Vec<RodFrame>,
     click_to_first_frame_ms: Option<f64>,
+}
+
+/// What the workbench knows of the real arm (`app --real-arm`).
+#[derive(Debug, Clone)]
+pub struct RealArmView {
+    /// The hidden arm's name (its values are not shown: it stands for hardware).
+    pub name: String,
+    /// Throws observed on it so far (open loop and refinement).
+    pub observations: usize,
+    /// The arm identified from them, once there is one.
+    pub identified: Option<Box<crate::identify::Identified>>,
+    /// Why there is no fit, when the last one failed.
+    pub status: String,
+    /// Throws announced for the next fit (it is going on while more than `observations`).
+    pub announced: usize,
 }
 
 /// A thrower the workbench can switch to when its arm is loaded.
@@ -319,6 +339,7 @@ pub struct Workbench {
     /// The last message about targets and scenarios.
     status: String,
     viewport_rect: Option<Rect>,
+    real_arm: Option<RealArmView>,
 }
 
 impl Workbench {
@@ -341,13 +362,23 @@ impl Workbench {
             source: config.model_source.clone(),
         }];
         let has_release = config.release.is_some();
+        let real_arm_view = config.real_arm.as_ref().map(|r| RealArmView {
+            name: r.name.clone(),
+            observations: 0,
+            identified: None,
+            status: String::new(),
+            announced: 0,
+        });
         let worker = {
             let (model, region, path) = (model.clone(), region.clone(), recording_path.clone());
             let (inverse, release) = (config.inverse, config.release);
+            let real_arm = config.real_arm.map(worker::RealArm::new);
             std::thread::Builder::new()
                 .name("elastoss-workbench".to_string())
                 .spawn(move || {
-                    worker::run(model, inverse, release, region, path, job_rx, update_tx)
+                    worker::run(
+                        model, inverse, release, region, path, real_arm, job_rx, update_tx,
+                    )
                 })
                 .expect("the workbench thread starts")
         };
@@ -389,6 +420,7 @@ impl Workbench {
             recording_status: String::new(),
             status: "click on the ground to throw".to_string(),
             viewport_rect: None,
+            real_arm: real_arm_view,
         };
         // The arm asked for may have a thrower of its own already.
         if workbench.arm_mismatch().is_err() {
@@ -459,6 +491,11 @@ impl Workbench {
         self.region.as_deref()
     }
 
+    /// The real arm thrown on, and what is known of it (`app --real-arm`).
+    pub fn real_arm(&self) -> Option<&RealArmView> {
+        self.real_arm.as_ref()
+    }
+
     /// The target tool and its sizes (the side panel's "Target" section).
     pub fn placing_mut(&mut self) -> &mut Placing {
         &mut self.placing
@@ -494,9 +531,13 @@ impl Workbench {
     }
 
     /// Whether the worker still has throws to finish (solve, simulation, refinement,
-    /// recording).
+    /// recording), or the real arm's fit on the throws so far is still coming.
     pub fn busy(&self) -> bool {
         self.in_flight > 0
+            || self
+                .real_arm
+                .as_ref()
+                .is_some_and(|r| r.announced > r.observations)
     }
 
     /// The file the session's recording goes to.
@@ -1018,6 +1059,24 @@ impl Workbench {
                     }
                     if let Some(entry) = self.history.iter_mut().find(|e| e.id == id) {
                         entry.recorded = Some(result);
+                    }
+                }
+                Update::Identifying { observations } => {
+                    if let Some(view) = &mut self.real_arm {
+                        view.announced = observations;
+                    }
+                }
+                Update::Identified { observations, fit } => {
+                    if let Some(view) = &mut self.real_arm {
+                        view.observations = observations;
+                        match fit {
+                            Ok(Some(fit)) => {
+                                view.identified = Some(fit);
+                                view.status.clear();
+                            }
+                            Ok(None) => view.status = "too few throws to identify it".to_string(),
+                            Err(e) => view.status = format!("not identified: {e}"),
+                        }
                     }
                 }
                 Update::Saved {

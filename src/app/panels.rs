@@ -66,6 +66,10 @@ fn left_panel(wb: &mut Workbench, ui: &mut egui::Ui) {
     ui.separator();
     model_section(wb, ui);
     ui.separator();
+    if wb.real_arm.is_some() {
+        real_arm_section(wb, ui);
+        ui.separator();
+    }
     recording_section(wb, ui);
 }
 
@@ -417,6 +421,43 @@ fn learn_section(wb: &mut Workbench, ui: &mut egui::Ui, mismatch: bool) {
     }
     if !wb.learn_status.is_empty() {
         ui.label(RichText::new(wb.learn_status.clone()).small());
+    }
+}
+
+/// The real arm: how many throws were observed on it, and the arm identified from them (the
+/// error history on the right is its learning curve).
+fn real_arm_section(wb: &mut Workbench, ui: &mut egui::Ui) {
+    let Some(real) = &wb.real_arm else {
+        return;
+    };
+    ui.strong("Real arm");
+    ui.label(format!(
+        "throwing on '{}' (hidden: only its landings are seen); {} throws observed",
+        real.name, real.observations
+    ));
+    match &real.identified {
+        Some(fit) => {
+            ui.label(format!(
+                "identified from {} throws (their landings {:.3} mm rms from it; the model's arm: {:.1} mm); each solution is corrected on it before the throw",
+                fit.observations, fit.residual_mm, fit.nominal_residual_mm
+            ));
+            egui::Grid::new("identified").num_columns(2).show(ui, |ui| {
+                for (field, value) in &fit.parameters {
+                    let sd = fit.uncertainties.get(field).copied().unwrap_or(f64::NAN);
+                    grid_row(
+                        ui,
+                        field,
+                        format!("{} +- {}", significant(*value), significant(sd)),
+                    );
+                }
+            });
+        }
+        None => {
+            ui.label("not identified yet: throw at a few targets");
+        }
+    }
+    if !real.status.is_empty() {
+        ui.label(RichText::new(real.status.clone()).small());
     }
 }
 

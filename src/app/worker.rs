@@ -5,6 +5,7 @@
 
 use crate::actuation::Actuation;
 use crate::dataset::workspace::ReachableRegion;
+use crate::identify::{Identified, Observation, Parameter};
 use crate::model::{InverseModel, Model, ReleaseModel};
 use crate::record::{self, Capture, RecordOptions, RodFrame, Session};
 use crate::scenario::Scenario;
@@ -109,6 +110,107 @@ pub(crate) enum Update {
         result: Result<PathBuf, String>,
         open_viewer: bool,
     },
+    /// This many throws have been observed on the real arm: a fit on them is coming.
+    Identifying {
+        observations: usize,
+    },
+    /// The real arm identified anew from the throws observed on it so far.
+    Identified {
+        observations: usize,
+        /// The fit, or why there is none (too few throws, a failed fit).
+        fit: Result<Option<Box<Identified>>, String>,
+    },
+}
+
+/// What the throws on the real arm showed, shared with the thread that identifies it.
+#[derive(Default)]
+struct Observed {
+    observations: Vec<Observation>,
+    /// The last fit's arm.
+    identified: Option<Scenario>,
+}
+
+/// The arm thrown when it is not the model's (`app --real-arm`). Its identification runs on a
+/// thread of its own, so that throws go on meanwhile (with the last fit); a fit that finds new
+/// observations when it is done fits again.
+pub(crate) struct RealArm {
+    pub scenario: Scenario,
+    observed: Arc<std::sync::Mutex<Observed>>,
+    fitting: Option<std::thread::JoinHandle<()>>,
+}
+
+impl RealArm {
+    pub fn new(scenario: Scenario) -> RealArm {
+        RealArm {
+            scenario,
+            observed: Arc::default(),
+            fitting: None,
+        }
+    }
+
+    /// The arm identified so far.
+    fn identified(&self) -> Option<Scenario> {
+        lock(&self.observed).identified.clone()
+    }
+
+    /// Adds `observed` throws and makes sure a fit will take them in.
+    fn observe(
+        &mut self,
+        observed: Vec<Observation>,
+        nominal: &Scenario,
+        updates: &Sender<Update>,
+        repaint: &egui::Context,
+    ) {
+        let count = {
+            let mut shared = lock(&self.observed);
+            shared.observations.extend(observed);
+            shared.observations.len()
+        };
+        let _ = updates.send(Update::Identifying {
+            observations: count,
+        });
+        if self.fitting.as_ref().is_some_and(|t| !t.is_finished()) {
+            // The fit going on looks again when it is done.
+            return;
+        }
+        let (shared, nominal) = (self.observed.clone(), nominal.clone());
+        let (updates, repaint) = (updates.clone(), repaint.clone());
+        self.fitting = Some(std::thread::spawn(move || loop {
+            let (observations, start) = {
+                let s = lock(&shared);
+                (s.observations.clone(), s.identified.clone())
+            };
+            let fit = identify_real(&nominal, &observations, start.as_ref());
+            let done = {
+                let mut s = lock(&shared);
+                if let Ok(Some(fit)) = &fit {
+                    s.identified = Some(fit.scenario.clone());
+                }
+                s.observations.len() == observations.len()
+            };
+            let _ = updates.send(Update::Identified {
+                observations: observations.len(),
+                fit,
+            });
+            repaint.request_repaint();
+            if done {
+                return;
+            }
+        }));
+    }
+}
+
+fn lock(observed: &std::sync::Mutex<Observed>) -> std::sync::MutexGuard<'_, Observed> {
+    observed.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl Drop for RealArm {
+    /// Waits for the fit going on (it ends by itself).
+    fn drop(&mut self) {
+        if let Some(t) = self.fitting.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 /// A throw as the session recording keeps it, to log it again into a fresh file after a save.
@@ -204,6 +306,7 @@ pub(crate) fn run(
     release: Option<ReleaseModel>,
     region: Option<Arc<ReachableRegion>>,
     recording_path: Option<PathBuf>,
+    mut real_arm: Option<RealArm>,
     jobs: Receiver<Job>,
     updates: Sender<Update>,
 ) {
@@ -234,19 +337,36 @@ pub(crate) fn run(
                     let _ = updates.send(update);
                     repaint.request_repaint();
                 };
+                // On a real arm the throws are its own, and what they show identifies it.
+                let thrown_on = match &real_arm {
+                    Some(real) => Arc::new(real.scenario.clone()),
+                    None => scenario.clone(),
+                };
+                let mut observed = Vec::new();
                 let thrown = match &mut thrower {
                     Ok(thrower) => {
                         if thrower.scenario != *scenario {
                             thrower.scenario = (*scenario).clone();
                         }
-                        throw_at(id, thrower, &scenario, &target, &walls, settings, &send)
+                        thrower.identified = real_arm.as_ref().and_then(RealArm::identified);
+                        let arm = ArmOf {
+                            scenario: &thrown_on,
+                            observed: &mut observed,
+                        };
+                        throw_at(id, thrower, arm, &target, &walls, settings, &send)
                     }
                     Err(e) => Err(e.to_string()),
                 };
+                // Announced before the throw is done, so that the fit is waited for.
+                if let (Some(real), Ok(thrower)) = (&mut real_arm, &thrower) {
+                    if !observed.is_empty() {
+                        real.observe(observed, &thrower.scenario, &updates, &repaint);
+                    }
+                }
                 match thrown {
                     Ok((goal, actuation, geometry, notes)) => {
                         let result = recording.add(Logged {
-                            scenario,
+                            scenario: thrown_on,
                             actuation,
                             goal,
                             geometry,
@@ -290,17 +410,56 @@ fn with_release(thrower: Thrower, release: Option<ReleaseModel>) -> Thrower {
     }
 }
 
+/// The real arm identified from `observations`, starting from the last fit (all four
+/// parameters from three throws on, fewer before).
+fn identify_real(
+    nominal: &Scenario,
+    observations: &[Observation],
+    start: Option<&Scenario>,
+) -> Result<Option<Box<Identified>>, String> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (fit, _) = crate::solve::real_arm::identified_from(
+        nominal,
+        observations,
+        &Parameter::ALL,
+        threads,
+        start,
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(fit.map(Box::new))
+}
+
+/// The arm a throw is made on (the model's, or the real arm), and the observations of it.
+struct ArmOf<'a> {
+    scenario: &'a Scenario,
+    observed: &'a mut Vec<Observation>,
+}
+
 /// The arm of the workbench: the first throw of a goal (the open loop) is simulated with its
-/// frames streamed to the UI; the refinement's throws are simulated to the release only.
+/// frames streamed to the UI; the refinement's throws are simulated to the release only. Every
+/// throw's landing is observed.
 struct StreamingArm<'a> {
     id: u64,
     scenario: &'a Scenario,
     send: &'a dyn Fn(Update),
     streamed: bool,
+    observed: &'a mut Vec<Observation>,
 }
 
 impl Arm for StreamingArm<'_> {
     fn throw(&mut self, actuation: &Actuation) -> crate::Result<ThrowOutcome> {
+        let outcome = self.throw_unobserved(actuation)?;
+        let landing = outcome.landing_point_m;
+        self.observed.push(Observation {
+            actuation: *actuation,
+            landing_m: [landing[0], landing[1]],
+        });
+        Ok(outcome)
+    }
+}
+
+impl StreamingArm<'_> {
+    fn throw_unobserved(&mut self, actuation: &Actuation) -> crate::Result<ThrowOutcome> {
         if self.streamed {
             return SimulatedArm::new(self.scenario).throw(actuation);
         }
@@ -341,7 +500,7 @@ type Thrown = ([f64; 2], Actuation, Option<Geometry>, Vec<String>);
 fn throw_at(
     id: u64,
     thrower: &Thrower,
-    scenario: &Scenario,
+    arm: ArmOf<'_>,
     target: &Target,
     walls: &[Wall],
     settings: SolverSettings,
@@ -357,11 +516,13 @@ fn throw_at(
         outside: Outside::ThrowNearest,
         ..AimOptions::default()
     };
+    let scenario = arm.scenario;
     let mut arm = StreamingArm {
         id,
         scenario,
         send,
         streamed: false,
+        observed: arm.observed,
     };
     let aim = thrower
         .aim_target_on(target, walls, &options, &mut arm, &mut |goal, solution| {

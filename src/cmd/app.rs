@@ -82,12 +82,18 @@ pub struct Args {
     /// Do not write the session recording (recordings/session-<time>.rrd)
     #[arg(long)]
     pub no_record: bool,
+    /// The arm actually thrown, a scenario file standing in for hardware (never read by the
+    /// solver): each throw's landing is observed, the arm identified anew from them, and the
+    /// model's answers corrected on the identified arm before the next throw
+    #[arg(long, value_name = "R.json")]
+    pub real_arm: Option<PathBuf>,
     /// With --headless: print the throws, the screenshot and the recording as one JSON object
     #[arg(long, requires = "headless")]
     pub json: bool,
 }
 
 pub const FIELDS: Fields = &[
+    ("real arm", "--real-arm"),
     ("targets", "--target"),
     ("walls", "--wall"),
     ("size", "--size"),
@@ -120,6 +126,7 @@ pub fn run(args: Args) -> Outcome {
                 .filter(|s| *s != "paper")
                 .map(std::path::Path::new),
         );
+        inputs.extend(args.real_arm.as_deref());
         super::args::check_quick_output(shot, &inputs, "--screenshot")?;
     }
     if let Some(path) = &args.model.model {
@@ -146,6 +153,11 @@ pub fn run(args: Args) -> Outcome {
         }
     }
     config.throwers_dir = args.throwers.clone();
+    config.real_arm = args
+        .real_arm
+        .as_deref()
+        .map(elastoss::scenario::Scenario::load)
+        .transpose()?;
     let settings = SolverSettings {
         refine: args.refine,
         iterations: args.iterations,

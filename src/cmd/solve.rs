@@ -117,6 +117,7 @@ pub fn run(args: Args) -> Outcome {
             &observations,
             &elastoss::identify::Parameter::ALL,
             2,
+            None,
         )?;
         if let Some(fit) = fit {
             eprintln!(

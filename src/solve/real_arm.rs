@@ -188,12 +188,13 @@ fn fresh_goals(
 }
 
 /// The arm identified from `observations` (the model's own with none), and the parameters
-/// fitted.
+/// fitted; the fit starts from `start` (an earlier fit) when given.
 pub fn identified_from(
     nominal: &Scenario,
     observations: &[Observation],
     asked: &[Parameter],
     threads: usize,
+    start: Option<&Scenario>,
 ) -> Result<(Option<Identified>, Vec<&'static str>)> {
     let parameters = parameters_for(observations.len(), asked);
     if parameters.is_empty() {
@@ -203,6 +204,7 @@ pub fn identified_from(
     let options = IdentifyOptions {
         parameters,
         threads,
+        start: start.cloned(),
         ..IdentifyOptions::default()
     };
     Ok((Some(identify(nominal, observations, &options)?), names))
@@ -254,11 +256,13 @@ pub fn evaluate_real_arm(
                 landing_m: [landing[0], landing[1]],
             });
         }
+        // Each fit starts from the last: more observations only refine it.
         let (fit, fitted) = identified_from(
             &nominal,
             &observations,
             &options.parameters,
             evaluate.threads,
+            identified.as_ref().map(|f: &Identified| &f.scenario),
         )?;
         thrower.identified = fit.as_ref().map(|f| f.scenario.clone());
         let stage = format!("real arm, {point} observed");
