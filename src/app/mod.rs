@@ -370,16 +370,17 @@ impl Workbench {
             announced: 0,
         });
         let worker = {
-            let (model, region, path) = (model.clone(), region.clone(), recording_path.clone());
-            let (inverse, release) = (config.inverse, config.release);
-            let real_arm = config.real_arm.map(worker::RealArm::new);
+            let start = worker::Start {
+                model: model.clone(),
+                inverse: config.inverse,
+                release: config.release,
+                region: region.clone(),
+                recording_path: recording_path.clone(),
+                real_arm: config.real_arm.map(worker::RealArm::new),
+            };
             std::thread::Builder::new()
                 .name("elastoss-workbench".to_string())
-                .spawn(move || {
-                    worker::run(
-                        model, inverse, release, region, path, real_arm, job_rx, update_tx,
-                    )
-                })
+                .spawn(move || worker::run(start, job_rx, update_tx))
                 .expect("the workbench thread starts")
         };
         let mut workbench = Workbench {

@@ -299,17 +299,26 @@ impl Recording {
     }
 }
 
+/// What the thread starts with.
+pub(crate) struct Start {
+    pub model: Arc<Model>,
+    pub inverse: Option<InverseModel>,
+    pub release: Option<ReleaseModel>,
+    pub region: Option<Arc<ReachableRegion>>,
+    pub recording_path: Option<PathBuf>,
+    pub real_arm: Option<RealArm>,
+}
+
 /// Runs jobs until the sending side is dropped, then completes the recording.
-pub(crate) fn run(
-    model: Arc<Model>,
-    inverse: Option<InverseModel>,
-    release: Option<ReleaseModel>,
-    region: Option<Arc<ReachableRegion>>,
-    recording_path: Option<PathBuf>,
-    mut real_arm: Option<RealArm>,
-    jobs: Receiver<Job>,
-    updates: Sender<Update>,
-) {
+pub(crate) fn run(start: Start, jobs: Receiver<Job>, updates: Sender<Update>) {
+    let Start {
+        model,
+        inverse,
+        release,
+        region,
+        recording_path,
+        mut real_arm,
+    } = start;
     // The thrower's scenario is replaced by each job's (the Load button changes it).
     let mut thrower = Thrower::new(
         Scenario::paper(),

@@ -142,6 +142,14 @@ pub fn parameters_for(n: usize, asked: &[Parameter]) -> Vec<Parameter> {
     ordered.into_iter().take(room).collect()
 }
 
+/// Goals the real arm reaches, from random actuations thrown on it.
+struct FreshGoals {
+    goals: Vec<[f64; 2]>,
+    /// The actuation of each goal, and its landing on the real arm.
+    taus: Vec<Tau>,
+    landings: Vec<[f64; 3]>,
+}
+
 /// Fresh goals the real arm reaches: landings of random actuations (uniform in the box) on the
 /// real arm that lie in the model's workspace, and those actuations.
 fn fresh_goals(
@@ -149,7 +157,7 @@ fn fresh_goals(
     real_arm: &Scenario,
     goals: usize,
     seed: u64,
-) -> Result<(Vec<[f64; 2]>, Vec<Tau>, Vec<[f64; 3]>)> {
+) -> Result<FreshGoals> {
     let bound = thrower.scenario.actuation.tau_bound;
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ 0x7265_616c_5f61_726d);
     let (mut picked, mut taus, mut landings) = (Vec::new(), Vec::new(), Vec::new());
@@ -184,7 +192,11 @@ fn fresh_goals(
             }
         }
     }
-    Ok((picked, taus, landings))
+    Ok(FreshGoals {
+        goals: picked,
+        taus,
+        landings,
+    })
 }
 
 /// The arm identified from `observations` (the model's own with none), and the parameters
@@ -224,8 +236,11 @@ pub fn evaluate_real_arm(
     thrower.inverse = None;
     let d_m = thrower.region.d_m;
     let evaluate = &options.evaluate;
-    let (goals, fresh_taus, fresh_landings) =
-        fresh_goals(thrower, &options.real_arm, evaluate.goals, evaluate.seed)?;
+    let FreshGoals {
+        goals,
+        taus: fresh_taus,
+        landings: fresh_landings,
+    } = fresh_goals(thrower, &options.real_arm, evaluate.goals, evaluate.seed)?;
     let mut rng = rand::rngs::StdRng::seed_from_u64(evaluate.seed.wrapping_add(1));
     let observation_goals = thrower.region.sample(options.observe, &mut rng);
     let aim_options = AimOptions {
