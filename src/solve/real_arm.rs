@@ -200,7 +200,8 @@ fn fresh_goals(
 }
 
 /// The arm identified from `observations` (the model's own with none), and the parameters
-/// fitted; the fit starts from `start` (an earlier fit) when given.
+/// fitted: fitted from the nominal arm and, when given, from `start` (an earlier fit), the
+/// better of the two.
 pub fn identified_from(
     nominal: &Scenario,
     observations: &[Observation],
@@ -216,10 +217,22 @@ pub fn identified_from(
     let options = IdentifyOptions {
         parameters,
         threads,
-        start: start.cloned(),
         ..IdentifyOptions::default()
     };
-    Ok((Some(identify(nominal, observations, &options)?), names))
+    let mut fit = identify(nominal, observations, &options)?;
+    // The fits are ill-conditioned (damping and torque scale correlate strongly): from the
+    // earlier fit too, keeping whichever reproduces the observations better.
+    if let Some(start) = start {
+        let options = IdentifyOptions {
+            start: Some(start.clone()),
+            ..options
+        };
+        let again = identify(nominal, observations, &options)?;
+        if again.residual_mm < fit.residual_mm {
+            fit = again;
+        }
+    }
+    Ok((Some(fit), names))
 }
 
 /// Observes, identifies and evaluates as the module documentation says, on `thrower`'s model
@@ -271,7 +284,7 @@ pub fn evaluate_real_arm(
                 landing_m: [landing[0], landing[1]],
             });
         }
-        // Each fit starts from the last: more observations only refine it.
+        // Each fit also starts from the last.
         let (fit, fitted) = identified_from(
             &nominal,
             &observations,
