@@ -370,3 +370,61 @@ fn five_observations_bring_the_open_loop_back_on_a_mismatched_arm() {
     assert!(report.join("learning_curve.png").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `record --targets ... --real-arm R` and `video ... --real-arm R`: the throws are the hidden
+/// arm's, and each landing identifies it for the next throw: the first misses by about a
+/// decimetre, the third within a few millimetres.
+#[test]
+fn sessions_and_videos_on_a_real_arm_adapt_throw_by_throw() {
+    let dir = std::env::temp_dir().join(format!("elastoss-real-session-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let real = dir.join("real.json");
+    std::fs::write(&real, serde_json::to_string(&real_arm()).unwrap()).unwrap();
+    let goals = "0.8,-0.3;0.5,0.4;-0.6,0.7";
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_elastoss"))
+            .args(args)
+            .args([
+                "--targets",
+                goals,
+                "--real-arm",
+                real.to_str().unwrap(),
+                "--json",
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        json["throws"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| t["error_mm"].as_f64().unwrap())
+            .collect::<Vec<f64>>()
+    };
+    let rrd = dir.join("session.rrd");
+    let recorded = run(&["record", "--out", rrd.to_str().unwrap()]);
+    let mp4 = dir.join("throws.mp4");
+    let filmed = run(&[
+        "video",
+        "--out",
+        mp4.to_str().unwrap(),
+        "--size",
+        "160x96",
+        "--fps",
+        "10",
+    ]);
+    for errors in [&recorded, &filmed] {
+        assert!(errors[0] > 50.0, "the arm is mismatched: {errors:?}");
+        assert!(errors[2] < 5.0, "{errors:?}");
+    }
+    // The same throws, recorded or filmed.
+    assert_eq!(recorded, filmed);
+    assert!(rrd.is_file() && mp4.is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -68,6 +68,11 @@ pub struct Args {
     pub solver: SolverArgs,
     #[command(flatten)]
     pub outside: OutsideArg,
+    /// The arm actually thrown, a scenario file standing in for hardware (never read by the
+    /// solver): the throws recorded are its own; with --targets each throw's landing
+    /// identifies it for the next, whose answer is corrected on the identified arm
+    #[arg(long, value_name = "R.json", conflicts_with = "tau")]
+    pub real_arm: Option<PathBuf>,
     /// The recording to write (complete when the command returns); optional when streaming
     #[arg(long, value_name = "R.rrd", required_unless_present_any = ["connect", "spawn"])]
     pub out: Option<PathBuf>,
@@ -100,6 +105,7 @@ pub const FIELDS: Fields = &[
     ("moving", "--moving"),
     ("wall", "--wall"),
     ("release model", "--release-model"),
+    ("real arm", "--real-arm"),
 ];
 
 pub fn run(args: Args) -> Outcome {
@@ -109,6 +115,7 @@ pub fn run(args: Args) -> Outcome {
         inputs.extend(args.scenario.file());
         inputs.extend(args.solver.inverse_file());
         inputs.extend(args.aimed.release_model.as_deref());
+        inputs.extend(args.real_arm.as_deref());
         check_quick_output(out, &inputs, "--out")?;
     }
     if let Some(targets) = &args.targets {
@@ -140,12 +147,14 @@ pub fn run(args: Args) -> Outcome {
             let model = args.model.open(None)?;
             let scenario = args.scenario.for_model(&model, None)?;
             let inverse = args.solver.inverse(&args.model, &model)?;
-            let thrower = Thrower::new(scenario.clone(), model, inverse, None)?;
+            let mut thrower = Thrower::new(scenario.clone(), model, inverse, None)?;
+            thrower.real_arm = real_arm(&args)?;
             args.outside.check(&thrower, target, "--target")?;
             let aim = thrower.aim(target, &args.solver.aim_options(&args.outside))?;
             notes.extend(aim.notes());
+            notes.extend(real_arm_note(&thrower));
             (
-                scenario,
+                thrower.thrown_arm().clone(),
                 elastoss::actuation::Actuation::mirrored(aim.tau()),
             )
         }
@@ -193,24 +202,27 @@ fn aimed_throw(args: &Args) -> Outcome {
     let scenario = args.scenario.for_model(&model, None)?;
     let inverse = args.solver.inverse(&args.model, &model)?;
     let release = args.aimed.needed_release(&args.model, &model)?;
-    let mut thrower = Thrower::new(scenario.clone(), model, inverse, None)?;
+    let mut thrower = Thrower::new(scenario, model, inverse, None)?;
     if let Some(release) = release {
         thrower = thrower.with_release(release);
     }
+    thrower.real_arm = real_arm(args)?;
     let options = elastoss::solve::aim::AimOptions {
         margin_m: args.aimed.margin,
         ..args.solver.aim_options(&args.outside)
     };
-    let mut arm = elastoss::throw::SimulatedArm::new(&thrower.scenario);
+    let mut arm = elastoss::throw::SimulatedArm::new(thrower.thrown_arm());
     let aim = thrower.aim_target(&aimed, &args.aimed.wall, &options, &mut arm)?;
     let geometry = aim.geometry.as_ref().expect("a target off the ground");
     let actuation = elastoss::actuation::Actuation::mirrored(aim.tau());
     let (record_options, live_flag) = record_options(args);
+    let mut notes = aim.notes();
+    notes.extend(real_arm_note(&thrower));
     let report = record::record_aimed_throw(
-        &scenario,
+        thrower.thrown_arm(),
         &actuation,
         geometry,
-        &aim.notes(),
+        &notes,
         args.out.as_deref(),
         &record_options,
     )
@@ -246,6 +258,29 @@ fn aimed_throw(args: &Args) -> Outcome {
     Ok(())
 }
 
+/// The real arm of `--real-arm`, if given.
+fn real_arm(args: &Args) -> Result<Option<elastoss::scenario::Scenario>, Failure> {
+    Ok(args
+        .real_arm
+        .as_deref()
+        .map(elastoss::scenario::Scenario::load)
+        .transpose()?)
+}
+
+/// A line for the log of a throw made on a real arm.
+fn real_arm_note(thrower: &Thrower) -> Option<String> {
+    let real = thrower.real_arm.as_ref()?;
+    Some(format!(
+        "thrown on the real arm '{}' (hidden from the solver{})",
+        real.name,
+        match &thrower.identified {
+            Some(_) =>
+                "; the model's answer corrected on the arm identified from the throws before",
+            None => "",
+        }
+    ))
+}
+
 /// The recording's options, and the flag a failure of the live viewer is about.
 fn record_options(args: &Args) -> (RecordOptions, &'static str) {
     let (live, live_flag) = match (&args.connect, args.spawn) {
@@ -266,23 +301,30 @@ fn session(args: &Args, targets: &[[f64; 2]]) -> Outcome {
     let model = args.model.open(None)?;
     let scenario = args.scenario.for_model(&model, None)?;
     let inverse = args.solver.inverse(&args.model, &model)?;
-    let thrower = Thrower::new(scenario.clone(), model, inverse, None)?;
+    let mut thrower = Thrower::new(scenario, model, inverse, None)?;
+    thrower.real_arm = real_arm(args)?;
     let aim_options = args.solver.aim_options(&args.outside);
     let mut throws = Vec::new();
     let mut aims = Vec::new();
+    let mut adapting = elastoss::solve::real_arm::Adapting::default();
     for &target in targets {
         args.outside.check(&thrower, target, "--targets")?;
         let aim = thrower.aim(target, &aim_options)?;
+        let mut notes = aim.notes();
+        notes.extend(real_arm_note(&thrower));
         throws.push(record::SessionThrow {
             actuation: elastoss::actuation::Actuation::mirrored(aim.tau()),
             goal: Some(aim.goal),
-            notes: aim.notes(),
+            notes,
         });
+        // On a real arm, its landing identifies it for the next throw.
+        adapting.observe(&mut thrower, &aim)?;
         aims.push(aim);
     }
     let (options, live_flag) = record_options(args);
-    let report = record::record_session(&scenario, &throws, args.out.as_deref(), &options)
-        .map_err(|e| Failure::from(e).reworded(&[("live", live_flag)]))?;
+    let report =
+        record::record_session(thrower.thrown_arm(), &throws, args.out.as_deref(), &options)
+            .map_err(|e| Failure::from(e).reworded(&[("live", live_flag)]))?;
     if args.output.json {
         let throws: Vec<serde_json::Value> = report
             .throws

@@ -66,6 +66,11 @@ pub struct Args {
     /// the model; with the shipped model, the shipped one]
     #[arg(long, value_name = "R.json")]
     pub release_model: Option<PathBuf>,
+    /// The arm actually thrown, a scenario file standing in for hardware (never read by the
+    /// solver): each throw's landing identifies it, and the next answer is corrected on the
+    /// identified arm
+    #[arg(long, value_name = "R.json")]
+    pub real_arm: Option<PathBuf>,
     /// The video to write (.mp4, or .gif with --gif)
     #[arg(long, value_name = "V.mp4")]
     pub out: PathBuf,
@@ -103,6 +108,7 @@ pub const FIELDS: Fields = &[
     ("targets", "--targets"),
     ("target", "--target"),
     ("wall", "--wall"),
+    ("real arm", "--real-arm"),
     ("slowmo", "--slowmo"),
     ("size_px", "--size"),
     ("fps", "--fps"),
@@ -137,6 +143,7 @@ pub fn run(args: Args) -> Outcome {
     inputs.extend(args.scenario.file());
     inputs.extend(args.solver.inverse_file());
     inputs.extend(args.release_model.as_deref());
+    inputs.extend(args.real_arm.as_deref());
     check_quick_output(&args.out, &inputs, "--out")?;
     let model = args.model.open(None)?;
     let scenario = args.scenario.for_model(&model, None)?;
@@ -164,6 +171,11 @@ pub fn run(args: Args) -> Outcome {
     let mut options = VideoOptions::new(targets, args.out);
     options.walls = args.wall;
     options.release = release;
+    options.real_arm = args
+        .real_arm
+        .as_deref()
+        .map(elastoss::scenario::Scenario::load)
+        .transpose()?;
     options.model = model;
     options.scenario = scenario;
     options.inverse = inverse;

@@ -235,6 +235,39 @@ pub fn identified_from(
     Ok((Some(fit), names))
 }
 
+/// Throws on a real arm one after the other, each landing identifying the arm anew for the
+/// next throw (what `record --targets` and `video` do with `--real-arm`).
+#[derive(Debug, Clone, Default)]
+pub struct Adapting {
+    pub observations: Vec<Observation>,
+}
+
+impl Adapting {
+    /// Takes in the open-loop throw of `aim` (made on `thrower`'s real arm) and identifies
+    /// the arm from all the throws so far: `thrower`'s next answers are corrected on it.
+    /// Nothing without a real arm.
+    pub fn observe(&mut self, thrower: &mut Thrower, aim: &super::aim::Aim) -> Result<()> {
+        if thrower.real_arm.is_none() {
+            return Ok(());
+        }
+        let landing = aim.open_loop.outcome.landing_point_m;
+        self.observations.push(Observation {
+            actuation: Actuation::mirrored(aim.open_loop.tau),
+            landing_m: [landing[0], landing[1]],
+        });
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let (fit, _) = identified_from(
+            &thrower.scenario,
+            &self.observations,
+            &Parameter::ALL,
+            threads,
+            thrower.identified.as_ref(),
+        )?;
+        thrower.identified = fit.map(|f| f.scenario);
+        Ok(())
+    }
+}
+
 /// Observes, identifies and evaluates as the module documentation says, on `thrower`'s model
 /// (its inverse, if any, is not used: every search starts cold, as in Table 2).
 pub fn evaluate_real_arm(

@@ -52,6 +52,9 @@ pub struct VideoOptions {
     pub walls: Vec<Wall>,
     /// The release model that aims at targets off the ground (needed for those and walls).
     pub release: Option<ReleaseModel>,
+    /// The arm actually thrown, standing in for hardware (never read by the solver): each
+    /// throw's landing identifies it for the next ([`crate::solve::real_arm::Adapting`]).
+    pub real_arm: Option<Scenario>,
     pub out: PathBuf,
     pub format: VideoFormat,
     pub fps: u32,
@@ -78,6 +81,7 @@ impl VideoOptions {
             targets,
             walls: Vec::new(),
             release: Some(ReleaseModel::shipped()),
+            real_arm: None,
             out,
             format: VideoFormat::Mp4,
             fps: 60,
@@ -270,21 +274,21 @@ fn throw_all(
     if let Some(release) = &options.release {
         thrower = thrower.with_release(release.clone());
     }
+    thrower.real_arm = options.real_arm.clone();
     let sim_rate_hz = options.fps as f64 / options.slowmo;
     let mut throws = Vec::new();
+    let mut adapting = crate::solve::real_arm::Adapting::default();
     for target in &options.targets {
-        let mut arm = crate::throw::SimulatedArm::new(&options.scenario);
+        let thrown_on = thrower.thrown_arm().clone();
+        let mut arm = crate::throw::SimulatedArm::new(&thrown_on);
         let aim = thrower.aim_target(target, &options.walls, &options.aim, &mut arm)?;
+        adapting.observe(&mut thrower, &aim)?;
         // The throw again at the video's rate, for its frames (the same landing).
-        let captured = capture(
-            &options.scenario,
-            &Actuation::mirrored(aim.tau()),
-            sim_rate_hz,
-        )?;
+        let captured = capture(&thrown_on, &Actuation::mirrored(aim.tau()), sim_rate_hz)?;
         let predicted = [aim.solution.predicted[0], aim.solution.predicted[1]];
         let mut animation = ThrowAnimation::new(
             captured,
-            &options.scenario,
+            &thrown_on,
             Some(aim.goal),
             Some(predicted),
             region.cloned(),
