@@ -915,3 +915,72 @@ fn on_a_real_arm_each_throw_identifies_it_and_the_next_lands_closer() {
     harness.get_by_label_contains("throwing on 'hidden'");
     harness.get_by_label_contains("youngs_modulus_pa");
 }
+
+/// Real hardware (`app --typed-landings`): the workbench cannot see the arm; the test plays
+/// the person who watches each throw land (on a hidden arm, as a stand-in) and types the
+/// landing into the Real arm panel. Those landings identify the arm, and after three of them the
+/// next throw's actuation lands on the hidden arm within a few millimetres of its goal.
+#[test]
+fn typed_landings_identify_the_arm_for_the_next_throw() {
+    let mut hidden = elastoss::scenario::Scenario::paper();
+    hidden.rod.youngs_modulus_pa *= 0.93;
+    hidden.rod.shear_modulus_pa *= 0.93;
+    hidden.rod.damping_per_s *= 0.85;
+    hidden.actuation.torque_density_scale_nm_per_m *= 1.03;
+    hidden.release_s -= 20.0 * hidden.time_step_s;
+    let config = WorkbenchConfig {
+        typed_landings: true,
+        ..WorkbenchConfig::shipped(None)
+    };
+    let mut harness = Harness::builder()
+        .with_size(SIZE)
+        .with_step_dt(STEP_S)
+        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(config));
+    harness.step();
+    harness.step();
+    let ground = harness.state().scenario().ground_z_m;
+    let mut misses = Vec::new();
+    for (k, goal) in [[0.8, -0.3], [0.5, 0.4], [-0.6, 0.7], [0.2, -0.9]]
+        .into_iter()
+        .enumerate()
+    {
+        let pos = screen_of(&harness, [goal[0], goal[1], ground]);
+        click(&mut harness, pos);
+        step_until(&mut harness, |wb| wb.history().len() == k + 1 && !wb.busy());
+        // Where the hardware put it: typed into the panel's field.
+        let tau = harness.state().history()[k].tau();
+        let landed = throw(&hidden, &Actuation::mirrored(tau), Extent::ToRelease)
+            .unwrap()
+            .landing_point_m;
+        misses.push(1e3 * (landed[0] - goal[0]).hypot(landed[1] - goal[1]));
+        let field = |harness: &Harness<'_, Workbench>| {
+            harness
+                .get_all_by_role(Role::TextInput)
+                .find(|n| {
+                    n.accesskit_node()
+                        .label()
+                        .is_some_and(|l| l.contains("landed at"))
+                })
+                .expect("the landing field")
+                .accesskit_node()
+                .id()
+        };
+        let id = field(&harness);
+        harness.get_by(|n| n.id() == id).focus();
+        harness.step();
+        harness
+            .get_by(|n| n.id() == id)
+            .type_text(&format!("{},{}", landed[0], landed[1]));
+        harness.step();
+        harness.get_by_label("Observe").click();
+        harness.step();
+        step_until(&mut harness, |wb| !wb.busy());
+        let entry = &harness.state().history()[k];
+        assert_eq!(entry.observed_landing, Some([landed[0], landed[1]]));
+    }
+    let real = harness.state().real_arm().unwrap();
+    assert!(misses[0] > 30.0, "the arm is mismatched: {misses:?}");
+    assert!(misses[3] < 5.0, "{misses:?}; {}", real.status);
+    assert_eq!(real.observations, 4);
+    assert!(real.identified.is_some());
+}

@@ -82,6 +82,9 @@ pub struct WorkbenchConfig {
     /// reads it; its landings identify it as throws accumulate, and the model's answers are
     /// corrected on the identified arm.
     pub real_arm: Option<Scenario>,
+    /// The arm is real hardware (`app --typed-landings`): each throw is shown as the model
+    /// expects it, and where it really landed is typed in; those landings identify the arm.
+    pub typed_landings: bool,
 }
 
 impl WorkbenchConfig {
@@ -98,6 +101,7 @@ impl WorkbenchConfig {
             throwers_dir: PathBuf::from("throwers"),
             learn_options: None,
             real_arm: None,
+            typed_landings: false,
         }
     }
 }
@@ -110,6 +114,8 @@ pub struct ThrowEntry {
     pub scenario: Arc<Scenario>,
     /// Where the user clicked.
     pub target: [f64; 2],
+    /// Where it landed on the real arm, as typed in (`app --typed-landings`).
+    pub observed_landing: Option<[f64; 2]>,
     /// What was placed there (a ground point, a point at a height, a box, a moving target).
     pub placed: Target,
     /// The walls standing when it was thrown.
@@ -151,6 +157,9 @@ impl ThrowEntry {
     /// The miss of the throw shown, in mm: of its target's hit point when more than a ground
     /// point (see [`Target::meet`]), else of the landing.
     pub fn error_mm(&self) -> f64 {
+        if let Some([x, y]) = self.observed_landing {
+            return 1e3 * (x - self.goal[0]).hypot(y - self.goal[1]);
+        }
         if let Some(meeting) = self.animation.meeting() {
             return meeting.miss_mm;
         }
@@ -194,8 +203,11 @@ struct Pending {
 /// What the workbench knows of the real arm (`app --real-arm`).
 #[derive(Debug, Clone)]
 pub struct RealArmView {
-    /// The hidden arm's name (its values are not shown: it stands for hardware).
-    pub name: String,
+    /// The hidden arm's name (its values are not shown: it stands for hardware); `None`: real
+    /// hardware, its landings typed in.
+    pub name: Option<String>,
+    /// The landing being typed for the throw shown (`x,y` in metres).
+    pub landing_text: String,
     /// Throws observed on it so far (open loop and refinement).
     pub observations: usize,
     /// The arm identified from them, once there is one.
@@ -362,8 +374,10 @@ impl Workbench {
             source: config.model_source.clone(),
         }];
         let has_release = config.release.is_some();
-        let real_arm_view = config.real_arm.as_ref().map(|r| RealArmView {
-            name: r.name.clone(),
+        let typed = config.typed_landings && config.real_arm.is_none();
+        let real_arm_view = (config.real_arm.is_some() || typed).then(|| RealArmView {
+            name: config.real_arm.as_ref().map(|r| r.name.clone()),
+            landing_text: String::new(),
             observations: 0,
             identified: None,
             status: String::new(),
@@ -376,7 +390,8 @@ impl Workbench {
                 release: config.release,
                 region: region.clone(),
                 recording_path: recording_path.clone(),
-                real_arm: config.real_arm.map(worker::RealArm::new),
+                real_arm: (config.real_arm.is_some() || typed)
+                    .then(|| worker::RealArm::new(config.real_arm)),
             };
             std::thread::Builder::new()
                 .name("elastoss-workbench".to_string())
@@ -495,6 +510,44 @@ impl Workbench {
     /// The real arm thrown on, and what is known of it (`app --real-arm`).
     pub fn real_arm(&self) -> Option<&RealArmView> {
         self.real_arm.as_ref()
+    }
+
+    /// Records where throw `index` of the history landed on the real arm (typed in by hand):
+    /// an observation that identifies the arm for the next throws. Refused (with the status
+    /// saying why) unless the landings are typed in.
+    pub fn observe_landing(&mut self, ctx: &egui::Context, index: usize, landing: [f64; 2]) {
+        let typed = self.real_arm.as_ref().is_some_and(|r| r.name.is_none());
+        if !typed {
+            self.status = "landings are typed in only with `app --typed-landings`".to_string();
+            return;
+        }
+        let Some(entry) = self.history.get_mut(index) else {
+            return;
+        };
+        if !landing.iter().all(|v| v.is_finite()) {
+            self.status = "a landing is two finite numbers, x,y in metres".to_string();
+            return;
+        }
+        entry.observed_landing = Some(landing);
+        // Its fit is coming: the workbench is busy until it has arrived.
+        if let Some(real) = &mut self.real_arm {
+            real.announced = real.announced.max(real.observations) + 1;
+        }
+        let observation = crate::identify::Observation {
+            actuation: crate::actuation::Actuation::mirrored(entry.tau()),
+            landing_m: landing,
+        };
+        self.status = format!(
+            "throw #{} landed at ({:.4}, {:.4}) m: {:.2} mm from its goal",
+            entry.id,
+            landing[0],
+            landing[1],
+            entry.error_mm()
+        );
+        self.send(Job::Observe {
+            observation,
+            repaint: ctx.clone(),
+        });
     }
 
     /// The target tool and its sizes (the side panel's "Target" section).
@@ -1134,6 +1187,7 @@ impl Workbench {
             id,
             scenario: pending.scenario,
             target: pending.target,
+            observed_landing: None,
             placed: pending.placed,
             walls: pending.walls,
             goal: pending.goal,

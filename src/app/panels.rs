@@ -431,10 +431,22 @@ fn real_arm_section(wb: &mut Workbench, ui: &mut egui::Ui) {
         return;
     };
     ui.strong("Real arm");
-    ui.label(format!(
-        "throwing on '{}' (hidden: only its landings are seen); {} throws observed",
-        real.name, real.observations
-    ));
+    match &real.name {
+        Some(name) => ui.label(format!(
+            "throwing on '{name}' (hidden: only its landings are seen); {} throws observed",
+            real.observations
+        )),
+        None => ui.label(format!(
+            "real hardware: the throw shown is what the model expects; type where it landed. {} landings observed",
+            real.observations
+        )),
+    };
+    if real.name.is_none() {
+        typed_landing(wb, ui);
+    }
+    let Some(real) = &wb.real_arm else {
+        return;
+    };
     match &real.identified {
         Some(fit) => {
             ui.label(format!(
@@ -458,6 +470,49 @@ fn real_arm_section(wb: &mut Workbench, ui: &mut egui::Ui) {
     }
     if !real.status.is_empty() {
         ui.label(RichText::new(real.status.clone()).small());
+    }
+}
+
+/// The field where the landing of the throw shown is typed in.
+fn typed_landing(wb: &mut Workbench, ui: &mut egui::Ui) {
+    let Some(index) = wb.selected else {
+        ui.label("throw first, then type where it landed");
+        return;
+    };
+    let entry = &wb.history[index];
+    if let Some([x, y]) = entry.observed_landing {
+        ui.label(format!("throw #{} landed at ({x:.4}, {y:.4}) m", entry.id));
+        return;
+    }
+    let id = entry.id;
+    let mut submitted = None;
+    if let Some(real) = &mut wb.real_arm {
+        ui.horizontal(|ui| {
+            let label = ui.label(format!("throw #{id} landed at"));
+            let field = ui
+                .add(
+                    egui::TextEdit::singleline(&mut real.landing_text)
+                        .hint_text("x,y (m)")
+                        .desired_width(110.0),
+                )
+                .labelled_by(label.id);
+            let entered = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+            if ui.button("Observe").clicked() || entered {
+                submitted = Some(real.landing_text.clone());
+            }
+        });
+    }
+    if let Some(text) = submitted {
+        let values: Vec<Option<f64>> = text.split(',').map(|v| v.trim().parse().ok()).collect();
+        match values[..] {
+            [Some(x), Some(y)] => {
+                wb.observe_landing(ui.ctx(), index, [x, y]);
+                if let Some(real) = &mut wb.real_arm {
+                    real.landing_text.clear();
+                }
+            }
+            _ => wb.status = format!("'{text}' is not a landing: type x,y in metres"),
+        }
     }
 }
 

@@ -72,6 +72,11 @@ pub(crate) enum Job {
         open_viewer: bool,
         repaint: egui::Context,
     },
+    /// Where a throw landed on the real arm, typed in by hand (`app --typed-landings`).
+    Observe {
+        observation: Observation,
+        repaint: egui::Context,
+    },
 }
 
 /// What the thread sends back.
@@ -134,13 +139,15 @@ struct Observed {
 /// thread of its own, so that throws go on meanwhile (with the last fit); a fit that finds new
 /// observations when it is done fits again.
 pub(crate) struct RealArm {
-    pub scenario: Scenario,
+    /// The hidden arm thrown on; `None`: real hardware, whose landings are typed in (the
+    /// throws are then simulated on the model's arm, as what is expected).
+    pub scenario: Option<Scenario>,
     observed: Arc<std::sync::Mutex<Observed>>,
     fitting: Option<std::thread::JoinHandle<()>>,
 }
 
 impl RealArm {
-    pub fn new(scenario: Scenario) -> RealArm {
+    pub fn new(scenario: Option<Scenario>) -> RealArm {
         RealArm {
             scenario,
             observed: Arc::default(),
@@ -347,8 +354,8 @@ pub(crate) fn run(start: Start, jobs: Receiver<Job>, updates: Sender<Update>) {
                     repaint.request_repaint();
                 };
                 // On a real arm the throws are its own, and what they show identifies it.
-                let thrown_on = match &real_arm {
-                    Some(real) => Arc::new(real.scenario.clone()),
+                let thrown_on = match real_arm.as_ref().and_then(|r| r.scenario.as_ref()) {
+                    Some(hidden) => Arc::new(hidden.clone()),
                     None => scenario.clone(),
                 };
                 let mut observed = Vec::new();
@@ -368,7 +375,8 @@ pub(crate) fn run(start: Start, jobs: Receiver<Job>, updates: Sender<Update>) {
                 };
                 // Announced before the throw is done, so that the fit is waited for.
                 if let (Some(real), Ok(thrower)) = (&mut real_arm, &thrower) {
-                    if !observed.is_empty() {
+                    // Typed-in landings are observed when they are typed (Job::Observe).
+                    if !observed.is_empty() && real.scenario.is_some() {
                         real.observe(observed, &thrower.scenario, &updates, &repaint);
                     }
                 }
@@ -395,6 +403,14 @@ pub(crate) fn run(start: Start, jobs: Receiver<Job>, updates: Sender<Update>) {
                 let inverse = inverse.map(|inverse| *inverse);
                 thrower = Thrower::new(Scenario::paper(), (*model).clone(), inverse, region)
                     .map(|t| with_release(t, release.map(|r| *r)));
+            }
+            Job::Observe {
+                observation,
+                repaint,
+            } => {
+                if let (Some(real), Ok(thrower)) = (&mut real_arm, &thrower) {
+                    real.observe(vec![observation], &thrower.scenario, &updates, &repaint);
+                }
             }
             Job::Save {
                 open_viewer,

@@ -87,6 +87,11 @@ pub struct Args {
     /// model's answers corrected on the identified arm before the next throw
     #[arg(long, value_name = "R.json")]
     pub real_arm: Option<PathBuf>,
+    /// The arm is real hardware: each throw is shown as the model expects it, and where it
+    /// landed is typed in (the Real arm panel); those landings identify the arm, and the model's
+    /// answers are corrected on it
+    #[arg(long, conflicts_with_all = ["real_arm", "headless"])]
+    pub typed_landings: bool,
     /// With --headless: print the throws, the screenshot and the recording as one JSON object
     #[arg(long, requires = "headless")]
     pub json: bool,
@@ -153,6 +158,7 @@ pub fn run(args: Args) -> Outcome {
         }
     }
     config.throwers_dir = args.throwers.clone();
+    config.typed_landings = args.typed_landings;
     config.real_arm = args
         .real_arm
         .as_deref()

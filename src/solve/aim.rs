@@ -474,9 +474,15 @@ impl Thrower {
             return self.aim_on(*p, options, arm, on_solved);
         }
         let (mut solver, solution, d_m) = self.plan_target(target, walls, options, true)?;
-        on_solved(target.goal(), &solution);
         let corrected = self.correct(&mut solver, target.goal(), solution.tau, options, d_m)?;
         let tau = corrected.as_ref().map_or(solution.tau, |c| c.tau);
+        on_solved(
+            target.goal(),
+            &Solution {
+                tau,
+                ..solution.clone()
+            },
+        );
         let outcome = arm.throw(&Actuation::mirrored(tau))?;
         let mut aim = self.open_loop_target(&solver, solution, outcome, d_m);
         if let Some(c) = corrected {
@@ -731,7 +737,8 @@ impl Thrower {
     }
 
     /// Aims at `target` and throws on `arm`; `on_solved` sees the goal aimed at and the
-    /// solution before the first throw (the workbench shows them at once). The inverse's
+    /// solution before the first throw (the workbench shows them at once), its tau the one
+    /// thrown (corrected on the identified arm when the thrower has one). The inverse's
     /// answer alone (when asked for) is thrown in the scenario's simulator.
     pub fn aim_on(
         &self,
@@ -747,7 +754,13 @@ impl Thrower {
             }
             None => None,
         };
-        on_solved(planned.goal, &planned.solution);
+        on_solved(
+            planned.goal,
+            &Solution {
+                tau: planned.tau(),
+                ..planned.solution.clone()
+            },
+        );
         let open_loop = arm.throw(&Actuation::mirrored(planned.tau()))?;
         self.finish(planned, inverse_alone, open_loop, options, arm)
     }
