@@ -23,13 +23,15 @@ const STEP_S: f32 = 1.0 / 60.0;
 const WORKER_TIMEOUT: Duration = Duration::from_secs(60);
 
 fn harness() -> Harness<'static, Workbench> {
+    harness_of(WorkbenchConfig::shipped(None))
+}
+
+/// A window of the usual size on a workbench of `config`, laid out.
+fn harness_of(config: WorkbenchConfig) -> Harness<'static, Workbench> {
     let mut harness = Harness::builder()
         .with_size(SIZE)
         .with_step_dt(STEP_S)
-        .build_ui_state(
-            |ui, wb: &mut Workbench| wb.ui(ui),
-            Workbench::new(WorkbenchConfig::shipped(None)),
-        );
+        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(config));
     // Lay the window out: the viewport's rectangle is known from here on.
     harness.step();
     harness.step();
@@ -313,15 +315,7 @@ fn recorded_entities(path: &std::path::Path) -> Vec<String> {
 #[test]
 fn throws_are_recorded_and_save_completes_the_file() {
     let dir = scratch("recording");
-    let mut harness = Harness::builder()
-        .with_size(SIZE)
-        .with_step_dt(STEP_S)
-        .build_ui_state(
-            |ui, wb: &mut Workbench| wb.ui(ui),
-            Workbench::new(WorkbenchConfig::shipped(Some(dir.clone()))),
-        );
-    harness.step();
-    harness.step();
+    let mut harness = harness_of(WorkbenchConfig::shipped(Some(dir.clone())));
     let path = harness.state().recording_path().unwrap().to_path_buf();
     assert_eq!(path.parent(), Some(dir.as_path()));
     let pos = harness.state().screen_point_of(GOAL).unwrap();
@@ -752,15 +746,7 @@ fn a_box_dragged_up_from_the_ground_is_thrown_into() {
     use elastoss::app::Tool;
     use elastoss::target::Target;
     let dir = scratch("box");
-    let mut harness = Harness::builder()
-        .with_size(SIZE)
-        .with_step_dt(STEP_S)
-        .build_ui_state(
-            |ui, wb: &mut Workbench| wb.ui(ui),
-            Workbench::new(WorkbenchConfig::shipped(Some(dir.clone()))),
-        );
-    harness.step();
-    harness.step();
+    let mut harness = harness_of(WorkbenchConfig::shipped(Some(dir.clone())));
     harness.state_mut().placing_mut().tool = Tool::Box;
     let ground = harness.state().scenario().ground_z_m;
     let spot = [0.9, 0.2];
@@ -883,12 +869,7 @@ fn on_a_real_arm_each_throw_identifies_it_and_the_next_lands_closer() {
         real_arm: Some(real),
         ..WorkbenchConfig::shipped(None)
     };
-    let mut harness = Harness::builder()
-        .with_size(SIZE)
-        .with_step_dt(STEP_S)
-        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(config));
-    harness.step();
-    harness.step();
+    let mut harness = harness_of(config);
     let ground = harness.state().scenario().ground_z_m;
     for (k, goal) in [[0.8, -0.3], [0.5, 0.4], [-0.6, 0.7], [0.2, -0.9]]
         .into_iter()
@@ -932,12 +913,7 @@ fn typed_landings_identify_the_arm_for_the_next_throw() {
         typed_landings: true,
         ..WorkbenchConfig::shipped(None)
     };
-    let mut harness = Harness::builder()
-        .with_size(SIZE)
-        .with_step_dt(STEP_S)
-        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(config));
-    harness.step();
-    harness.step();
+    let mut harness = harness_of(config);
     let ground = harness.state().scenario().ground_z_m;
     let mut misses = Vec::new();
     for (k, goal) in [[0.8, -0.3], [0.5, 0.4], [-0.6, 0.7], [0.2, -0.9]]
