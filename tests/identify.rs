@@ -337,6 +337,16 @@ fn five_observations_bring_the_open_loop_back_on_a_mismatched_arm() {
     );
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["real_arm"], "hidden");
+    // Table 2's fields as `evaluate` gives them.
+    for key in [
+        "d_m",
+        "categories",
+        "open_loop_categories",
+        "solve_ms_median",
+        "solve_ms_max",
+    ] {
+        assert!(json.get(key).is_some(), "{key} in {json}");
+    }
     let curve = json["learning_curve"].as_array().unwrap();
     let points: Vec<u64> = curve
         .iter()

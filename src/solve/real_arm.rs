@@ -101,6 +101,7 @@ pub struct RealArmEvaluation {
     /// Median simulated throws of the identified arm spent correcting a solution.
     pub correction_throws_median: Option<f64>,
     pub solve_ms_median: f64,
+    pub solve_ms_max: f64,
     /// What the numbers do not say by themselves: parameters the observations do not
     /// separate, and a real arm the identified parameters cannot match.
     pub warnings: Vec<String>,
@@ -414,6 +415,7 @@ pub fn evaluate_real_arm(
         observation_errors_mm,
         correction_throws_median,
         solve_ms_median: evaluation.solve_ms_median,
+        solve_ms_max: evaluation.solve_ms_max,
         warnings,
     })
 }
