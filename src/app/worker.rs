@@ -5,7 +5,7 @@
 
 use crate::actuation::Actuation;
 use crate::dataset::workspace::ReachableRegion;
-use crate::identify::{Identified, Observation, Parameter};
+use crate::identify::{Identified, Observation};
 use crate::model::{InverseModel, Model, ReleaseModel};
 use crate::record::{self, Capture, RecordOptions, RodFrame, Session};
 use crate::scenario::Scenario;
@@ -442,15 +442,8 @@ fn identify_real(
     observations: &[Observation],
     start: Option<&Scenario>,
 ) -> Result<Option<Box<Identified>>, String> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let (fit, _) = crate::solve::real_arm::identified_from(
-        nominal,
-        observations,
-        &Parameter::ALL,
-        threads,
-        start,
-    )
-    .map_err(|e| e.to_string())?;
+    let (fit, _) = crate::solve::real_arm::identified_with_all(nominal, observations, start)
+        .map_err(|e| e.to_string())?;
     Ok(fit.map(Box::new))
 }
 

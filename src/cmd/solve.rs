@@ -112,13 +112,8 @@ pub fn run(args: Args) -> Outcome {
     let mut identified_from = None;
     if let Some(path) = args.observations.as_ref().filter(|p| p.is_file()) {
         let observations = elastoss::identify::read_observations(path)?;
-        let (fit, fitted) = elastoss::solve::real_arm::identified_from(
-            &thrower.scenario,
-            &observations,
-            &elastoss::identify::Parameter::ALL,
-            2,
-            None,
-        )?;
+        let (fit, fitted) =
+            elastoss::solve::real_arm::identified_with_all(&thrower.scenario, &observations, None)?;
         if let Some(fit) = fit {
             eprintln!(
                 "elastoss: the model's solution is corrected on the arm identified from the {} throws in {} ({}; they land {:.3} mm rms from it)",

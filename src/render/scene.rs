@@ -456,17 +456,9 @@ impl View<'_> {
         }
     }
 
+    /// A circle on the ground (the rings: 96 segments, smooth at any size).
     fn ground_circle(&self, centre: [f64; 2], radius_m: f64, stroke: Stroke) {
-        let points: Vec<[f64; 3]> = (0..=96)
-            .map(|k| {
-                let a = std::f64::consts::TAU * k as f64 / 96.0;
-                self.ground([
-                    centre[0] + radius_m * a.cos(),
-                    centre[1] + radius_m * a.sin(),
-                ])
-            })
-            .collect();
-        self.polyline(&points, stroke);
+        self.circle_at(self.ground(centre), radius_m, 96, stroke);
     }
 
     /// A target: a ring with a cross, `radius_m` on the ground.
@@ -477,18 +469,18 @@ impl View<'_> {
     /// A ring with a cross, `radius_m`, level at the height of `p`.
     fn marker_at(&self, p: [f64; 3], color: Color32, radius_m: f64) {
         let stroke = Stroke::new(2.0, color);
-        self.circle_at(p, radius_m, stroke);
-        self.circle_at(p, 0.5 * radius_m, stroke);
+        self.circle_at(p, radius_m, 48, stroke);
+        self.circle_at(p, 0.5 * radius_m, 48, stroke);
         let r = 1.4 * radius_m;
         self.segment([p[0] - r, p[1], p[2]], [p[0] + r, p[1], p[2]], stroke);
         self.segment([p[0], p[1] - r, p[2]], [p[0], p[1] + r, p[2]], stroke);
     }
 
-    /// A level circle about `centre`.
-    fn circle_at(&self, centre: [f64; 3], radius_m: f64, stroke: Stroke) {
-        let points: Vec<[f64; 3]> = (0..=48)
+    /// A level circle about `centre` of `segments` segments.
+    fn circle_at(&self, centre: [f64; 3], radius_m: f64, segments: usize, stroke: Stroke) {
+        let points: Vec<[f64; 3]> = (0..=segments)
             .map(|k| {
-                let a = std::f64::consts::TAU * k as f64 / 48.0;
+                let a = std::f64::consts::TAU * k as f64 / segments as f64;
                 [
                     centre[0] + radius_m * a.cos(),
                     centre[1] + radius_m * a.sin(),

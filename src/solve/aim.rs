@@ -870,7 +870,8 @@ impl Thrower {
             _ => panic!("the inverse's answer alone is thrown exactly when planned"),
         };
         let open_loop = Thrown {
-            tau: corrected.as_ref().map_or(solution.tau, |c| c.tau),
+            // The corrected tau when corrected (`Aim::set_corrected`).
+            tau: solution.tau,
             outcome,
             error_mm: 1e3 * miss_m(&outcome, goal),
         };

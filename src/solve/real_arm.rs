@@ -17,7 +17,7 @@
 //!    of the fresh actuations.
 
 use super::aim::{AimOptions, Outside, Thrower};
-use super::evaluate::{category_stats, evaluate_goals, median, CategoryStats, EvaluateOptions};
+use super::evaluate::{evaluate_goals, median, CategoryStats, EvaluateOptions};
 use crate::actuation::{Actuation, Tau};
 use crate::identify::{identify, Identified, IdentifyOptions, Observation, Parameter};
 use crate::scenario::Scenario;
@@ -93,9 +93,6 @@ pub struct RealArmEvaluation {
     /// The arm identified from all the observations (none without observations).
     pub identified: Option<Identified>,
     pub identified_check: Option<IdentifiedCheck>,
-    /// The observation throws (actuation and the real arm's landing), in order.
-    #[serde(skip)]
-    pub observations: Vec<Observation>,
     /// Each observation throw's miss of the goal it was aimed at, in mm.
     pub observation_errors_mm: Vec<f64>,
     /// Median simulated throws of the identified arm spent correcting a solution.
@@ -236,6 +233,18 @@ pub fn identified_from(
     Ok((Some(fit), names))
 }
 
+/// [`identified_from`] with every parameter (as many as the observations allow), on every
+/// core: what the throws of a session identify as they come (`solve --observations`,
+/// [`Adapting`], the workbench).
+pub fn identified_with_all(
+    nominal: &Scenario,
+    observations: &[Observation],
+    start: Option<&Scenario>,
+) -> Result<(Option<Identified>, Vec<&'static str>)> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    identified_from(nominal, observations, &Parameter::ALL, threads, start)
+}
+
 /// Throws on a real arm one after the other, each landing identifying the arm anew for the
 /// next throw (what `record --targets` and `video` do with `--real-arm`).
 #[derive(Debug, Clone, Default)]
@@ -256,12 +265,9 @@ impl Adapting {
             actuation: Actuation::mirrored(aim.open_loop.tau),
             landing_m: [landing[0], landing[1]],
         });
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let (fit, _) = identified_from(
+        let (fit, _) = identified_with_all(
             &thrower.scenario,
             &self.observations,
-            &Parameter::ALL,
-            threads,
             thrower.identified.as_ref(),
         )?;
         thrower.identified = fit.map(|f| f.scenario);
@@ -396,22 +402,16 @@ pub fn evaluate_real_arm(
             c.max_mm, c.max_percent
         ));
     }
-    let open: Vec<(char, f64)> = evaluation
-        .goals
-        .iter()
-        .map(|g| (g.category, g.error_mm))
-        .collect();
     Ok(RealArmEvaluation {
         d_m,
         real_arm: options.real_arm.name.clone(),
         observe: options.observe,
-        open_loop_categories: category_stats(&open, d_m),
+        open_loop_categories: evaluation.categories,
         refined_categories: evaluation.refined_categories,
         refine_throws_median,
         learning_curve: curve,
         identified,
         identified_check,
-        observations,
         observation_errors_mm,
         correction_throws_median,
         solve_ms_median: evaluation.solve_ms_median,

@@ -13,6 +13,7 @@ use crate::render::offscreen::Offscreen;
 use crate::render::scene::{draw_scene, Camera, SceneAt, ThrowAnimation};
 use crate::scenario::Scenario;
 use crate::solve::aim::{AimOptions, Thrower};
+use crate::solve::goal::miss_m;
 use crate::target::{Target, Wall};
 use crate::{interrupt, Error, Result};
 use egui::{Align2, Color32, FontId, Stroke, Vec2};
@@ -299,7 +300,7 @@ fn throw_all(
         let landing = animation.landing_point_m();
         let meeting = animation.meeting().cloned();
         let error_mm = meeting.as_ref().map_or_else(
-            || 1e3 * (landing[0] - aim.goal[0]).hypot(landing[1] - aim.goal[1]),
+            || 1e3 * miss_m(&animation.capture().outcome, aim.goal),
             |m| m.miss_mm,
         );
         let thrown = VideoThrow {
