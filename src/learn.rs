@@ -1,16 +1,23 @@
-//! A thrower for any arm from one call: the throws of a grid on the arm, the direct model
-//! (the configuration the paper arm's sweep found best, trained as an ensemble), the amortised
-//! inverse, the reachable workspace (inside the model file), and a short check (Table 2 on a
-//! few hundred goals, open loop and refined), in one folder:
+//! A thrower for any arm from one call: the throws of a grid on the arm, the amortised inverse,
+//! throws aimed by it across the workspace, the direct model on both (the configuration the
+//! paper arm's sweep found best, trained as an ensemble), the reachable workspace (inside the
+//! model file), and a short check (Table 2 on a few hundred goals, open loop and refined), in
+//! one folder:
 //!
 //! | file | what |
 //! |---|---|
 //! | `data.csv` (+ sidecar) | the grid of throws on the arm |
-//! | `model.json` | the thrower: every command and the workbench take it |
 //! | `inverse.json` | the amortised inverse (goal -> tau), the search's warm start |
+//! | `aimed.csv` | throws at the inverse's answers for goals over the workspace |
+//! | `model.json` | the thrower: every command and the workbench take it |
 //! | `check.json` | the check's evaluation |
 //! | `report.md`, `report.json` | what was learnt and how well it throws |
 //! | `manifest.json` | the stages, so that the same call resumes or reuses them ([`crate::stages`]) |
+//!
+//! Why the aimed throws: a search starts from the inverse's answer and ends close to it, so the
+//! solutions of every goal lie near one sheet of the actuation space, mostly between the grid's
+//! levels; throws on that sheet teach the model the arm where it is used (near the base, with
+//! small torques, the grid's nearest levels are farthest away).
 //!
 //! The grid is the paper's spacing scaled to the arm's tau bound (six levels: +-b/5, +-3b/5,
 //! +-b); `levels` takes any other. A five-level grid with a level at 0 (15625 throws, a third of
@@ -84,7 +91,24 @@ pub struct LearnOptions {
     pub force: bool,
     /// Also train the release model (`dir/release.json`) for targets off the ground.
     pub release: bool,
+    /// Throws aimed by the inverse at goals drawn over the workspace, trained on with the
+    /// grid's rows (0: the grid alone, as the paper).
+    pub aimed_throws: usize,
 }
+
+/// The default number of aimed throws ([`LearnOptions::aimed_throws`]). The searches'
+/// solutions lie on a sheet over the two-dimensional workspace, so the count is about the
+/// workspace's resolution (5000 goals: about 70 x 70), not the grid's size.
+pub const AIMED_THROWS: usize = 5000;
+
+/// The most aimed throws a run takes (the largest grid's rows).
+pub const MAX_AIMED_THROWS: usize = crate::dataset::MAX_GRID_ROWS;
+
+/// Held-out goals the inverse is checked on by throwing (it is trained before the direct model).
+const INVERSE_CHECK_GOALS: usize = 256;
+
+/// Seeds the aimed throws' goals apart from the check's (which draws with the seed itself).
+const AIMED_STREAM: u64 = 0xA1ED_7A26_E75C_0DE5;
 
 impl LearnOptions {
     /// The defaults for `scenario`'s arm: the paper's grid scaled to its tau bound, the
@@ -101,6 +125,7 @@ impl LearnOptions {
             resume: false,
             force: false,
             release: false,
+            aimed_throws: AIMED_THROWS,
         }
     }
 }
@@ -269,9 +294,82 @@ pub struct LearnReport {
     /// The check refined on the simulator, by category.
     pub refined_categories: BTreeMap<String, CategoryStats>,
     pub check_goals: usize,
+    /// Throws aimed by the inverse at goals over the workspace, trained on with the grid.
+    pub aimed_throws: usize,
+    /// How far those throws landed from their goals (the inverse alone), in mm (mean, max).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub aimed_miss_mm: Option<[f64; 2]>,
     pub stages: Vec<StageSummary>,
     /// This run's wall time.
     pub seconds: f64,
+}
+
+/// The aimed throws of a learn folder (`aimed.csv`): their rows and how far from their goals
+/// they landed.
+struct Aimed {
+    rows: crate::dataset::Dataset,
+    miss_mm: [f64; 2],
+}
+
+/// The stage "aimed": `options.aimed_throws` goals drawn uniformly over `region` (a stream of
+/// the seed apart from the check's), each thrown at the inverse's answer on the arm, into
+/// `dir/aimed.csv` (dataset rows, no sidecar: they are no grid). The digest is the rows'.
+fn aimed_throws(
+    run: &mut Run<'_>,
+    scenario: &Scenario,
+    inverse: &InverseModel,
+    inverse_digest: &str,
+    region: &ReachableRegion,
+    options: &LearnOptions,
+    stop: &AtomicBool,
+) -> Result<Aimed> {
+    use rand::SeedableRng;
+    let path = run.dir().join("aimed.csv");
+    let count = options.aimed_throws;
+    let goals = region.sample(
+        count,
+        &mut rand::rngs::StdRng::seed_from_u64(options.seed ^ AIMED_STREAM),
+    );
+    let miss_mm = |rows: &crate::dataset::Dataset| {
+        let misses: Vec<f64> = rows
+            .rows
+            .iter()
+            .zip(&goals)
+            .map(|(row, goal)| 1e3 * (row[12] - goal[0]).hypot(row[13] - goal[1]))
+            .collect();
+        let mean = misses.iter().sum::<f64>() / misses.len().max(1) as f64;
+        [mean, misses.iter().fold(0.0f64, |m, &e| m.max(e))]
+    };
+    let interrupted = run.interrupted("the aimed throws");
+    let (rows, _) = run.stage(
+        "aimed",
+        &format!("{count} throws aimed by the inverse over the workspace"),
+        &digest(format!("{inverse_digest}|{count}|{}", options.seed).as_bytes()),
+        |record| {
+            let rows = crate::dataset::Dataset::load(&path).ok()?;
+            (rows.checksum == record.digest && rows.rows.len() == count).then_some(rows)
+        },
+        || {
+            let taus: Vec<_> = goals.iter().map(|&goal| inverse.predict(goal)).collect();
+            let thrown = crate::dataset::simulate_rows_on_threads(
+                scenario,
+                &taus,
+                options.threads,
+                "aimed throws",
+                stop,
+            )?;
+            if thrown.len() < count {
+                return Err(interrupted);
+            }
+            let checksum = crate::dataset::write_rows(&path, &thrown)?;
+            let rows = crate::dataset::Dataset::load(&path)?;
+            Ok((rows, checksum))
+        },
+    )?;
+    Ok(Aimed {
+        miss_mm: miss_mm(&rows),
+        rows,
+    })
 }
 
 /// The stages [`learn`] runs with `options`, in order: their names in `manifest.json` and in
@@ -281,7 +379,11 @@ pub fn stages(options: &LearnOptions) -> Vec<&'static str> {
     if options.sweep {
         stages.push("sweep");
     }
-    stages.extend(["model", "inverse"]);
+    stages.push("inverse");
+    if options.aimed_throws > 0 {
+        stages.push("aimed");
+    }
+    stages.push("model");
     if options.release {
         stages.push("release");
     }
@@ -384,20 +486,7 @@ pub fn learn(
         (None, base.clone())
     };
 
-    // 3. The direct model: the thrower.
-    let model_path = dir.join("model.json");
-    let (model, model_digest) = run.direct_model(
-        "model",
-        &model::label(&config),
-        &digest(format!("{data_digest}|{config:?}").as_bytes()),
-        "model.json",
-        &data,
-        &config,
-        options.threads,
-        stop,
-    )?;
-
-    // 4. The amortised inverse, the search's warm start.
+    // 3. The amortised inverse, the search's warm start, from the grid's rows alone.
     let inverse_path = dir.join("inverse.json");
     let inverse_config = TrainConfig {
         units: 64,
@@ -407,24 +496,64 @@ pub fn learn(
         learning_rate: TrainConfig::default().learning_rate,
         ..base.clone()
     };
-    let (inverse, _) = run.inverse(
+    let inverse_check = model::InverseCheck::Thrown {
+        scenario,
+        goals: INVERSE_CHECK_GOALS,
+        threads: options.threads,
+    };
+    let (inverse, inverse_digest) = run.inverse(
         &data,
-        &model,
-        &model_digest,
+        (inverse_check, &format!("thrown {INVERSE_CHECK_GOALS}")),
         scenario.actuation.tau_bound,
         &inverse_config,
         stop,
     )?;
 
-    // 5. Optionally the release model, for targets off the ground (`release.json` beside the
+    // 4. Throws where the thrower will aim: the inverse's answers for goals over the
+    // workspace, thrown on the arm and trained on with the grid. The searches start from the
+    // inverse's answer, so their solutions lie near these throws, between the grid's levels.
+    let (training, aimed) = if options.aimed_throws > 0 {
+        let aimed = aimed_throws(
+            &mut run,
+            scenario,
+            &inverse,
+            &inverse_digest,
+            &region,
+            options,
+            stop,
+        )?;
+        (data.with_aimed(&aimed.rows), Some(aimed))
+    } else {
+        (data.clone(), None)
+    };
+    let training_digest = match &aimed {
+        Some(aimed) => format!("{data_digest}|{}", aimed.rows.checksum),
+        None => data_digest.clone(),
+    };
+
+    // 5. The direct model: the thrower.
+    let model_path = dir.join("model.json");
+    let (model, model_digest) = run.direct_model(
+        "model",
+        &model::label(&config),
+        &digest(format!("{training_digest}|{config:?}").as_bytes()),
+        "model.json",
+        &training,
+        &config,
+        options.threads,
+        stop,
+    )?;
+
+    // 6. Optionally the release model, for targets off the ground (`release.json` beside the
     // model, which `--model DIR/model.json` picks up).
     let release = if options.release {
-        Some(run.release_model(&data, &config, options.threads, stop)?.0)
+        Some(run.release_model(&training, &config, options.threads, stop)?.0)
     } else {
         None
     };
 
-    // 6. The check: Table 2 on this arm, open loop and refined.
+    // 7. The check: Table 2 on this arm, open loop and refined, aimed as every command aims
+    // with this folder's model (the inverse's answer as the search's start).
     let check_path = dir.join("check.json");
     let evaluate_options = EvaluateOptions {
         goals: options.check_goals,
@@ -443,7 +572,7 @@ pub fn learn(
         &format!("{} goals, open loop and refined", options.check_goals),
         &digest(
             format!(
-                "{scenario_json}|{model_digest}|{}|{}",
+                "{scenario_json}|{model_digest}|{inverse_digest}|{}|{}",
                 options.check_goals, options.seed
             )
             .as_bytes(),
@@ -454,8 +583,12 @@ pub fn learn(
                 .then(|| serde_json::from_slice::<Evaluation>(&text).ok())?
         },
         || {
-            let thrower =
-                Thrower::new(scenario.clone(), model.clone(), None, Some(region.clone()))?;
+            let thrower = Thrower::new(
+                scenario.clone(),
+                model.clone(),
+                Some(inverse.clone()),
+                Some(region.clone()),
+            )?;
             let evaluation = evaluate(&thrower, &evaluate_options, stop).map_err(|e| {
                 if stop.load(Ordering::Relaxed) {
                     interrupted
@@ -468,7 +601,6 @@ pub fn learn(
             Ok((evaluation, digest(&text)))
         },
     )?;
-    drop(inverse);
     let release_metrics = release.as_ref().and_then(|r| r.metrics);
 
     let metrics = model.metrics;
@@ -492,6 +624,8 @@ pub fn learn(
             .clone()
             .ok_or_else(|| Error::new("learn: the check was not refined"))?,
         check_goals: check.goals.len(),
+        aimed_throws: aimed.as_ref().map_or(0, |a| a.rows.rows.len()),
+        aimed_miss_mm: aimed.as_ref().map(|a| a.miss_mm),
         stages: run.summaries,
         seconds: started.elapsed().as_secs_f64(),
     };
@@ -523,6 +657,15 @@ impl LearnReport {
             "- workspace: d = {:.4} m (half side of the square around the landings)",
             self.d_m
         );
+        if let Some([mean, max]) = self.aimed_miss_mm {
+            let _ = writeln!(
+                md,
+                "- aimed throws: {} at the inverse's answers for goals over the workspace, \
+                 trained on with the grid (they landed {mean:.1} mm from their goals on average, \
+                 {max:.1} mm at most)",
+                self.aimed_throws
+            );
+        }
         let _ = writeln!(
             md,
             "- model: {}, held-out test error mean {:.3} mm, max {:.3} mm",

@@ -307,21 +307,21 @@ impl Run<'_> {
     }
 
     /// The stage "inverse": the amortised inverse of `config` on `data`'s canonical rows,
-    /// measured through `direct` (whose file digest is `direct_digest`), into
-    /// `dir/inverse.json`. The digest is the file's.
+    /// measured by `check` (with a key that names it: the direct model's file digest, or what
+    /// was thrown), into `dir/inverse.json`. The digest is the file's.
     pub fn inverse(
         &mut self,
         data: &Dataset,
-        direct: &Model,
-        direct_digest: &str,
+        check: (model::InverseCheck<'_>, &str),
         tau_bound: f64,
         config: &TrainConfig,
         stop: &AtomicBool,
     ) -> Result<(InverseModel, String)> {
+        let (check, check_key) = check;
         self.network_stage(
             "inverse",
             "goal -> tau network",
-            &digest(format!("{}|{direct_digest}|{config:?}", data.checksum).as_bytes()),
+            &digest(format!("{}|{check_key}|{config:?}", data.checksum).as_bytes()),
             "inverse.json",
             "the inverse's training",
             ("train inverse", config.max_epochs),
@@ -330,7 +330,7 @@ impl Run<'_> {
             |progress| {
                 model::fit_inverse(
                     data,
-                    direct,
+                    check,
                     tau_bound,
                     InverseRows::DEFAULT,
                     config,

@@ -498,6 +498,7 @@ fn tiny_learning_workbench(throwers: &std::path::Path, scenario: Option<&str>) -
     options.config.members = 1;
     options.config.max_epochs = 1000;
     options.check_goals = 20;
+    options.aimed_throws = 40;
     let mut config = WorkbenchConfig::shipped(None);
     config.throwers_dir = throwers.to_path_buf();
     config.learn_options = Some(options);
@@ -584,7 +585,7 @@ fn the_workbench_learns_a_loaded_arm_cancels_resumes_and_throws_with_it() {
         "the resumed run took over {resumed} rows; {} were done at Cancel",
         p.done
     );
-    assert_eq!(stages, ["dataset", "model", "inverse", "check"]);
+    assert_eq!(stages, ["dataset", "inverse", "aimed", "model", "check"]);
     let status = harness.state().learn_status().to_string();
     assert!(
         status.starts_with("learnt a thrower for 'short-stiff'"),

@@ -1,6 +1,7 @@
 //! `learn`: a thrower for an arm in one call, on a tiny grid of the fast test scenario: the
 //! folder's files, the model's arm, resuming and reusing, and a folder of another arm refused.
 
+use elastoss::dataset::RowParts;
 use elastoss::learn::{grid_levels, learn, LearnOptions};
 use elastoss::model::{Model, TrainConfig};
 use elastoss::scenario::Scenario;
@@ -19,6 +20,7 @@ fn options(scenario: &Scenario, out: std::path::PathBuf) -> LearnOptions {
         ..options.config
     };
     options.check_goals = 12;
+    options.aimed_throws = 80;
     options
 }
 
@@ -33,6 +35,7 @@ fn learn_makes_a_thrower_that_knows_its_arm_and_reuses_its_stages() {
         "data.csv",
         "model.json",
         "inverse.json",
+        "aimed.csv",
         "check.json",
         "report.md",
         "report.json",
@@ -46,7 +49,32 @@ fn learn_makes_a_thrower_that_knows_its_arm_and_reuses_its_stages() {
     assert!(first.stages.iter().all(|s| !s.reused));
     let model = Model::load(&first.model).unwrap();
     assert_eq!(model.arm(), Some(&scenario), "the thrower knows its arm");
-    assert!(model.workspace.is_some(), "and its workspace");
+    // The aimed throws are trained on with the grid; the workspace is the grid's alone.
+    let trained_on = model.trained_on.as_ref().unwrap();
+    let aimed = trained_on.aimed.as_ref().expect("the aimed throws are recorded");
+    assert_eq!((aimed.rows, first.aimed_throws), (80, 80));
+    let grid = elastoss::dataset::Dataset::load(&dir.join("data.csv")).unwrap();
+    assert_eq!(trained_on.checksum, grid.checksum);
+    assert_eq!(
+        model.workspace.as_ref(),
+        Some(&elastoss::dataset::workspace::ReachableRegion::of_dataset(&grid).unwrap()),
+        "and the grid's workspace"
+    );
+    let thrown = elastoss::dataset::Dataset::load(&dir.join("aimed.csv")).unwrap();
+    assert_eq!(thrown.checksum, aimed.checksum);
+    let [mean, max] = first.aimed_miss_mm.unwrap();
+    assert!(mean > 0.0 && mean <= max && max.is_finite());
+    let first_aimed = thrown.rows[0];
+    assert_eq!(
+        elastoss::dataset::simulate_row(&scenario, first_aimed.tau()).unwrap(),
+        first_aimed,
+        "an aimed row is the throw of its actuation"
+    );
+    let inverse = elastoss::model::InverseModel::load(&dir.join("inverse.json")).unwrap();
+    assert!(
+        inverse.metrics.unwrap().test_mean_mm > 0.0,
+        "the inverse is checked by throwing"
+    );
     assert_eq!(first.check_goals, 12);
     for stats in [&first.open_loop_categories, &first.refined_categories] {
         assert_eq!(stats["all"].throws, 12);
@@ -194,11 +222,18 @@ fn learn_with_the_release_stage_throws_at_heights() {
     assert!(report.stages.iter().any(|s| s.name == "release"));
     let check: elastoss::solve::evaluate::Evaluation =
         serde_json::from_slice(&std::fs::read(dir.join("check.json")).unwrap()).unwrap();
-    // A point of the region 5 cm up, as the release model sees it (the tiny grid's model is
-    // rough: the point is the pipeline, not the accuracy).
+    // A point 5 cm up that the release model reaches: where it has the check's first
+    // solution pass that height (the tiny grid's model is rough: the point is the pipeline,
+    // not the accuracy).
     let z = scenario.ground_z_m + 0.05;
-    let region = release.region_at(scenario.gravity_m_s2, z).unwrap();
-    let goal = region.nearest_reachable(check.goals[0].goal).0;
+    let state = release.predictor().predict_tau(&check.goals[0].tau);
+    let arrival = elastoss::target::descent_through(
+        &elastoss::target::constant_state(&elastoss::model::release_state(&state)),
+        scenario.gravity_m_s2,
+        z,
+    )
+    .expect("the throw comes down through the height");
+    let goal = [arrival[0].value, arrival[1].value];
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_elastoss"))
         .args([
             "solve",

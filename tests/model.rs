@@ -818,6 +818,7 @@ fn synthetic_dataset(n: usize, seed: u64) -> Dataset {
         rows,
         sidecar: None,
         checksum: "none".into(),
+        aimed: None,
     }
 }
 

@@ -8,8 +8,9 @@ use elastoss::learn::{learn, LearnOptions};
 use elastoss::solve::evaluate::MAX_GOALS;
 use std::path::PathBuf;
 
-/// Learn a thrower for an arm: its grid of throws, the direct model, the amortised inverse and
-/// a check on fresh goals, written to DIR (DIR/model.json is the thrower, for --model)
+/// Learn a thrower for an arm: its grid of throws, the amortised inverse, throws aimed by it
+/// over the workspace, the direct model on both and a check on fresh goals, written to DIR
+/// (DIR/model.json is the thrower, for --model)
 ///
 /// Resumable like `reproduce`: the same command again reuses what is done. A folder holding
 /// another arm's thrower is refused unless --force.
@@ -53,6 +54,13 @@ pub struct Args {
     /// targets off the ground: points at heights, boxes, walls, moving targets
     #[arg(long)]
     pub release: bool,
+    #[arg(long, value_name = "N",
+          value_parser = parse::at_most(elastoss::learn::MAX_AIMED_THROWS, "each is thrown and kept in memory"),
+          help = format!("Throws aimed by the inverse at goals over the workspace, trained on \
+                          with the grid (the model then knows the arm where the searches \
+                          solve), 0 to {}; 0: the grid alone, as the paper [default: {}]",
+                         elastoss::learn::MAX_AIMED_THROWS, elastoss::learn::AIMED_THROWS))]
+    pub aimed_throws: Option<usize>,
     /// Only continue an earlier run in DIR (refused when there is none)
     #[arg(long)]
     pub resume: bool,
@@ -71,6 +79,7 @@ pub const FIELDS: Fields = &[
     ("members", "--members"),
     ("max_epochs", "--max-epochs"),
     ("patience", "--patience"),
+    ("aimed throws", "--aimed-throws"),
     ("threads", "--threads"),
 ];
 
@@ -87,6 +96,7 @@ pub fn run(args: Args) -> Outcome {
     options.config.patience = args.patience.unwrap_or(options.config.patience);
     options.sweep = args.sweep;
     options.release = args.release;
+    options.aimed_throws = args.aimed_throws.unwrap_or(options.aimed_throws);
     options.resume = args.resume;
     options.force = args.force;
     // The grid's limits before the folder is claimed (the library checks them at its dataset
@@ -113,6 +123,7 @@ pub fn run(args: Args) -> Outcome {
             "seconds": report.seconds,
             "stages": stages,
             "d_m": report.d_m,
+            "aimed_throws": report.aimed_throws,
             "open_loop_categories": report.open_loop_categories,
             "categories": report.refined_categories,
         }));

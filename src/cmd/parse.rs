@@ -44,6 +44,17 @@ pub fn count_up_to(
     }
 }
 
+/// A count from 0 to `max`; `why` says what makes `max` the limit.
+pub fn at_most(
+    max: usize,
+    why: &'static str,
+) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync + 'static {
+    move |text| match number::<usize>(text)? {
+        n if n > max => Err(format!("{n} is more than the limit of {max} ({why})")),
+        n => Ok(n),
+    }
+}
+
 /// The most goals `--targets` takes: each is solved and thrown, and its throw kept for the
 /// recording or the video.
 #[cfg(feature = "video")]

@@ -234,7 +234,7 @@ fn train_inverse(args: &Args, data: &Dataset, config: &TrainConfig) -> Outcome {
     );
     let inverse = model::fit_inverse(
         data,
-        &direct,
+        model::InverseCheck::Model(&direct),
         scenario.actuation.tau_bound,
         rows,
         config,

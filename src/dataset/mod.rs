@@ -342,6 +342,32 @@ pub fn simulate_rows(scenario: &Scenario, taus: &[Tau]) -> Vec<Result<Row>> {
         .collect()
 }
 
+/// Throws `taus` (tau_ru = -tau) on at most `threads` workers, a batched rod's worth at a
+/// time, with a progress bar `label` on stderr: [`simulate_rows`]'s rows in `taus`' order.
+/// When `stop` is raised the rows thrown so far (a prefix) are returned.
+pub fn simulate_rows_on_threads(
+    scenario: &Scenario,
+    taus: &[Tau],
+    threads: usize,
+    label: &str,
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<Vec<Row>> {
+    let batch = crate::rod::RodBatch::throws();
+    let batches = taus.chunks(batch).collect::<Vec<_>>();
+    let mut progress = crate::progress::Progress::new(label, "throws", taus.len() as u64, 0);
+    let thrown = crate::parallel::map_with(
+        batches.len(),
+        threads,
+        stop,
+        || (),
+        |_, b| simulate_rows(scenario, batches[b]),
+        |done| progress.update((done * batch).min(taus.len()) as u64),
+    );
+    let rows = thrown.into_iter().flatten().collect::<Result<Vec<Row>>>()?;
+    progress.finish(rows.len() as u64);
+    Ok(rows)
+}
+
 /// A dataset row from a throw simulated to the end.
 fn row_of(actuation: &Actuation, outcome: &crate::throw::ThrowOutcome) -> Row {
     let mut row = [0.0; COLUMNS];
@@ -403,11 +429,62 @@ pub fn parse_row(line: &str, line_no: usize, path: &Path) -> Result<Row> {
 #[derive(Debug, Clone)]
 pub struct Dataset {
     pub path: PathBuf,
+    /// The rows of the file, then the aimed throws added to them, if any.
     pub rows: Vec<Row>,
     /// The sidecar, when there is one beside the file.
     pub sidecar: Option<Sidecar>,
-    /// The checksum of the rows as read.
+    /// The checksum of the file's rows as read (the aimed throws have their own).
     pub checksum: String,
+    /// Throws beyond the file's grid added after its rows ([`Dataset::with_aimed`]).
+    pub aimed: Option<AimedThrows>,
+}
+
+/// Throws aimed at goals across the workspace, added to a grid to train on ([`Dataset::with_aimed`]):
+/// where they came from, how many, and their rows' checksum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AimedThrows {
+    /// Their file, as given.
+    pub data: String,
+    pub rows: usize,
+    pub checksum: String,
+}
+
+impl Dataset {
+    /// The grid's rows: the file's, without aimed throws. The workspace and the grid's
+    /// bookkeeping are the grid's.
+    pub fn grid_rows(&self) -> &[Row] {
+        let aimed = self.aimed.as_ref().map_or(0, |a| a.rows);
+        &self.rows[..self.rows.len() - aimed]
+    }
+
+    /// This dataset with the rows of `aimed` (a file of throws at chosen actuations, such as
+    /// [`write_rows`] makes) added after its own, to train on both.
+    pub fn with_aimed(&self, aimed: &Dataset) -> Dataset {
+        let mut joined = self.clone();
+        joined.rows.extend_from_slice(&aimed.rows);
+        joined.aimed = Some(AimedThrows {
+            data: aimed.path.display().to_string(),
+            rows: aimed.rows.len(),
+            checksum: aimed.checksum.clone(),
+        });
+        joined
+    }
+}
+
+/// Writes `rows` as a dataset file without a sidecar (the header, one line per row), atomically;
+/// returns the rows' checksum ([`Dataset::load`] gives the same).
+pub fn write_rows(path: &Path, rows: &[Row]) -> Result<String> {
+    let mut text = String::with_capacity(HEADER.len() + 1 + rows.len() * 400);
+    text.push_str(HEADER);
+    text.push('\n');
+    let body = text.len();
+    for row in rows {
+        format_row(row, &mut text);
+    }
+    let mut checksum = Checksum::default();
+    checksum.update(text[body..].as_bytes());
+    crate::files::write_atomically(path, text.as_bytes())?;
+    Ok(checksum.label())
 }
 
 impl Dataset {
@@ -495,6 +572,7 @@ impl Dataset {
             rows,
             sidecar,
             checksum,
+            aimed: None,
         })
     }
 }

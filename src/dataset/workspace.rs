@@ -202,9 +202,10 @@ impl ReachableRegion {
         Ok(region)
     }
 
-    /// The region of a dataset's rows.
+    /// The region of a dataset's grid rows (aimed throws added to it do not count: the
+    /// closing radius follows from the grid's spacing).
     pub fn of_dataset(data: &Dataset) -> Result<ReachableRegion> {
-        let landings: Vec<[f64; 2]> = data.rows.iter().map(|r| [r[12], r[13]]).collect();
+        let landings: Vec<[f64; 2]> = data.grid_rows().iter().map(|r| [r[12], r[13]]).collect();
         ReachableRegion::new(&landings)
     }
 

@@ -27,6 +27,20 @@ use std::sync::atomic::AtomicBool;
 /// `--inverse shipped`.
 pub const SHIPPED_INVERSE_JSON: &str = include_str!("../../assets/inverse.json");
 
+/// How [`fit_inverse`] measures the inverse's held-out error.
+#[derive(Debug, Clone, Copy)]
+pub enum InverseCheck<'a> {
+    /// Through the direct model's predicted landing (no simulation).
+    Model(&'a Model),
+    /// Thrown on the arm: the inverse's answers for the landings of up to `goals` test rows,
+    /// on at most `threads` workers (for an inverse trained before any direct model).
+    Thrown {
+        scenario: &'a crate::scenario::Scenario,
+        goals: usize,
+        threads: usize,
+    },
+}
+
 /// Which training rows the inverse learns from.
 ///
 /// Many actuation sets land at (nearly) the same point, each far from the others in tau, and
@@ -250,13 +264,14 @@ pub fn train_inverse(
 
 /// Trains the inverse on `data` with the train/test split of `config.seed` (the direct
 /// model's), learning from the [`InverseRows`] `rows` of the training part, and records the
-/// held-out error: for each test row, the distance between its landing (the goal) and the
-/// `direct` model's predicted landing for the inverse's tau, in mm (a simulator-free proxy;
-/// `evaluate --inverse` throws in the simulator).
+/// held-out error as `check` says: through the direct model (for each test row, the distance
+/// between its landing, the goal, and the model's predicted landing for the inverse's tau, in
+/// mm: a simulator-free proxy) or thrown on the arm (the inverse's tau for some of the test
+/// rows' landings, where each landed).
 #[allow(clippy::too_many_arguments)]
 pub fn fit_inverse(
     data: &Dataset,
-    direct: &Model,
+    check: InverseCheck<'_>,
     tau_bound: f64,
     rows: InverseRows,
     config: &TrainConfig,
@@ -277,15 +292,42 @@ pub fn fit_inverse(
     let goals: Vec<[f64; 2]> = kept.iter().map(|&r| landings[r]).collect();
     let targets: Vec<Tau> = kept.iter().map(|&r| taus[r]).collect();
     let mut model = train_inverse(&goals, &targets, tau_bound, rows, config, progress, stop)?;
-    let predictor = Predictor::new(direct);
-    let misses_mm: Vec<f64> = split
-        .test
-        .iter()
-        .map(|&r| {
-            let p = predictor.predict_tau(&model.predict(landings[r]));
-            1e3 * (p[0] - landings[r][0]).hypot(p[1] - landings[r][1])
-        })
-        .collect();
+    let miss_mm = |goal: [f64; 2], landed: [f64; 3]| {
+        1e3 * (landed[0] - goal[0]).hypot(landed[1] - goal[1])
+    };
+    let misses_mm: Vec<f64> = match check {
+        InverseCheck::Model(direct) => {
+            let predictor = Predictor::new(direct);
+            split
+                .test
+                .iter()
+                .map(|&r| miss_mm(landings[r], predictor.predict_tau(&model.predict(landings[r]))))
+                .collect()
+        }
+        InverseCheck::Thrown {
+            scenario,
+            goals,
+            threads,
+        } => {
+            let tested = &split.test[..goals.min(split.test.len())];
+            let taus: Vec<Tau> = tested.iter().map(|&r| model.predict(landings[r])).collect();
+            let thrown = crate::dataset::simulate_rows_on_threads(
+                scenario,
+                &taus,
+                threads,
+                "inverse check",
+                stop,
+            )?;
+            if thrown.len() < taus.len() {
+                return Err(Error::interrupted("the inverse's check was interrupted"));
+            }
+            tested
+                .iter()
+                .zip(&thrown)
+                .map(|(&r, row)| miss_mm(landings[r], row.landing()))
+                .collect()
+        }
+    };
     model.metrics = Some(Metrics {
         test_mean_mm: misses_mm.iter().sum::<f64>() / misses_mm.len().max(1) as f64,
         test_max_mm: misses_mm.iter().fold(0.0, |m: f64, &e| m.max(e)),

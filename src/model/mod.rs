@@ -36,7 +36,8 @@ pub use fit::{
 };
 pub use inference::Predictor;
 pub use inverse::{
-    fit_inverse, inverse_rows, train_inverse, InverseModel, InverseRows, SHIPPED_INVERSE_JSON,
+    fit_inverse, inverse_rows, train_inverse, InverseCheck, InverseModel, InverseRows,
+    SHIPPED_INVERSE_JSON,
 };
 pub use io::{Direction, MODEL_FORMAT};
 pub use metrics::{landing_errors, LandingErrors};

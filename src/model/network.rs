@@ -54,6 +54,9 @@ pub struct TrainedOn {
     /// The scenario's digest (`fnv1a64:` of its JSON), to name the arm in one word.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario_digest: Option<String>,
+    /// Throws aimed across the workspace that were trained on besides the grid's rows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aimed: Option<crate::dataset::AimedThrows>,
 }
 
 impl TrainedOn {
@@ -65,6 +68,7 @@ impl TrainedOn {
             checksum: data.checksum.clone(),
             scenario_digest: scenario.as_ref().map(crate::scenario::Scenario::digest),
             scenario,
+            aimed: data.aimed.clone(),
         }
     }
 }

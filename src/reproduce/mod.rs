@@ -235,8 +235,7 @@ pub fn reproduce(
     };
     let (inverse, inverse_digest) = run.inverse(
         &data,
-        &best_model,
-        &model_digest,
+        (model::InverseCheck::Model(&best_model), &model_digest),
         scenario.actuation.tau_bound,
         &inverse_config,
         stop,
