@@ -729,6 +729,8 @@ fn learn_killed_resumes_to_the_same_thrower() {
             "5",
             "--members",
             "1",
+            "--aimed-throws",
+            "30",
             "--threads",
             "1",
         ]),
