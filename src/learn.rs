@@ -1,5 +1,5 @@
 //! A thrower for any arm from one call: the throws of a grid on the arm, the amortised inverse,
-//! throws aimed by it across the workspace, the direct model on both (the configuration the
+//! throws aimed across the workspace with a pilot model, the direct model on both (the configuration the
 //! paper arm's sweep found best, trained as an ensemble), the reachable workspace (inside the
 //! model file), and a short check (Table 2 on a few hundred goals, open loop and refined), in
 //! one folder:
@@ -8,16 +8,20 @@
 //! |---|---|
 //! | `data.csv` (+ sidecar) | the grid of throws on the arm |
 //! | `inverse.json` | the amortised inverse (goal -> tau), the search's warm start |
-//! | `aimed.csv` | throws at the inverse's answers for goals over the workspace |
+//! | `pilot.json` | a quick model on the grid alone, to find where the thrower will aim |
+//! | `aimed.csv` | throws at the pilot's solutions for goals over the workspace |
 //! | `model.json` | the thrower: every command and the workbench take it |
 //! | `check.json` | the check's evaluation |
 //! | `report.md`, `report.json` | what was learnt and how well it throws |
 //! | `manifest.json` | the stages, so that the same call resumes or reuses them ([`crate::stages`]) |
 //!
-//! Why the aimed throws: a search starts from the inverse's answer and ends close to it, so the
-//! solutions of every goal lie near one sheet of the actuation space, mostly between the grid's
-//! levels; throws on that sheet teach the model the arm where it is used (near the base, with
-//! small torques, the grid's nearest levels are farthest away).
+//! Why the aimed throws: a search starts from the inverse's answer, so the solutions of all goals
+//! lie on one sheet of the actuation space, mostly between the grid's levels; throws on that
+//! sheet teach the model the arm where it is used. Two sheets, in fact: the commands search
+//! from the inverse's answer, Table 2 (the paper's method) from the centre, and their solutions
+//! lie a median 0.14 of tau apart (the paper arm), as far as the grid's spacing; and the
+//! inverse's answers are no substitute for either. So the aimed throws are the solutions of a
+//! quick pilot model, every other goal searched each way.
 //!
 //! The grid is the paper's spacing scaled to the arm's tau bound (six levels: +-b/5, +-3b/5,
 //! +-b); `levels` takes any other. A five-level grid with a level at 0 (15625 throws, a third of
@@ -28,7 +32,7 @@ use crate::dataset::workspace::ReachableRegion;
 use crate::model::{self, Activation, InverseModel, Model, NormalizationKind, ReleaseModel};
 use crate::model::{SweepResult, TrainConfig};
 use crate::scenario::Scenario;
-use crate::solve::aim::Thrower;
+use crate::solve::aim::{AimOptions, Thrower};
 use crate::solve::evaluate::{evaluate, table_2, CategoryStats, EvaluateOptions, Evaluation};
 use crate::solve::goal::SolveOptions;
 use crate::stages::{digest, Run, StageSummary};
@@ -91,8 +95,8 @@ pub struct LearnOptions {
     pub force: bool,
     /// Also train the release model (`dir/release.json`) for targets off the ground.
     pub release: bool,
-    /// Throws aimed by the inverse at goals drawn over the workspace, trained on with the
-    /// grid's rows (0: the grid alone, as the paper).
+    /// Throws at the solutions (on a pilot model, from the inverse's answer) for goals drawn
+    /// over the workspace, trained on with the grid's rows (0: the grid alone, as the paper).
     pub aimed_throws: usize,
 }
 
@@ -106,6 +110,11 @@ pub const MAX_AIMED_THROWS: usize = crate::dataset::MAX_GRID_ROWS;
 
 /// Held-out goals the inverse is checked on by throwing (it is trained before the direct model).
 const INVERSE_CHECK_GOALS: usize = 256;
+
+/// The pilot model the aimed throws are solved on: members and epochs (a twentieth of the
+/// thrower's training: its solutions lie within a few thousandths of tau of the thrower's).
+const PILOT_MEMBERS: usize = 2;
+const PILOT_EPOCHS: usize = 300;
 
 /// Seeds the aimed throws' goals apart from the check's (which draws with the seed itself).
 const AIMED_STREAM: u64 = 0xA1ED_7A26_E75C_0DE5;
@@ -294,9 +303,10 @@ pub struct LearnReport {
     /// The check refined on the simulator, by category.
     pub refined_categories: BTreeMap<String, CategoryStats>,
     pub check_goals: usize,
-    /// Throws aimed by the inverse at goals over the workspace, trained on with the grid.
+    /// Throws at the pilot model's solutions for goals over the workspace, trained on with
+    /// the grid.
     pub aimed_throws: usize,
-    /// How far those throws landed from their goals (the inverse alone), in mm (mean, max).
+    /// How far those throws landed from their goals (the pilot's open loop), in mm (mean, max).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub aimed_miss_mm: Option<[f64; 2]>,
     pub stages: Vec<StageSummary>,
@@ -311,22 +321,21 @@ struct Aimed {
     miss_mm: [f64; 2],
 }
 
-/// The stage "aimed": `options.aimed_throws` goals drawn uniformly over `region` (a stream of
-/// the seed apart from the check's), each thrown at the inverse's answer on the arm, into
-/// `dir/aimed.csv` (dataset rows, no sidecar: they are no grid). The digest is the rows'.
+/// The stage "aimed": `options.aimed_throws` goals drawn uniformly over the workspace (a
+/// stream of the seed apart from the check's), each solved by `aimer` (the pilot model; every
+/// other goal from the inverse's answer, the others from the centre) and thrown on the arm, into `dir/aimed.csv` (dataset rows, no sidecar:
+/// they are no grid). `key` names the models; the digest is the rows'.
 fn aimed_throws(
     run: &mut Run<'_>,
-    scenario: &Scenario,
-    inverse: &InverseModel,
-    inverse_digest: &str,
-    region: &ReachableRegion,
+    aimer: &Thrower,
+    key: &str,
     options: &LearnOptions,
     stop: &AtomicBool,
 ) -> Result<Aimed> {
     use rand::SeedableRng;
     let path = run.dir().join("aimed.csv");
     let count = options.aimed_throws;
-    let goals = region.sample(
+    let goals = aimer.region.sample(
         count,
         &mut rand::rngs::StdRng::seed_from_u64(options.seed ^ AIMED_STREAM),
     );
@@ -343,16 +352,46 @@ fn aimed_throws(
     let interrupted = run.interrupted("the aimed throws");
     let (rows, _) = run.stage(
         "aimed",
-        &format!("{count} throws aimed by the inverse over the workspace"),
-        &digest(format!("{inverse_digest}|{count}|{}", options.seed).as_bytes()),
+        &format!("{count} throws solved by the pilot for goals over the workspace"),
+        &digest(format!("{key}|{count}|{}|warm,cold", options.seed).as_bytes()),
         |record| {
             let rows = crate::dataset::Dataset::load(&path).ok()?;
             (rows.checksum == record.digest && rows.rows.len() == count).then_some(rows)
         },
         || {
-            let taus: Vec<_> = goals.iter().map(|&goal| inverse.predict(goal)).collect();
+            // Every other goal as each kind of search aims: from the inverse's answer (the
+            // commands and the workbench) and from the centre (Table 2, the paper's method).
+            // Their solutions lie on two different sheets, about 0.14 of tau apart.
+            let warm = AimOptions {
+                solve: SolveOptions {
+                    seed: options.seed,
+                    ..SolveOptions::default()
+                },
+                ..AimOptions::default()
+            };
+            let cold = AimOptions {
+                warm_start: false,
+                ..warm.clone()
+            };
+            let mut bar = crate::progress::Progress::new("aimed goals", "goals", count as u64, 0);
+            let solved = crate::parallel::map_with(
+                count,
+                options.threads,
+                stop,
+                || (aimer.solver(&warm), aimer.solver(&cold)),
+                |(warm, cold), i| match if i % 2 == 0 { warm } else { cold } {
+                    Ok(solver) => solver.solve(goals[i], &[]).map(|s| s.tau),
+                    Err(e) => Err(e.clone()),
+                },
+                |done| bar.update(done as u64),
+            );
+            bar.finish(solved.len() as u64);
+            if solved.len() < count {
+                return Err(interrupted);
+            }
+            let taus = solved.into_iter().collect::<Result<Vec<_>>>()?;
             let thrown = crate::dataset::simulate_rows_on_threads(
-                scenario,
+                &aimer.scenario,
                 &taus,
                 options.threads,
                 "aimed throws",
@@ -381,7 +420,7 @@ pub fn stages(options: &LearnOptions) -> Vec<&'static str> {
     }
     stages.push("inverse");
     if options.aimed_throws > 0 {
-        stages.push("aimed");
+        stages.extend(["pilot", "aimed"]);
     }
     stages.push("model");
     if options.release {
@@ -509,16 +548,35 @@ pub fn learn(
         stop,
     )?;
 
-    // 4. Throws where the thrower will aim: the inverse's answers for goals over the
-    // workspace, thrown on the arm and trained on with the grid. The searches start from the
-    // inverse's answer, so their solutions lie near these throws, between the grid's levels.
+    // 4. Throws where the thrower will aim: goals over the workspace solved as every command
+    // solves them (from the inverse's answer) on a quick pilot model, thrown on the arm and
+    // trained on with the grid. The solutions of the final model lie next to the pilot's.
     let (training, aimed) = if options.aimed_throws > 0 {
+        let pilot_config = TrainConfig {
+            members: PILOT_MEMBERS,
+            max_epochs: PILOT_EPOCHS.min(config.max_epochs),
+            ..config.clone()
+        };
+        let (pilot, pilot_digest) = run.direct_model(
+            "pilot",
+            &format!("{} to aim with", model::label(&pilot_config)),
+            &digest(format!("{data_digest}|pilot|{pilot_config:?}").as_bytes()),
+            "pilot.json",
+            &data,
+            &pilot_config,
+            options.threads,
+            stop,
+        )?;
+        let aimer = Thrower::new(
+            scenario.clone(),
+            pilot,
+            Some(inverse.clone()),
+            Some(region.clone()),
+        )?;
         let aimed = aimed_throws(
             &mut run,
-            scenario,
-            &inverse,
-            &inverse_digest,
-            &region,
+            &aimer,
+            &format!("{inverse_digest}|{pilot_digest}"),
             options,
             stop,
         )?;
@@ -547,7 +605,10 @@ pub fn learn(
     // 6. Optionally the release model, for targets off the ground (`release.json` beside the
     // model, which `--model DIR/model.json` picks up).
     let release = if options.release {
-        Some(run.release_model(&training, &config, options.threads, stop)?.0)
+        Some(
+            run.release_model(&training, &config, options.threads, stop)?
+                .0,
+        )
     } else {
         None
     };
@@ -660,9 +721,9 @@ impl LearnReport {
         if let Some([mean, max]) = self.aimed_miss_mm {
             let _ = writeln!(
                 md,
-                "- aimed throws: {} at the inverse's answers for goals over the workspace, \
-                 trained on with the grid (they landed {mean:.1} mm from their goals on average, \
-                 {max:.1} mm at most)",
+                "- aimed throws: {} at a pilot model's solutions for goals over the workspace, \
+                 trained on with the grid (they landed {mean:.2} mm from their goals on average, \
+                 {max:.2} mm at most)",
                 self.aimed_throws
             );
         }

@@ -585,7 +585,10 @@ fn the_workbench_learns_a_loaded_arm_cancels_resumes_and_throws_with_it() {
         "the resumed run took over {resumed} rows; {} were done at Cancel",
         p.done
     );
-    assert_eq!(stages, ["dataset", "inverse", "aimed", "model", "check"]);
+    assert_eq!(
+        stages,
+        ["dataset", "inverse", "pilot", "aimed", "model", "check"]
+    );
     let status = harness.state().learn_status().to_string();
     assert!(
         status.starts_with("learnt a thrower for 'short-stiff'"),

@@ -281,6 +281,7 @@ fn help_shows_defaults_and_possible_values() {
         ("goals", options.check_goals as u64),
         ("seed", options.seed),
         ("members", options.config.members as u64),
+        ("aimed throws", options.aimed_throws as u64),
     ] {
         assert!(
             learn.contains(&format!("[default: {default}]")),

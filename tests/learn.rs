@@ -35,6 +35,7 @@ fn learn_makes_a_thrower_that_knows_its_arm_and_reuses_its_stages() {
         "data.csv",
         "model.json",
         "inverse.json",
+        "pilot.json",
         "aimed.csv",
         "check.json",
         "report.md",
@@ -51,7 +52,10 @@ fn learn_makes_a_thrower_that_knows_its_arm_and_reuses_its_stages() {
     assert_eq!(model.arm(), Some(&scenario), "the thrower knows its arm");
     // The aimed throws are trained on with the grid; the workspace is the grid's alone.
     let trained_on = model.trained_on.as_ref().unwrap();
-    let aimed = trained_on.aimed.as_ref().expect("the aimed throws are recorded");
+    let aimed = trained_on
+        .aimed
+        .as_ref()
+        .expect("the aimed throws are recorded");
     assert_eq!((aimed.rows, first.aimed_throws), (80, 80));
     let grid = elastoss::dataset::Dataset::load(&dir.join("data.csv")).unwrap();
     assert_eq!(trained_on.checksum, grid.checksum);

@@ -8,9 +8,9 @@ use elastoss::learn::{learn, LearnOptions};
 use elastoss::solve::evaluate::MAX_GOALS;
 use std::path::PathBuf;
 
-/// Learn a thrower for an arm: its grid of throws, the amortised inverse, throws aimed by it
-/// over the workspace, the direct model on both and a check on fresh goals, written to DIR
-/// (DIR/model.json is the thrower, for --model)
+/// Learn a thrower for an arm: its grid of throws, the amortised inverse, throws aimed over the
+/// workspace with a pilot model, the direct model on both and a check on fresh goals, written
+/// to DIR (DIR/model.json is the thrower, for --model)
 ///
 /// Resumable like `reproduce`: the same command again reuses what is done. A folder holding
 /// another arm's thrower is refused unless --force.
@@ -56,9 +56,9 @@ pub struct Args {
     pub release: bool,
     #[arg(long, value_name = "N",
           value_parser = parse::at_most(elastoss::learn::MAX_AIMED_THROWS, "each is thrown and kept in memory"),
-          help = format!("Throws aimed by the inverse at goals over the workspace, trained on \
-                          with the grid (the model then knows the arm where the searches \
-                          solve), 0 to {}; 0: the grid alone, as the paper [default: {}]",
+          help = format!("Throws at a pilot model's solutions for goals over the workspace, \
+                          trained on with the grid (the model then knows the arm where the \
+                          searches solve), 0 to {}; 0: the grid alone, as the paper [default: {}]",
                          elastoss::learn::MAX_AIMED_THROWS, elastoss::learn::AIMED_THROWS))]
     pub aimed_throws: Option<usize>,
     /// Only continue an earlier run in DIR (refused when there is none)

@@ -292,16 +292,20 @@ pub fn fit_inverse(
     let goals: Vec<[f64; 2]> = kept.iter().map(|&r| landings[r]).collect();
     let targets: Vec<Tau> = kept.iter().map(|&r| taus[r]).collect();
     let mut model = train_inverse(&goals, &targets, tau_bound, rows, config, progress, stop)?;
-    let miss_mm = |goal: [f64; 2], landed: [f64; 3]| {
-        1e3 * (landed[0] - goal[0]).hypot(landed[1] - goal[1])
-    };
+    let miss_mm =
+        |goal: [f64; 2], landed: [f64; 3]| 1e3 * (landed[0] - goal[0]).hypot(landed[1] - goal[1]);
     let misses_mm: Vec<f64> = match check {
         InverseCheck::Model(direct) => {
             let predictor = Predictor::new(direct);
             split
                 .test
                 .iter()
-                .map(|&r| miss_mm(landings[r], predictor.predict_tau(&model.predict(landings[r]))))
+                .map(|&r| {
+                    miss_mm(
+                        landings[r],
+                        predictor.predict_tau(&model.predict(landings[r])),
+                    )
+                })
                 .collect()
         }
         InverseCheck::Thrown {
