@@ -482,7 +482,7 @@ pub fn write_rows(path: &Path, rows: &[Row]) -> Result<String> {
         format_row(row, &mut text);
     }
     let mut checksum = Checksum::default();
-    checksum.update(text[body..].as_bytes());
+    checksum.update(&text.as_bytes()[body..]);
     crate::files::write_atomically(path, text.as_bytes())?;
     Ok(checksum.label())
 }
