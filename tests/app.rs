@@ -552,7 +552,7 @@ fn the_workbench_learns_a_loaded_arm_cancels_resumes_and_throws_with_it() {
     });
     let p = harness.state().learn_progress().unwrap().clone();
     assert_eq!(p.total, 729);
-    harness.get_by_label_contains("stage 1 of 4: dataset");
+    harness.get_by_label_contains("stage 1 of 6: dataset");
     harness.get_by_label_contains("left;");
     harness.get_by_label("Cancel").click();
     harness.step();
