@@ -101,9 +101,11 @@ pub struct LearnOptions {
 }
 
 /// The default number of aimed throws ([`LearnOptions::aimed_throws`]). The searches'
-/// solutions lie on a sheet over the two-dimensional workspace, so the count is about the
-/// workspace's resolution (5000 goals: about 70 x 70), not the grid's size.
-pub const AIMED_THROWS: usize = 5000;
+/// solutions lie on sheets over the two-dimensional workspace, so the count is about the
+/// workspace's resolution (15000 goals: about 120 x 120), not the grid's size. Measured: 5000
+/// and 15000 on the paper arm and long-soft (see the README); 15000 is the first to bring
+/// long-soft's open loop within the paper's mean.
+pub const AIMED_THROWS: usize = 15000;
 
 /// The most aimed throws a run takes (the largest grid's rows).
 pub const MAX_AIMED_THROWS: usize = crate::dataset::MAX_GRID_ROWS;

@@ -535,6 +535,14 @@ fn constant_column_gets_scale_one() {
         Normalization::fit(NormalizationKind::Zscore, &noisy).scale[0],
         1.0
     );
+    // Many copies of one value: their summed mean is off by about 1e-12 (a deviation test took
+    // that for spread and normalised the column to -1); the column is still constant, exactly 0.
+    let many = vec![[-1.7]; 55490];
+    for kind in NormalizationKind::ALL {
+        let n = Normalization::fit(kind, &many);
+        assert_eq!((n.shift[0], n.scale[0]), (-1.7, 1.0), "{kind:?}");
+        assert_eq!(n.normalize(0, -1.7), 0.0);
+    }
 }
 
 // ---------- the model file ----------

@@ -63,9 +63,11 @@ pub struct Normalization {
 impl Normalization {
     /// Fits `kind` to the columns of `rows` (which must not be empty).
     ///
-    /// A constant column (e.g. `landing_z`, always the ground height) gets scale 1 rather than 0,
-    /// so it normalises to 0 instead of NaN; "constant" means a spread below 1e-12 of the
-    /// column's magnitude, so rounding noise in a constant column is not blown up either.
+    /// A constant column (e.g. `landing_z`, always the ground height) gets its value as the
+    /// shift and scale 1, so it normalises to exactly 0 instead of NaN; "constant" means a range
+    /// (max - min) below 1e-12 of the column's magnitude. The range decides, not the standard
+    /// deviation: the mean of 55490 copies of -1.7 is off by 1.7e-12, which a deviation test
+    /// took for spread, and the column then normalised to -1 on every row.
     pub fn fit<const N: usize>(kind: NormalizationKind, rows: &[[f64; N]]) -> Normalization {
         assert!(
             !rows.is_empty(),
@@ -75,6 +77,17 @@ impl Normalization {
         let mut scale = vec![0.0; N];
         for c in 0..N {
             let column = rows.iter().map(|r| r[c]);
+            let (lo, hi) = column
+                .clone()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(v), hi.max(v))
+                });
+            // The comparison is false for NaN too, which also counts as constant.
+            if !(hi - lo > 1e-12 * lo.abs().max(hi.abs()).max(1.0)) {
+                shift[c] = rows[0][c];
+                scale[c] = 1.0;
+                continue;
+            }
             let (s, k) = match kind {
                 NormalizationKind::Zscore => {
                     let n = rows.len() as f64;
@@ -82,17 +95,10 @@ impl Normalization {
                     let var = column.map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
                     (mean, var.sqrt())
                 }
-                NormalizationKind::Rescaling => {
-                    let (lo, hi) = column
-                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                            (lo.min(v), hi.max(v))
-                        });
-                    (lo, hi - lo)
-                }
+                NormalizationKind::Rescaling => (lo, hi - lo),
             };
             shift[c] = s;
-            // The comparison is false for NaN too, which also gets scale 1.
-            scale[c] = if k > 1e-12 * s.abs().max(1.0) { k } else { 1.0 };
+            scale[c] = if k > 0.0 { k } else { 1.0 };
         }
         Normalization { kind, shift, scale }
     }
