@@ -82,8 +82,9 @@ impl Normalization {
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
                     (lo.min(v), hi.max(v))
                 });
-            // The comparison is false for NaN too, which also counts as constant.
-            if !(hi - lo > 1e-12 * lo.abs().max(hi.abs()).max(1.0)) {
+            // A NaN range also counts as constant.
+            let spread = hi - lo > 1e-12 * lo.abs().max(hi.abs()).max(1.0);
+            if !spread {
                 shift[c] = rows[0][c];
                 scale[c] = 1.0;
                 continue;
