@@ -325,8 +325,9 @@ struct Aimed {
 
 /// The stage "aimed": `options.aimed_throws` goals drawn uniformly over the workspace (a
 /// stream of the seed apart from the check's), each solved by `aimer` (the pilot model; every
-/// other goal from the inverse's answer, the others from the centre) and thrown on the arm, into `dir/aimed.csv` (dataset rows, no sidecar:
-/// they are no grid). `key` names the models; the digest is the rows'.
+/// other goal from the inverse's answer, the others from the centre) and thrown on the arm,
+/// into `dir/aimed.csv` (dataset rows, no sidecar: they are no grid). `key` names the models;
+/// the digest is the rows'.
 fn aimed_throws(
     run: &mut Run<'_>,
     aimer: &Thrower,
