@@ -1,8 +1,8 @@
 //! A thrower for any arm from one call: the throws of a grid on the arm, the amortised inverse,
-//! throws aimed across the workspace with a pilot model, the direct model on both (the configuration the
-//! paper arm's sweep found best, trained as an ensemble), the reachable workspace (inside the
-//! model file), and a short check (Table 2 on a few hundred goals, open loop and refined), in
-//! one folder:
+//! throws aimed across the workspace with a pilot model, the direct model on both (the
+//! configuration the paper arm's sweep found best, trained as an ensemble), the reachable
+//! workspace (inside the model file), and a short check (Table 2 on a few hundred goals, open
+//! loop and refined), in one folder:
 //!
 //! | file | what |
 //! |---|---|
@@ -15,13 +15,12 @@
 //! | `report.md`, `report.json` | what was learnt and how well it throws |
 //! | `manifest.json` | the stages, so that the same call resumes or reuses them ([`crate::stages`]) |
 //!
-//! Why the aimed throws: a search starts from the inverse's answer, so the solutions of all goals
-//! lie on one sheet of the actuation space, mostly between the grid's levels; throws on that
-//! sheet teach the model the arm where it is used. Two sheets, in fact: the commands search
-//! from the inverse's answer, Table 2 (the paper's method) from the centre, and their solutions
-//! lie a median 0.14 of tau apart (the paper arm), as far as the grid's spacing; and the
-//! inverse's answers are no substitute for either. So the aimed throws are the solutions of a
-//! quick pilot model, every other goal searched each way.
+//! Why the aimed throws: the searches' solutions lie on two sheets of the actuation space,
+//! mostly between the grid's levels (the commands search from the inverse's answer, Table 2,
+//! the paper's method, from the centre; on the paper arm the two lie a median 0.14 of tau apart,
+//! as far as the grid's spacing, and the inverse's answers are no substitute for either);
+//! throws on those sheets teach the model the arm where it is used. So the aimed throws are the
+//! solutions of a quick pilot model, every other goal searched each way.
 //!
 //! The grid is the paper's spacing scaled to the arm's tau bound (six levels: +-b/5, +-3b/5,
 //! +-b); `levels` takes any other. A five-level grid with a level at 0 (15625 throws, a third of
@@ -349,8 +348,8 @@ fn aimed_throws(
             .zip(&goals)
             .map(|(row, goal)| 1e3 * (row[12] - goal[0]).hypot(row[13] - goal[1]))
             .collect();
-        let mean = misses.iter().sum::<f64>() / misses.len().max(1) as f64;
-        [mean, misses.iter().fold(0.0f64, |m, &e| m.max(e))]
+        let metrics = model::Metrics::of_misses_mm(&misses);
+        [metrics.test_mean_mm, metrics.test_max_mm]
     };
     let interrupted = run.interrupted("the aimed throws");
     let (rows, _) = run.stage(
@@ -403,8 +402,8 @@ fn aimed_throws(
             if thrown.len() < count {
                 return Err(interrupted);
             }
-            let checksum = crate::dataset::write_rows(&path, &thrown)?;
-            let rows = crate::dataset::Dataset::load(&path)?;
+            let rows = crate::dataset::write_rows(&path, thrown)?;
+            let checksum = rows.checksum.clone();
             Ok((rows, checksum))
         },
     )?;
@@ -551,9 +550,10 @@ pub fn learn(
         stop,
     )?;
 
-    // 4. Throws where the thrower will aim: goals over the workspace solved as every command
-    // solves them (from the inverse's answer) on a quick pilot model, thrown on the arm and
-    // trained on with the grid. The solutions of the final model lie next to the pilot's.
+    // 4. Throws where the thrower will aim: goals over the workspace solved on a quick pilot
+    // model as the searches solve them (from the inverse's answer and from the centre), thrown
+    // on the arm and trained on with the grid. The final model's solutions lie next to the
+    // pilot's.
     let (training, aimed) = if options.aimed_throws > 0 {
         let pilot_config = TrainConfig {
             members: PILOT_MEMBERS,

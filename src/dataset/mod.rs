@@ -471,20 +471,26 @@ impl Dataset {
     }
 }
 
-/// Writes `rows` as a dataset file without a sidecar (the header, one line per row), atomically;
-/// returns the rows' checksum ([`Dataset::load`] gives the same).
-pub fn write_rows(path: &Path, rows: &[Row]) -> Result<String> {
+/// Writes `rows` as a dataset file without a sidecar (the header, one line per row), atomically,
+/// and returns it as [`Dataset::load`] would read it back (the numbers round-trip exactly).
+pub fn write_rows(path: &Path, rows: Vec<Row>) -> Result<Dataset> {
     let mut text = String::with_capacity(HEADER.len() + 1 + rows.len() * 400);
     text.push_str(HEADER);
     text.push('\n');
     let body = text.len();
-    for row in rows {
+    for row in &rows {
         format_row(row, &mut text);
     }
     let mut checksum = Checksum::default();
     checksum.update(&text.as_bytes()[body..]);
     crate::files::write_atomically(path, text.as_bytes())?;
-    Ok(checksum.label())
+    Ok(Dataset {
+        path: path.to_path_buf(),
+        rows,
+        sidecar: None,
+        checksum: checksum.label(),
+        aimed: None,
+    })
 }
 
 impl Dataset {

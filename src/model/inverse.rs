@@ -332,10 +332,7 @@ pub fn fit_inverse(
                 .collect()
         }
     };
-    model.metrics = Some(Metrics {
-        test_mean_mm: misses_mm.iter().sum::<f64>() / misses_mm.len().max(1) as f64,
-        test_max_mm: misses_mm.iter().fold(0.0, |m: f64, &e| m.max(e)),
-    });
+    model.metrics = Some(Metrics::of_misses_mm(&misses_mm));
     model.trained_on = Some(TrainedOn::of(data));
     Ok(model)
 }

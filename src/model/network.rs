@@ -82,6 +82,16 @@ pub struct Metrics {
     pub test_max_mm: f64,
 }
 
+impl Metrics {
+    /// The mean and the largest of `misses_mm` (0 and 0 for none).
+    pub fn of_misses_mm(misses_mm: &[f64]) -> Metrics {
+        Metrics {
+            test_mean_mm: misses_mm.iter().sum::<f64>() / misses_mm.len().max(1) as f64,
+            test_max_mm: misses_mm.iter().fold(0.0, |m: f64, &e| m.max(e)),
+        }
+    }
+}
+
 /// A one-hidden-layer network of any size with its provenance: the fields the direct and
 /// the inverse model share (and their files, see [`super::MODEL_FORMAT`]).
 #[derive(Debug, Clone, PartialEq)]

@@ -262,10 +262,7 @@ pub fn fit_release(
             1e3 * (p[0] - l[0]).hypot(p[1] - l[1])
         })
         .collect();
-    model.network.metrics = Some(Metrics {
-        test_mean_mm: misses_mm.iter().sum::<f64>() / misses_mm.len().max(1) as f64,
-        test_max_mm: misses_mm.iter().fold(0.0, |m: f64, &e| m.max(e)),
-    });
+    model.network.metrics = Some(Metrics::of_misses_mm(&misses_mm));
     model.network.trained_on = Some(TrainedOn::of(data));
     Ok(model)
 }
