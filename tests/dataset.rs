@@ -441,3 +441,96 @@ fn a_missing_output_folder_is_made() {
     assert_eq!(rows(&part.path), rows(&whole.path)[range].to_vec());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The rows of `levels`' grid thrown one batch at a time, none mirrored: the reference.
+fn thrown_rows(scenario: &Scenario, levels: &[f64]) -> Vec<dataset::Row> {
+    let grid = dataset::Grid::new(levels.to_vec(), scenario.actuation.tau_bound).unwrap();
+    let taus: Vec<_> = (0..grid.len()).map(|index| grid.tau(index)).collect();
+    dataset::simulate_rows(scenario, &taus)
+        .into_iter()
+        .map(Result::unwrap)
+        .collect()
+}
+
+#[test]
+fn mirrored_rows_equal_their_own_throws_bit_for_bit() {
+    // 0.5 and -0.5 mirror each other, 0.1 has no mirror, and 0 would mirror to -0: three
+    // kinds of rows (mirrored in a, in b, in both, or thrown) in one grid, whole and in shards
+    // whose groups straddle the shards' bounds, and resumed from a partial file.
+    let dir = scratch("mirrors");
+    for levels in [&[0.5, -0.5, 0.1][..], &[0.3, 0.0, -0.3]] {
+        let expected = thrown_rows(&fast(), levels);
+        let out = dir.join("whole.csv");
+        let _ = std::fs::remove_file(&out);
+        generate(&out, levels, None);
+        let rows = Dataset::load(&out).unwrap().rows;
+        assert_eq!(rows.len(), expected.len());
+        for (index, (row, thrown)) in rows.iter().zip(&expected).enumerate() {
+            let bits = |r: &dataset::Row| r.map(f64::to_bits);
+            assert_eq!(bits(row), bits(thrown), "levels {levels:?}, row {index}");
+        }
+        for k in 0..3 {
+            let part = dir.join(format!("part{k}.csv"));
+            let _ = std::fs::remove_file(&part);
+            let report = generate(&part, levels, Some(Shard::new(k, 3).unwrap()));
+            let range = Shard::new(k, 3).unwrap().range(expected.len());
+            assert_eq!(report.rows, range.len());
+            let rows = Dataset::load(&part).unwrap().rows;
+            assert!(rows == expected[range], "levels {levels:?}, shard {k} of 3");
+        }
+    }
+}
+
+#[test]
+fn a_throw_with_its_torques_negated_is_its_mirror_image_bit_for_bit() {
+    // Random forward sets (not the grid's), on the paper's arm and on another one.
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    let long_soft = Scenario::load(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/assets/scenarios/long-soft.json"
+        )
+        .as_ref(),
+    )
+    .unwrap();
+    for scenario in [Scenario::paper(), long_soft] {
+        let bound = scenario.actuation.tau_bound;
+        let taus: Vec<[f64; 6]> = (0..4)
+            .map(|_| std::array::from_fn(|_| rng.random_range(-bound..bound)))
+            .collect();
+        let flips = [(false, false), (true, false), (false, true), (true, true)];
+        let flipped: Vec<[f64; 6]> = taus
+            .iter()
+            .flat_map(|tau| {
+                flips.map(|(a, b)| {
+                    std::array::from_fn(|k| {
+                        if (k < 3 && a) || (k >= 3 && b) {
+                            -tau[k]
+                        } else {
+                            tau[k]
+                        }
+                    })
+                })
+            })
+            .collect();
+        let rows: Vec<_> = dataset::simulate_rows(&scenario, &flipped)
+            .into_iter()
+            .map(Result::unwrap)
+            .collect();
+        for (t, group) in rows.chunks(4).enumerate() {
+            for (row, (a, b)) in group.iter().zip(flips) {
+                let bits = |r: &dataset::Row| r.map(f64::to_bits);
+                assert_eq!(
+                    bits(&dataset::mirror_row(&group[0], a, b)),
+                    bits(row),
+                    "{}: tau {:?} with a negated {a}, b negated {b}",
+                    scenario.name,
+                    taus[t]
+                );
+            }
+            // Not trivially so: the mirrors land elsewhere.
+            assert_ne!(group[0][12..14], group[3][12..14]);
+        }
+    }
+}

@@ -7,8 +7,8 @@
 //! the partial file renamed to `D.csv`.
 
 use super::{
-    format_row, publish, simulate_rows, Checksum, Grid, Shard, Sidecar, CRATE_VERSION, HEADER,
-    SIDECAR_FORMAT,
+    format_row, mirror_row, publish, simulate_rows, Checksum, Grid, Row, Shard, Sidecar,
+    CRATE_VERSION, HEADER, SIDECAR_FORMAT,
 };
 use crate::files::{self, with_suffix, write_atomically};
 use crate::progress::Progress;
@@ -138,7 +138,6 @@ pub fn generate(
         .map_err(|e| Error::io("open", &partial, e))?;
     let mut writer = std::io::BufWriter::new(file);
     let first = range.start + done;
-    let mut progress = Progress::new("dataset", "rows", range.len() as u64, done as u64);
     let written = compute_in_order(
         scenario,
         &grid,
@@ -146,8 +145,6 @@ pub fn generate(
         options.threads.max(1),
         stop,
         &mut writer,
-        &mut progress,
-        done,
     )
     .map_err(|e| match e {
         RunError::Io(err) => Error::io("write", &partial, err),
@@ -163,14 +160,12 @@ pub fn generate(
     drop(writer);
     let total_done = done + written;
     if total_done < range.len() {
-        progress.finish(total_done as u64);
         return Err(Error::interrupted(format!(
             "interrupted after {total_done} of {} rows, kept in {}; run again with `resume` to continue",
             range.len(),
             partial.display()
         )));
     }
-    progress.finish(total_done as u64);
 
     let sidecar = Sidecar {
         format: SIDECAR_FORMAT.to_string(),
@@ -201,10 +196,48 @@ enum RunError {
     Row(Error),
 }
 
+/// Where a grid row comes from: thrown, or the mirror image of an earlier row of the same run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Source {
+    Thrown,
+    Mirror {
+        of: usize,
+        flip_a: bool,
+        flip_b: bool,
+    },
+}
+
+/// The rows of `rows` that are mirror images of one another ([`Grid::mirror`]): the first of
+/// each such group in `rows` is thrown and the others are its mirrored rows ([`mirror_row`]),
+/// a quarter of the throws on a grid whose levels are symmetric, as the paper's. Returns the
+/// row's source and the last row of its group in `rows` (after which its source's row is no
+/// longer needed).
+fn source_of(grid: &Grid, rows: &std::ops::Range<usize>, index: usize) -> (Source, usize) {
+    let mut source = (index, false, false);
+    let mut last = index;
+    for (flip_a, flip_b) in [(true, false), (false, true), (true, true)] {
+        if let Some(mirror) = grid
+            .mirror(index, flip_a, flip_b)
+            .filter(|m| rows.contains(m))
+        {
+            if mirror < source.0 {
+                source = (mirror, flip_a, flip_b);
+            }
+            last = last.max(mirror);
+        }
+    }
+    let source = match source {
+        (of, _, _) if of == index => Source::Thrown,
+        (of, flip_a, flip_b) => Source::Mirror { of, flip_a, flip_b },
+    };
+    (source, last)
+}
+
 /// Computes grid rows `rows` on `threads` workers and writes their lines to `out` in grid
 /// order as they complete (so `out` always holds a prefix of the rows), flushing at most every
-/// 100 ms. Returns the number of rows written; stops early when `stop` is raised.
-#[allow(clippy::too_many_arguments)]
+/// 100 ms. Only the first row of each mirror group is thrown ([`source_of`]); the thrown rows
+/// are kept until their group's last row is written. The progress bar counts the throws (the
+/// time), not the rows. Returns the number of rows written; stops early when `stop` is raised.
 fn compute_in_order(
     scenario: &Scenario,
     grid: &Grid,
@@ -212,51 +245,75 @@ fn compute_in_order(
     threads: usize,
     stop: &AtomicBool,
     out: &mut impl Write,
-    progress: &mut Progress,
-    done_before: usize,
 ) -> std::result::Result<usize, RunError> {
-    // Rows go to the workers a batch at a time: the throws of a batch share one batched rod.
+    let thrown: Vec<usize> = rows
+        .clone()
+        .filter(|&index| source_of(grid, &rows, index).0 == Source::Thrown)
+        .collect();
+    let mut progress = Progress::new("dataset", "throws", thrown.len() as u64, 0);
+    let mut throws_done = 0;
+    // Thrown rows go to the workers a batch at a time: the throws of a batch share one
+    // batched rod.
     let batch = RodBatch::throws();
-    let batch_rows =
-        |b: usize| rows.start + b * batch..(rows.start + (b + 1) * batch).min(rows.end);
+    let batch_rows = |b: usize| &thrown[b * batch..((b + 1) * batch).min(thrown.len())];
+    let failed = |index: usize, e: &Error| {
+        RunError::Row(Error::new(format!(
+            "row {index} (tau {:?}): {e}",
+            grid.tau(index)
+        )))
+    };
+    // Thrown rows whose group has rows still to write.
+    let mut kept: std::collections::HashMap<usize, Result<Row>> = Default::default();
+    let mut next = rows.start;
+    let mut line = String::with_capacity(480);
     let mut last_flush = Instant::now();
     let mut written = 0;
-    crate::parallel::for_each_ordered(
-        0..rows.len().div_ceil(batch),
+    let result = crate::parallel::for_each_ordered(
+        0..thrown.len().div_ceil(batch),
         threads,
         stop,
         || (),
         |_, b| {
-            let taus: Vec<_> = batch_rows(b).map(|index| grid.tau(index)).collect();
-            let simulated = simulate_rows(scenario, &taus);
-            batch_rows(b)
-                .zip(taus)
-                .zip(simulated)
-                .map(|((index, tau), row)| {
-                    row.map(|row| {
-                        let mut line = String::with_capacity(480);
-                        format_row(&row, &mut line);
-                        line
-                    })
-                    .map_err(|e| Error::new(format!("row {index} (tau {tau:?}): {e}")))
-                })
-                .collect::<Vec<_>>()
+            let taus: Vec<_> = batch_rows(b).iter().map(|&index| grid.tau(index)).collect();
+            simulate_rows(scenario, &taus)
         },
-        |_, lines| {
-            for line in lines {
-                out.write_all(line.map_err(RunError::Row)?.as_bytes())
-                    .map_err(RunError::Io)?;
+        |b, simulated| {
+            throws_done += simulated.len();
+            kept.extend(batch_rows(b).iter().copied().zip(simulated));
+            // Every row before the next batch's first is now thrown or a mirror of one.
+            let until = thrown.get((b + 1) * batch).copied().unwrap_or(rows.end);
+            while next < until {
+                let (source, last) = source_of(grid, &rows, next);
+                let of = match source {
+                    Source::Thrown => next,
+                    Source::Mirror { of, .. } => of,
+                };
+                let row = match &kept[&of] {
+                    Ok(row) => match source {
+                        Source::Thrown => *row,
+                        Source::Mirror { flip_a, flip_b, .. } => mirror_row(row, flip_a, flip_b),
+                    },
+                    Err(e) => return Err(failed(next, e)),
+                };
+                if last == next {
+                    kept.remove(&of);
+                }
+                line.clear();
+                format_row(&row, &mut line);
+                out.write_all(line.as_bytes()).map_err(RunError::Io)?;
                 written += 1;
+                next += 1;
             }
             if last_flush.elapsed() > Duration::from_millis(100) {
                 out.flush().map_err(RunError::Io)?;
                 last_flush = Instant::now();
             }
-            progress.update((done_before + written) as u64);
+            progress.update(throws_done as u64);
             Ok(())
         },
-    )
-    .map(|_| written)
+    );
+    progress.finish(throws_done as u64);
+    result.map(|_| written)
 }
 
 /// Refuses to resume a partial file made by a different job.

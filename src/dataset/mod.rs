@@ -138,6 +138,29 @@ impl Grid {
         false
     }
 
+    /// The grid row whose forward set is row `index`'s with the a torques negated (`flip_a`)
+    /// and with the b torques negated (`flip_b`): its mirror image (see [`mirror_row`]). None
+    /// when a negated level is not one of the levels, bit for bit (so a level 0, whose
+    /// negation is -0, has no mirror).
+    pub fn mirror(&self, index: usize, flip_a: bool, flip_b: bool) -> Option<usize> {
+        let base = self.levels.len();
+        let negated = |digit: usize| {
+            let bits = (-self.levels[digit]).to_bits();
+            self.levels.iter().position(|level| level.to_bits() == bits)
+        };
+        let mut rest = index;
+        let (mut mirror, mut place) = (0, 1);
+        // From b3 (the last place, varying fastest) to a1.
+        for slot in (0..6).rev() {
+            let digit = rest % base;
+            rest /= base;
+            let flip = if slot < 3 { flip_a } else { flip_b };
+            mirror += place * if flip { negated(digit)? } else { digit };
+            place *= base;
+        }
+        Some(mirror)
+    }
+
     /// The forward set of grid row `index`: a1 varies slowest, b3 fastest.
     pub fn tau(&self, index: usize) -> Tau {
         let base = self.levels.len();
@@ -366,6 +389,42 @@ pub fn simulate_rows_on_threads(
     let rows = thrown.into_iter().flatten().collect::<Result<Vec<Row>>>()?;
     progress.finish(rows.len() as u64);
     Ok(rows)
+}
+
+/// The row of the mirrored throw, from `row`: with the a torques negated (`flip_a`) a throw is
+/// its mirror image in y, with the b torques negated (`flip_b`) in x.
+///
+/// Why it holds exactly: the arm hangs along -z from rest frames on the axes, its constants are
+/// diagonal in the element frame and the actuation couples are about d1 (a) and d2 (b), so
+/// reflecting y (or x) maps a state to a state, negating some components and keeping the
+/// others. Every operation of a step maps a reflected input to the reflected output bit for
+/// bit (IEEE rounding is symmetric in sign; sums and products only ever combine components of
+/// matching parity), so the whole throw is mirrored bit for bit, landing included.
+/// tests/dataset.rs throws random actuations and their mirrors and checks every column.
+/// The inputs (tau_ru, tau) are negated with them; the z columns stay.
+pub fn mirror_row(row: &Row, flip_a: bool, flip_b: bool) -> Row {
+    let mut mirrored = *row;
+    for (k, value) in mirrored.iter_mut().enumerate() {
+        let negate = if k < 12 {
+            // tau_ru (0..6) and tau (6..12): a1..a3 then b1..b3.
+            if k % 6 < 3 {
+                flip_a
+            } else {
+                flip_b
+            }
+        } else {
+            // Landing, release position, release velocity, tip: x, y, z each.
+            match (k - 12) % 3 {
+                0 => flip_b,
+                1 => flip_a,
+                _ => false,
+            }
+        };
+        if negate {
+            *value = -*value;
+        }
+    }
+    mirrored
 }
 
 /// A dataset row from a throw simulated to the end.
