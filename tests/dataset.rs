@@ -462,7 +462,9 @@ fn mirrored_rows_equal_their_own_throws_bit_for_bit() {
         let expected = thrown_rows(&fast(), levels);
         let out = dir.join("whole.csv");
         let _ = std::fs::remove_file(&out);
-        generate(&out, levels, None);
+        let report = generate(&out, levels, None);
+        // Of the 27 a triples, the 8 of two mirrored levels pair up: 23 kinds, and as many b.
+        assert_eq!((report.computed, report.thrown), (729, 23 * 23));
         let rows = Dataset::load(&out).unwrap().rows;
         assert_eq!(rows.len(), expected.len());
         for (index, (row, thrown)) in rows.iter().zip(&expected).enumerate() {

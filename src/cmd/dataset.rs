@@ -71,13 +71,15 @@ pub fn run(args: Args) -> Outcome {
             "seconds": report.seconds,
             "path": report.path,
             "computed": report.computed,
+            "thrown": report.thrown,
         }));
     }
     outln!(
-        "{} rows in {} ({} computed now) in {:.1} s",
+        "{} rows in {} ({} computed now, {} of them thrown, the others mirrored) in {:.1} s",
         report.rows,
         report.path.display(),
         report.computed,
+        report.thrown,
         report.seconds
     );
     Ok(())

@@ -43,6 +43,8 @@ pub struct GenerateReport {
     pub rows: usize,
     /// Rows computed by this run (the rest came from the resumed partial file).
     pub computed: usize,
+    /// Of those, the rows thrown (the others are their mirror images).
+    pub thrown: usize,
     pub seconds: f64,
     pub path: PathBuf,
 }
@@ -96,6 +98,7 @@ pub fn generate(
             return Ok(GenerateReport {
                 rows,
                 computed: 0,
+                thrown: 0,
                 seconds: start.elapsed().as_secs_f64(),
                 path: options.out.clone(),
             });
@@ -138,7 +141,7 @@ pub fn generate(
         .map_err(|e| Error::io("open", &partial, e))?;
     let mut writer = std::io::BufWriter::new(file);
     let first = range.start + done;
-    let written = compute_in_order(
+    let (written, thrown) = compute_in_order(
         scenario,
         &grid,
         first..range.end,
@@ -186,6 +189,7 @@ pub fn generate(
     Ok(GenerateReport {
         rows: range.len(),
         computed: written,
+        thrown,
         seconds: start.elapsed().as_secs_f64(),
         path: options.out.clone(),
     })
@@ -237,7 +241,8 @@ fn source_of(grid: &Grid, rows: &std::ops::Range<usize>, index: usize) -> (Sourc
 /// order as they complete (so `out` always holds a prefix of the rows), flushing at most every
 /// 100 ms. Only the first row of each mirror group is thrown ([`source_of`]); the thrown rows
 /// are kept until their group's last row is written. The progress bar counts the throws (the
-/// time), not the rows. Returns the number of rows written; stops early when `stop` is raised.
+/// time), not the rows. Returns the numbers of rows written and thrown; stops early when `stop`
+/// is raised.
 fn compute_in_order(
     scenario: &Scenario,
     grid: &Grid,
@@ -245,7 +250,7 @@ fn compute_in_order(
     threads: usize,
     stop: &AtomicBool,
     out: &mut impl Write,
-) -> std::result::Result<usize, RunError> {
+) -> std::result::Result<(usize, usize), RunError> {
     let thrown: Vec<usize> = rows
         .clone()
         .filter(|&index| source_of(grid, &rows, index).0 == Source::Thrown)
@@ -313,7 +318,7 @@ fn compute_in_order(
         },
     );
     progress.finish(throws_done as u64);
-    result.map(|_| written)
+    result.map(|_| (written, throws_done))
 }
 
 /// Refuses to resume a partial file made by a different job.
