@@ -542,16 +542,18 @@ fn the_workbench_learns_a_loaded_arm_cancels_resumes_and_throws_with_it() {
     let folder = harness.state().thrower_dir();
     assert!(folder.starts_with(&throwers), "{}", folder.display());
 
-    // Learn, and cancel once the dataset is under way (100 of its 729 rows, about 0.6 s).
+    // Learn, and cancel once the dataset is under way (100 of its 529 throws, about 0.6 s:
+    // of the 729 rows, those mirroring an earlier one are not thrown; of the 27 triples of
+    // levels -b, 0, b, the 8 of +-b pair up, so 23 kinds of a and as many of b).
     harness.get_by_label("Learn to throw with this arm").click();
     harness.step();
     assert!(harness.state().is_learning());
     let longest = step_learning(&mut harness, |wb| {
         wb.learn_progress()
-            .is_some_and(|p| p.stage == "dataset" && p.unit == "rows" && p.done >= 100)
+            .is_some_and(|p| p.stage == "dataset" && p.unit == "throws" && p.done >= 100)
     });
     let p = harness.state().learn_progress().unwrap().clone();
-    assert_eq!(p.total, 729);
+    assert_eq!(p.total, 23 * 23);
     harness.get_by_label_contains("stage 1 of 6: dataset");
     harness.get_by_label_contains("left;");
     harness.get_by_label("Cancel").click();
@@ -569,7 +571,7 @@ fn the_workbench_learns_a_loaded_arm_cancels_resumes_and_throws_with_it() {
     let mut stages = Vec::new();
     let longest_again = step_learning(&mut harness, |wb| {
         if let Some(p) = wb.learn_progress() {
-            if p.stage == "dataset" && p.unit == "rows" {
+            if p.stage == "dataset" && p.unit == "throws" {
                 resumed = Some(p.resumed);
             }
             if stages.last() != Some(&p.stage) {
@@ -579,10 +581,10 @@ fn the_workbench_learns_a_loaded_arm_cancels_resumes_and_throws_with_it() {
         !wb.is_learning()
     });
     let resumed = resumed.expect("the dataset's progress was seen");
-    // Every row reported before Cancel was kept and taken over, not thrown again.
+    // Every throw reported before Cancel was kept and taken over, not thrown again.
     assert!(
-        resumed >= p.done && resumed < 729,
-        "the resumed run took over {resumed} rows; {} were done at Cancel",
+        resumed >= p.done && resumed < 23 * 23,
+        "the resumed run took over {resumed} throws; {} were done at Cancel",
         p.done
     );
     assert_eq!(

@@ -144,7 +144,8 @@ pub fn generate(
     let (written, thrown) = compute_in_order(
         scenario,
         &grid,
-        first..range.end,
+        &range,
+        first,
         options.threads.max(1),
         stop,
         &mut writer,
@@ -237,25 +238,36 @@ fn source_of(grid: &Grid, rows: &std::ops::Range<usize>, index: usize) -> (Sourc
     (source, last)
 }
 
-/// Computes grid rows `rows` on `threads` workers and writes their lines to `out` in grid
-/// order as they complete (so `out` always holds a prefix of the rows), flushing at most every
+/// Computes grid rows `first..range.end` (those before are done) on `threads` workers and
+/// writes their lines to `out` in grid order as they complete (so `out` always holds a prefix of the rows), flushing at most every
 /// 100 ms. Only the first row of each mirror group is thrown ([`source_of`]); the thrown rows
 /// are kept until their group's last row is written. The progress bar counts the throws (the
-/// time), not the rows. Returns the numbers of rows written and thrown; stops early when `stop`
-/// is raised.
+/// time), not the rows; the rows done before count as the throws they took. Returns the numbers
+/// of rows written and thrown; stops early when `stop` is raised.
+#[allow(clippy::too_many_arguments)]
 fn compute_in_order(
     scenario: &Scenario,
     grid: &Grid,
-    rows: std::ops::Range<usize>,
+    range: &std::ops::Range<usize>,
+    first: usize,
     threads: usize,
     stop: &AtomicBool,
     out: &mut impl Write,
 ) -> std::result::Result<(usize, usize), RunError> {
-    let thrown: Vec<usize> = rows
-        .clone()
-        .filter(|&index| source_of(grid, &rows, index).0 == Source::Thrown)
-        .collect();
-    let mut progress = Progress::new("dataset", "throws", thrown.len() as u64, 0);
+    let rows = first..range.end;
+    let thrown_in = |rows: &std::ops::Range<usize>, within: &std::ops::Range<usize>| {
+        rows.clone()
+            .filter(|&index| source_of(grid, within, index).0 == Source::Thrown)
+            .collect::<Vec<usize>>()
+    };
+    let thrown = thrown_in(&rows, &rows);
+    let thrown_before = thrown_in(&(range.start..first), range).len();
+    let mut progress = Progress::new(
+        "dataset",
+        "throws",
+        (thrown_before + thrown.len()) as u64,
+        thrown_before as u64,
+    );
     let mut throws_done = 0;
     // Thrown rows go to the workers a batch at a time: the throws of a batch share one
     // batched rod.
@@ -313,11 +325,11 @@ fn compute_in_order(
                 out.flush().map_err(RunError::Io)?;
                 last_flush = Instant::now();
             }
-            progress.update(throws_done as u64);
+            progress.update((thrown_before + throws_done) as u64);
             Ok(())
         },
     );
-    progress.finish(throws_done as u64);
+    progress.finish((thrown_before + throws_done) as u64);
     result.map(|_| (written, throws_done))
 }
 

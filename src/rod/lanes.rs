@@ -209,7 +209,7 @@ impl<const W: usize> Neg for Lanes<W> {
 ///
 /// Safety: the intrinsics need AVX-512F. Eight-lane [`Lanes`] are only operated on by the rod
 /// step compiled for AVX-512F (`Rod::step_avx512`), which runs only after the CPU was found to
-/// have it: no other code makes `Lanes<WIDE>` values.
+/// have it: no other code makes `Lanes<WIDE>` values (this module is private to the crate).
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod wide {

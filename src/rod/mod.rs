@@ -19,7 +19,7 @@
 //! stepping.
 
 mod kernels;
-pub mod lanes;
+pub(crate) mod lanes;
 pub mod rotation;
 
 use crate::scenario::Scenario;
