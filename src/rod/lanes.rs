@@ -21,10 +21,11 @@ macro_rules! on_wide {
     };
 }
 
-/// Lanes of one rod's [`F4`] (its consecutive elements).
+/// Lanes of one rod's step on AVX2 or the portable target (its consecutive elements): one
+/// AVX2 register.
 pub const LANES: usize = 4;
 
-/// Lanes of the widest register a step uses, [`F8`] (AVX-512).
+/// Lanes of the widest register a step uses: one AVX-512 register.
 pub const WIDE: usize = 8;
 
 /// The arithmetic the rotation formulas need, for f64 and for [`Lanes`].
@@ -65,12 +66,6 @@ pub fn below(x: f64, limit: f64) -> bool {
 /// depending on the instructions the step is compiled for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lanes<const W: usize>(pub [f64; W]);
-
-/// Four lanes: one AVX2 register.
-pub type F4 = Lanes<LANES>;
-
-/// Eight lanes: one AVX-512 register (two AVX2 ones).
-pub type F8 = Lanes<WIDE>;
 
 impl<const W: usize> Lanes<W> {
     /// Lane by lane `f`.
@@ -123,22 +118,10 @@ impl<const W: usize> Lanes<W> {
         self.zip(other, |a, b| if b < a { b } else { a })
     }
 
-    /// Whether any lane is not above `limit` (NaN included).
-    #[inline(always)]
-    pub fn any_not_above(self, limit: f64) -> bool {
-        self.0.iter().fold(false, |any, &x| any | !below(limit, x))
-    }
-
     /// Whether any lane is not below `limit` (NaN included).
     #[inline(always)]
     pub fn any_not_below(self, limit: f64) -> bool {
         self.0.iter().fold(false, |any, &x| any | !below(x, limit))
-    }
-
-    /// Whether every lane is finite.
-    #[inline(always)]
-    pub fn all_finite(self) -> bool {
-        self.0.iter().fold(true, |all, &x| all & x.is_finite())
     }
 }
 

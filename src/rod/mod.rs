@@ -418,7 +418,7 @@ impl Rod {
         finite
     }
 
-    /// The kernel compiled for AVX2 and FMA, so an [`lanes::F4`] is one register and each
+    /// The kernel compiled for AVX2 and FMA, so four lanes are one register and each
     /// multiply-add one instruction. (Without FMA hardware the kernel's fused multiply-adds
     /// are library calls: same results, slower.)
     #[cfg(target_arch = "x86_64")]
@@ -427,7 +427,7 @@ impl Rod {
         self.step_kernel::<W, NEXT>()
     }
 
-    /// The kernel compiled for AVX-512F (which has FMA), so an [`lanes::F8`] is one register.
+    /// The kernel compiled for AVX-512F (which has FMA), so eight lanes are one register.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
     unsafe fn step_avx512<const W: usize, const NEXT: usize>(&mut self) -> [bool; W] {
