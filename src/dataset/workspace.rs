@@ -333,7 +333,73 @@ impl ReachableRegion {
         }
         goals
     }
+
+    /// `count` goals in equal shares over the region's parts in the paper's categories
+    /// ([`category`]: A r < d/2, B d/2 <= r < d, C r >= d), each share drawn uniformly over its
+    /// part, category by category. A category the region has no area in gets no share (its
+    /// share goes to the others); the remainder of the division goes to the first ones.
+    pub fn sample_by_category(&self, count: usize, rng: &mut impl rand::Rng) -> Vec<[f64; 2]> {
+        let present: Vec<char> = CATEGORIES
+            .into_iter()
+            .filter(|&c| self.has_area_in(c))
+            .collect();
+        let mut goals = Vec::with_capacity(count);
+        for (k, &c) in present.iter().enumerate() {
+            let share = count / present.len() + usize::from(k < count % present.len());
+            goals.extend(self.sample_in_category(c, share, rng));
+        }
+        goals
+    }
+
+    /// `count` goals drawn uniformly over the region's part in category `c` (rejection
+    /// sampling in the square around it); the part must have area ([`Self::has_area_in`]).
+    pub fn sample_in_category(
+        &self,
+        c: char,
+        count: usize,
+        rng: &mut impl rand::Rng,
+    ) -> Vec<[f64; 2]> {
+        let half = match c {
+            'A' => 0.5 * self.d_m,
+            'B' => self.d_m,
+            _ => f64::INFINITY,
+        };
+        let side = self.columns as f64 * self.cell_m;
+        let low = self.corner.map(|v| v.max(-half));
+        let high = self.corner.map(|v| (v + side).min(half));
+        let mut goals = Vec::with_capacity(count);
+        while goals.len() < count {
+            let p = [
+                rng.random_range(low[0]..high[0]),
+                rng.random_range(low[1]..high[1]),
+            ];
+            if self.contains(p) && category(p, self.d_m) == c {
+                goals.push(p);
+            }
+        }
+        goals
+    }
+
+    /// Whether the region has area in category `c` (some covered cell reaches into it).
+    pub fn has_area_in(&self, c: char) -> bool {
+        let half_d = 0.5 * self.d_m;
+        self.runs.iter().any(|&[j, first, last]| {
+            let [x0, y0] = self.grid_point(first as f64, j as f64);
+            let [x1, y1] = self.grid_point(last as f64 + 1.0, j as f64 + 1.0);
+            // The run's nearest and farthest points from the base.
+            let near = (0.0f64.clamp(x0, x1)).hypot(0.0f64.clamp(y0, y1));
+            let far = x0.abs().max(x1.abs()).hypot(y0.abs().max(y1.abs()));
+            match c {
+                'A' => near < half_d,
+                'B' => near < self.d_m && far > half_d,
+                _ => far > self.d_m,
+            }
+        })
+    }
 }
+
+/// The paper's goal categories ([`category`]), nearest the base first.
+pub const CATEGORIES: [char; 3] = ['A', 'B', 'C'];
 
 /// The column ranges `[first, end)` covered by exactly one of two sorted, disjoint range lists.
 fn symmetric_difference(a: &[[usize; 2]], b: &[[usize; 2]]) -> Vec<[usize; 2]> {
@@ -532,6 +598,39 @@ mod tests {
         // Uniform: about a quarter of the disk's goals within half its radius.
         let inner = goals.iter().filter(|g| g[0].hypot(g[1]) < 0.5).count();
         assert!((90..160).contains(&inner), "{inner} of 500 within r < 0.5");
+    }
+
+    #[test]
+    fn samples_by_category_share_the_goals_among_the_categories_the_region_reaches() {
+        let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(7);
+        let in_square = |p: [f64; 2]| p[0].abs() <= 1.0 && p[1].abs() <= 1.0;
+        // The square [-1, 1]^2 (d = 1): all three categories, the remainder to A.
+        let square = lattice_disk(1.5, 0.02, |p| !in_square(p));
+        // Less a disk of radius 0.6 around the base: no area in A.
+        let holed = lattice_disk(1.5, 0.02, |p| !in_square(p) || p[0].hypot(p[1]) < 0.6);
+        for (landings, expected) in [(square, [101, 100, 100]), (holed, [0, 151, 150])] {
+            let region = ReachableRegion::new(&landings).unwrap();
+            assert_eq!(region.d_m, 1.0);
+            let present = CATEGORIES.map(|c| region.has_area_in(c));
+            assert_eq!(present, expected.map(|n| n > 0));
+            let goals = region.sample_by_category(301, &mut rng);
+            assert_eq!(goals.len(), 301);
+            assert!(goals.iter().all(|&g| region.contains(g)));
+            let counts = CATEGORIES.map(|c| {
+                let of_c = |g: &&[f64; 2]| category(**g, region.d_m) == c;
+                goals.iter().filter(of_c).count()
+            });
+            assert_eq!(counts, expected);
+            // Category by category, in order.
+            let order: Vec<char> = goals.iter().map(|&g| category(g, region.d_m)).collect();
+            assert!(order.is_sorted(), "{order:?}");
+        }
+        // Uniform over B's part of the holed square (0.6 <= r < 1): 44 % of it within r < 0.8.
+        let holed = lattice_disk(1.5, 0.02, |p| !in_square(p) || p[0].hypot(p[1]) < 0.6);
+        let region = ReachableRegion::new(&holed).unwrap();
+        let goals = region.sample_in_category('B', 500, &mut rng);
+        let inner = goals.iter().filter(|g| g[0].hypot(g[1]) < 0.8).count();
+        assert!((180..260).contains(&inner), "{inner} of 500 within r < 0.8");
     }
 
     #[test]
