@@ -20,7 +20,9 @@
 //! the paper's method, from the centre; on the paper arm the two lie a median 0.14 of tau apart,
 //! as far as the grid's spacing, and the inverse's answers are no substitute for either);
 //! throws on those sheets teach the model the arm where it is used. So the aimed throws are the
-//! solutions of a quick pilot model, every other goal searched each way.
+//! solutions of a quick pilot model, every other goal searched each way. Their goals come in
+//! equal shares from the paper's three categories of distance from the base (A, B, C; see
+//! [`LearnOptions::aimed_throws`] for why).
 //!
 //! The grid is the paper's spacing scaled to the arm's tau bound (six levels: +-b/5, +-3b/5,
 //! +-b); `levels` takes any other. A five-level grid with a level at 0 (15625 throws, a third of
@@ -96,6 +98,11 @@ pub struct LearnOptions {
     pub release: bool,
     /// Throws at the solutions (on a pilot model, from the inverse's answer) for goals drawn
     /// over the workspace, trained on with the grid's rows (0: the grid alone, as the paper).
+    /// The goals come in equal shares from the workspace's parts in the paper's categories A
+    /// (r < d/2), B and C ([`ReachableRegion::sample_by_category`]), each uniform over its
+    /// part: the accuracy asked is in % of d, the same tolerance in mm in every category, and
+    /// the near-base category is the hardest for a model trained on a grid without a level
+    /// at 0 (uniform goals put a quarter of the throws in A on the paper arm).
     pub aimed_throws: usize,
 }
 
@@ -322,11 +329,12 @@ struct Aimed {
     miss_mm: [f64; 2],
 }
 
-/// The stage "aimed": `options.aimed_throws` goals drawn uniformly over the workspace (a
-/// stream of the seed apart from the check's), each solved by `aimer` (the pilot model; every
-/// other goal from the inverse's answer, the others from the centre) and thrown on the arm,
-/// into `dir/aimed.csv` (dataset rows, no sidecar: they are no grid). `key` names the models;
-/// the digest is the rows'.
+/// The stage "aimed": `options.aimed_throws` goals in equal shares from the workspace's parts
+/// in the paper's categories, each uniform over its part (a stream of the seed apart from the
+/// check's; see [`LearnOptions::aimed_throws`]), each solved by `aimer` (the pilot model;
+/// every other goal from the inverse's answer, the others from the centre) and thrown on the
+/// arm, into `dir/aimed.csv` (dataset rows, no sidecar: they are no grid). `key` names the
+/// models; the digest is the rows'.
 fn aimed_throws(
     run: &mut Run<'_>,
     aimer: &Thrower,
@@ -337,7 +345,7 @@ fn aimed_throws(
     use rand::SeedableRng;
     let path = run.dir().join("aimed.csv");
     let count = options.aimed_throws;
-    let goals = aimer.region.sample(
+    let goals = aimer.region.sample_by_category(
         count,
         &mut rand::rngs::StdRng::seed_from_u64(options.seed ^ AIMED_STREAM),
     );
@@ -354,8 +362,8 @@ fn aimed_throws(
     let interrupted = run.interrupted("the aimed throws");
     let (rows, _) = run.stage(
         "aimed",
-        &format!("{count} throws solved by the pilot for goals over the workspace"),
-        &digest(format!("{key}|{count}|{}|warm,cold", options.seed).as_bytes()),
+        &format!("{count} throws solved by the pilot for goals over the workspace's categories"),
+        &digest(format!("{key}|{count}|{}|warm,cold|strata", options.seed).as_bytes()),
         |record| {
             let rows = crate::dataset::Dataset::load(&path).ok()?;
             (rows.checksum == record.digest && rows.rows.len() == count).then_some(rows)
