@@ -36,21 +36,36 @@ impl Adam {
     }
 
     /// One step: `params -= lr * m_hat / (sqrt(v_hat) + eps)`, with bias-corrected moments.
+    /// The moments are f64; the step's square root and division are f32 (the step needs no
+    /// more digits than the f32 gradient has, and f64's are the optimiser's slowest part),
+    /// so every build gives the same bits.
     pub fn step(&mut self, params: &mut [f64], grad: &[F]) {
         self.beta1_t *= BETA1;
         self.beta2_t *= BETA2;
-        let c1 = 1.0 / (1.0 - self.beta1_t);
+        let scale = self.learning_rate / (1.0 - self.beta1_t);
         let c2 = 1.0 / (1.0 - self.beta2_t);
-        for (((p, &g), m), v) in params
-            .iter_mut()
-            .zip(grad)
-            .zip(&mut self.m)
-            .zip(&mut self.v)
-        {
-            let g = g as f64;
-            *m = BETA1 * *m + (1.0 - BETA1) * g;
-            *v = BETA2 * *v + (1.0 - BETA2) * g * g;
-            *p -= self.learning_rate * (*m * c1) / ((*v * c2).sqrt() + EPSILON);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512, checked just above.
+            return unsafe { step_avx512(scale, c2, params, grad, &mut self.m, &mut self.v) };
         }
+        step_any(scale, c2, params, grad, &mut self.m, &mut self.v);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn step_avx512(scale: f64, c2: f64, params: &mut [f64], grad: &[F], m: &mut [f64], v: &mut [f64]) {
+    step_any(scale, c2, params, grad, m, v);
+}
+
+#[inline(always)]
+fn step_any(scale: f64, c2: f64, params: &mut [f64], grad: &[F], m: &mut [f64], v: &mut [f64]) {
+    for (((p, &g), m), v) in params.iter_mut().zip(grad).zip(m).zip(v) {
+        let g = g as f64;
+        *m = BETA1 * *m + (1.0 - BETA1) * g;
+        *v = BETA2 * *v + (1.0 - BETA2) * g * g;
+        let denominator = ((*v * c2) as F).sqrt() + EPSILON as F;
+        *p -= ((scale * *m) as F / denominator) as f64;
     }
 }

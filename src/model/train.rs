@@ -170,7 +170,7 @@ pub(super) fn train_network<const I: usize, const O: usize>(
     let mut kernel_params: Vec<F> = params.iter().map(|&p| p as F).collect();
     let mut grad = vec![0.0 as F; layout.len()];
     let val_loss = |p: &[F], s: &mut Scratch| {
-        kernel::sum_squared_error(layout, config.activation, p, &data, &val_rows, s)
+        kernel::sum_squared_error::<I, O>(layout, config.activation, p, &data, &val_rows, s)
             / (val_rows.len() * O) as f64
     };
 
@@ -193,7 +193,7 @@ pub(super) fn train_network<const I: usize, const O: usize>(
         train_rows.shuffle(&mut rng);
         let mut sse = 0.0;
         for batch in train_rows.chunks(config.batch_size) {
-            sse += kernel::batch_gradient(
+            sse += kernel::batch_gradient::<I, O>(
                 layout,
                 config.activation,
                 &kernel_params,
