@@ -9,7 +9,7 @@
 //! | `data.csv` (+ sidecar) | the grid of throws on the arm |
 //! | `inverse.json` | the amortised inverse (goal -> tau), the search's warm start |
 //! | `pilot.json` | a quick model on the grid alone, to find where the thrower will aim |
-//! | `aimed.csv` | throws at the pilot's solutions for goals over the workspace |
+//! | `aimed.csv` | throws at the pilot's solutions for goals over the workspace (a quarter thrown, the others their mirror images) |
 //! | `model.json` | the thrower: every command and the workbench take it |
 //! | `check.json` | the check's evaluation |
 //! | `report.md`, `report.json` | what was learnt and how well it throws |
@@ -102,7 +102,9 @@ pub struct LearnOptions {
     /// (r < d/2), B and C ([`ReachableRegion::sample_by_category`]), each uniform over its
     /// part: the accuracy asked is in % of d, the same tolerance in mm in every category, and
     /// the near-base category is the hardest for a model trained on a grid without a level
-    /// at 0 (uniform goals put a quarter of the throws in A on the paper arm).
+    /// at 0 (uniform goals put a quarter of the throws in A on the paper arm). A quarter of
+    /// them are solved and thrown, and each throw gives its three mirror images (exact, as
+    /// the grid's rows): the throws for the mirrored goals at a quarter of the time.
     pub aimed_throws: usize,
 }
 
@@ -123,6 +125,9 @@ const INVERSE_CHECK_GOALS: usize = 256;
 /// thrower's training: its solutions lie within a few thousandths of tau of the thrower's).
 const PILOT_MEMBERS: usize = 2;
 const PILOT_EPOCHS: usize = 300;
+
+/// The mirror images of an aimed throw, itself first: (a torques negated, b torques negated).
+const MIRRORS: [(bool, bool); 4] = [(false, false), (true, false), (false, true), (true, true)];
 
 /// Seeds the aimed throws' goals apart from the check's (which draws with the seed itself).
 const AIMED_STREAM: u64 = 0xA1ED_7A26_E75C_0DE5;
@@ -329,12 +334,14 @@ struct Aimed {
     miss_mm: [f64; 2],
 }
 
-/// The stage "aimed": `options.aimed_throws` goals in equal shares from the workspace's parts
-/// in the paper's categories, each uniform over its part (a stream of the seed apart from the
-/// check's; see [`LearnOptions::aimed_throws`]), each solved by `aimer` (the pilot model;
-/// every other goal from the inverse's answer, the others from the centre) and thrown on the
-/// arm, into `dir/aimed.csv` (dataset rows, no sidecar: they are no grid). `key` names the
-/// models; the digest is the rows'.
+/// The stage "aimed": `options.aimed_throws` throws where the thrower will aim, into
+/// `dir/aimed.csv` (dataset rows, no sidecar: they are no grid). A quarter of them are solved
+/// and thrown: goals in equal shares from the workspace's parts in the paper's categories,
+/// each uniform over its part (a stream of the seed apart from the check's; see
+/// [`LearnOptions::aimed_throws`]), each solved by `aimer` (the pilot model; every other goal
+/// from the inverse's answer, the others from the centre) and thrown on the arm; each throw
+/// then gives its three mirror images ([`crate::dataset::mirror_row`], exact, as the grid's
+/// rows), the throws of the mirrored goals. `key` names the models; the digest is the rows'.
 fn aimed_throws(
     run: &mut Run<'_>,
     aimer: &Thrower,
@@ -346,13 +353,15 @@ fn aimed_throws(
     let path = run.dir().join("aimed.csv");
     let count = options.aimed_throws;
     let goals = aimer.region.sample_by_category(
-        count,
+        count.div_ceil(MIRRORS.len()),
         &mut rand::rngs::StdRng::seed_from_u64(options.seed ^ AIMED_STREAM),
     );
+    // Each solved goal's throw is the first of its group of mirror images.
     let miss_mm = |rows: &crate::dataset::Dataset| {
         let misses: Vec<f64> = rows
             .rows
             .iter()
+            .step_by(MIRRORS.len())
             .zip(&goals)
             .map(|(row, goal)| 1e3 * (row[12] - goal[0]).hypot(row[13] - goal[1]))
             .collect();
@@ -362,8 +371,11 @@ fn aimed_throws(
     let interrupted = run.interrupted("the aimed throws");
     let (rows, _) = run.stage(
         "aimed",
-        &format!("{count} throws solved by the pilot for goals over the workspace's categories"),
-        &digest(format!("{key}|{count}|{}|warm,cold|strata", options.seed).as_bytes()),
+        &format!(
+            "{count} throws where the pilot aims, a quarter solved and thrown, the others their \
+             mirror images"
+        ),
+        &digest(format!("{key}|{count}|{}|warm,cold|strata|mirrored", options.seed).as_bytes()),
         |record| {
             let rows = crate::dataset::Dataset::load(&path).ok()?;
             (rows.checksum == record.digest && rows.rows.len() == count).then_some(rows)
@@ -383,9 +395,10 @@ fn aimed_throws(
                 warm_start: false,
                 ..warm.clone()
             };
-            let mut bar = crate::progress::Progress::new("aimed goals", "goals", count as u64, 0);
+            let solving = goals.len();
+            let mut bar = crate::progress::Progress::new("aimed goals", "goals", solving as u64, 0);
             let solved = crate::parallel::map_with(
-                count,
+                solving,
                 options.threads,
                 stop,
                 || (aimer.solver(&warm), aimer.solver(&cold)),
@@ -396,7 +409,7 @@ fn aimed_throws(
                 |done| bar.update(done as u64),
             );
             bar.finish(solved.len() as u64);
-            if solved.len() < count {
+            if solved.len() < solving {
                 return Err(interrupted);
             }
             let taus = solved.into_iter().collect::<Result<Vec<_>>>()?;
@@ -407,10 +420,15 @@ fn aimed_throws(
                 "aimed throws",
                 stop,
             )?;
-            if thrown.len() < count {
+            if thrown.len() < solving {
                 return Err(interrupted);
             }
-            let rows = crate::dataset::write_rows(&path, thrown)?;
+            let mirrored = thrown
+                .iter()
+                .flat_map(|row| MIRRORS.map(|(a, b)| crate::dataset::mirror_row(row, a, b)))
+                .take(count)
+                .collect();
+            let rows = crate::dataset::write_rows(&path, mirrored)?;
             let checksum = rows.checksum.clone();
             Ok((rows, checksum))
         },

@@ -226,18 +226,33 @@ fn learn_with_the_release_stage_throws_at_heights() {
     assert!(report.stages.iter().any(|s| s.name == "release"));
     let check: elastoss::solve::evaluate::Evaluation =
         serde_json::from_slice(&std::fs::read(dir.join("check.json")).unwrap()).unwrap();
-    // A point 5 cm up that the release model reaches: where it has the check's first
-    // solution pass that height (the tiny grid's model is rough: the point is the pipeline,
-    // not the accuracy).
+    // A point 5 cm up that the release model reaches: where it has one of the check's
+    // solutions pass that height, the first inside the workspace there (the tiny grid's model
+    // is rough: the point is the pipeline, not the accuracy).
     let z = scenario.ground_z_m + 0.05;
-    let state = release.predictor().predict_tau(&check.goals[0].tau);
-    let arrival = elastoss::target::descent_through(
-        &elastoss::target::constant_state(&elastoss::model::release_state(&state)),
-        scenario.gravity_m_s2,
-        z,
+    let thrower = elastoss::solve::aim::Thrower::new(
+        scenario.clone(),
+        elastoss::model::Model::load(&report.model).unwrap(),
+        None,
+        None,
     )
-    .expect("the throw comes down through the height");
-    let goal = [arrival[0].value, arrival[1].value];
+    .unwrap()
+    .with_release(release.clone());
+    let region = thrower.region_at(z).unwrap();
+    let goal = check
+        .goals
+        .iter()
+        .filter_map(|g| {
+            let state = release.predictor().predict_tau(&g.tau);
+            let arrival = elastoss::target::descent_through(
+                &elastoss::target::constant_state(&elastoss::model::release_state(&state)),
+                scenario.gravity_m_s2,
+                z,
+            )?;
+            Some([arrival[0].value, arrival[1].value])
+        })
+        .find(|goal| region.contains(*goal))
+        .expect("a check solution comes down through the height inside the workspace");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_elastoss"))
         .args([
             "solve",
