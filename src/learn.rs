@@ -126,6 +126,9 @@ const INVERSE_CHECK_GOALS: usize = 256;
 const PILOT_MEMBERS: usize = 2;
 const PILOT_EPOCHS: usize = 300;
 
+/// The aimed throws' shares of the categories A, B, C ([`LearnOptions::aimed_throws`]).
+const AIMED_SHARES: [usize; 3] = [1, 1, 1];
+
 /// The mirror images of an aimed throw, itself first: (a torques negated, b torques negated).
 const MIRRORS: [(bool, bool); 4] = [(false, false), (true, false), (false, true), (true, true)];
 
@@ -354,6 +357,7 @@ fn aimed_throws(
     let count = options.aimed_throws;
     let goals = aimer.region.sample_by_category(
         count.div_ceil(MIRRORS.len()),
+        AIMED_SHARES,
         &mut rand::rngs::StdRng::seed_from_u64(options.seed ^ AIMED_STREAM),
     );
     // Each solved goal's throw is the first of its group of mirror images.

@@ -334,18 +334,33 @@ impl ReachableRegion {
         goals
     }
 
-    /// `count` goals in equal shares over the region's parts in the paper's categories
-    /// ([`category`]: A r < d/2, B d/2 <= r < d, C r >= d), each share drawn uniformly over its
-    /// part, category by category. A category the region has no area in gets no share (its
-    /// share goes to the others); the remainder of the division goes to the first ones.
-    pub fn sample_by_category(&self, count: usize, rng: &mut impl rand::Rng) -> Vec<[f64; 2]> {
-        let present: Vec<char> = CATEGORIES
+    /// `count` goals shared over the region's parts in the paper's categories ([`category`]:
+    /// A r < d/2, B d/2 <= r < d, C r >= d) in proportion to `weights` (in [`CATEGORIES`]'
+    /// order), each share drawn uniformly over its part, category by category. A category the
+    /// region has no area in gets no share (the others share its weight's goals); the
+    /// remainder of the division goes to the first ones.
+    pub fn sample_by_category(
+        &self,
+        count: usize,
+        weights: [usize; 3],
+        rng: &mut impl rand::Rng,
+    ) -> Vec<[f64; 2]> {
+        let present: Vec<(char, usize)> = CATEGORIES
             .into_iter()
-            .filter(|&c| self.has_area_in(c))
+            .zip(weights)
+            .filter(|&(c, w)| w > 0 && self.has_area_in(c))
             .collect();
+        let total: usize = present.iter().map(|&(_, w)| w).sum();
+        let mut shares: Vec<usize> = present
+            .iter()
+            .map(|&(_, w)| count * w / total.max(1))
+            .collect();
+        let remainder = count - shares.iter().sum::<usize>();
+        for share in shares.iter_mut().take(remainder) {
+            *share += 1;
+        }
         let mut goals = Vec::with_capacity(count);
-        for (k, &c) in present.iter().enumerate() {
-            let share = count / present.len() + usize::from(k < count % present.len());
+        for (&(c, _), &share) in present.iter().zip(&shares) {
             goals.extend(self.sample_in_category(c, share, rng));
         }
         goals
@@ -601,19 +616,25 @@ mod tests {
     }
 
     #[test]
-    fn samples_by_category_share_the_goals_among_the_categories_the_region_reaches() {
+    fn samples_by_category_share_the_goals_by_weight_among_the_categories_the_region_reaches() {
         let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(7);
         let in_square = |p: [f64; 2]| p[0].abs() <= 1.0 && p[1].abs() <= 1.0;
         // The square [-1, 1]^2 (d = 1): all three categories, the remainder to A.
         let square = lattice_disk(1.5, 0.02, |p| !in_square(p));
         // Less a disk of radius 0.6 around the base: no area in A.
         let holed = lattice_disk(1.5, 0.02, |p| !in_square(p) || p[0].hypot(p[1]) < 0.6);
-        for (landings, expected) in [(square, [101, 100, 100]), (holed, [0, 151, 150])] {
-            let region = ReachableRegion::new(&landings).unwrap();
+        let cases = [
+            (&square, [1, 1, 1], [101, 100, 100]),
+            (&square, [2, 1, 1], [151, 75, 75]),
+            (&holed, [1, 1, 1], [0, 151, 150]),
+            (&holed, [2, 1, 1], [0, 151, 150]),
+        ];
+        for (landings, weights, expected) in cases {
+            let region = ReachableRegion::new(landings).unwrap();
             assert_eq!(region.d_m, 1.0);
             let present = CATEGORIES.map(|c| region.has_area_in(c));
             assert_eq!(present, expected.map(|n| n > 0));
-            let goals = region.sample_by_category(301, &mut rng);
+            let goals = region.sample_by_category(301, weights, &mut rng);
             assert_eq!(goals.len(), 301);
             assert!(goals.iter().all(|&g| region.contains(g)));
             let counts = CATEGORIES.map(|c| {
