@@ -20,8 +20,8 @@
 //! the paper's method, from the centre; on the paper arm the two lie a median 0.14 of tau apart,
 //! as far as the grid's spacing, and the inverse's answers are no substitute for either);
 //! throws on those sheets teach the model the arm where it is used. So the aimed throws are the
-//! solutions of a quick pilot model, every other goal searched each way. Their goals come in
-//! equal shares from the paper's three categories of distance from the base (A, B, C; see
+//! solutions of a quick pilot model, every other goal searched each way. Half their goals lie
+//! in the paper's category A (within d/2 of the base), a quarter each in B and C (see
 //! [`LearnOptions::aimed_throws`] for why).
 //!
 //! The grid is the paper's spacing scaled to the arm's tau bound (six levels: +-b/5, +-3b/5,
@@ -98,11 +98,12 @@ pub struct LearnOptions {
     pub release: bool,
     /// Throws at the solutions (on a pilot model, from the inverse's answer) for goals drawn
     /// over the workspace, trained on with the grid's rows (0: the grid alone, as the paper).
-    /// The goals come in equal shares from the workspace's parts in the paper's categories A
-    /// (r < d/2), B and C ([`ReachableRegion::sample_by_category`]), each uniform over its
-    /// part: the accuracy asked is in % of d, the same tolerance in mm in every category, and
-    /// the near-base category is the hardest for a model trained on a grid without a level
-    /// at 0 (uniform goals put a quarter of the throws in A on the paper arm). A quarter of
+    /// Half the goals come from the workspace's part in the paper's category A (r < d/2), a
+    /// quarter each from B and C ([`ReachableRegion::sample_by_category`]), each uniform over
+    /// its part: the accuracy asked is in % of d, the same tolerance in mm in every category,
+    /// and the near-base category is the hardest for a model trained on a grid without a level
+    /// at 0 (uniform goals put a quarter of the throws in A on the paper arm; a third, and
+    /// half, brought its mean down, see the README). A quarter of
     /// them are solved and thrown, and each throw gives its three mirror images (exact, as
     /// the grid's rows): the throws for the mirrored goals at a quarter of the time.
     pub aimed_throws: usize,
@@ -127,7 +128,7 @@ const PILOT_MEMBERS: usize = 2;
 const PILOT_EPOCHS: usize = 300;
 
 /// The aimed throws' shares of the categories A, B, C ([`LearnOptions::aimed_throws`]).
-const AIMED_SHARES: [usize; 3] = [1, 1, 1];
+const AIMED_SHARES: [usize; 3] = [2, 1, 1];
 
 /// The mirror images of an aimed throw, itself first: (a torques negated, b torques negated).
 const MIRRORS: [(bool, bool); 4] = [(false, false), (true, false), (false, true), (true, true)];
@@ -339,8 +340,8 @@ struct Aimed {
 
 /// The stage "aimed": `options.aimed_throws` throws where the thrower will aim, into
 /// `dir/aimed.csv` (dataset rows, no sidecar: they are no grid). A quarter of them are solved
-/// and thrown: goals in equal shares from the workspace's parts in the paper's categories,
-/// each uniform over its part (a stream of the seed apart from the check's; see
+/// and thrown: goals shared over the workspace's parts in the paper's categories
+/// ([`AIMED_SHARES`]), each uniform over its part (a stream of the seed apart from the check's; see
 /// [`LearnOptions::aimed_throws`]), each solved by `aimer` (the pilot model; every other goal
 /// from the inverse's answer, the others from the centre) and thrown on the arm; each throw
 /// then gives its three mirror images ([`crate::dataset::mirror_row`], exact, as the grid's
@@ -379,7 +380,13 @@ fn aimed_throws(
             "{count} throws where the pilot aims, a quarter solved and thrown, the others their \
              mirror images"
         ),
-        &digest(format!("{key}|{count}|{}|warm,cold|strata|mirrored", options.seed).as_bytes()),
+        &digest(
+            format!(
+                "{key}|{count}|{}|warm,cold|strata {AIMED_SHARES:?}|mirrored",
+                options.seed
+            )
+            .as_bytes(),
+        ),
         |record| {
             let rows = crate::dataset::Dataset::load(&path).ok()?;
             (rows.checksum == record.digest && rows.rows.len() == count).then_some(rows)
