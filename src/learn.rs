@@ -761,9 +761,10 @@ impl LearnReport {
         if let Some([mean, max]) = self.aimed_miss_mm {
             let _ = writeln!(
                 md,
-                "- aimed throws: {} at a pilot model's solutions for goals over the workspace, \
-                 trained on with the grid (they landed {mean:.2} mm from their goals on average, \
-                 {max:.2} mm at most)",
+                "- aimed throws: {} at a pilot model's solutions for goals over the workspace \
+                 (half of them within d/2 of the base; a quarter thrown, the others their mirror \
+                 images), trained on with the grid (the thrown ones landed {mean:.2} mm from \
+                 their goals on average, {max:.2} mm at most)",
                 self.aimed_throws
             );
         }
