@@ -2,7 +2,7 @@
 //! from; and the paper's 12-configuration comparison.
 
 use super::network::Network;
-use super::train::{train_network, Training};
+use super::train::train_network;
 use super::{
     landing_errors, Activation, EpochProgress, Metrics, Model, NormalizationKind, Split,
     TrainConfig, TrainedOn,
@@ -10,7 +10,7 @@ use super::{
 use crate::dataset::{Dataset, RowParts};
 use crate::Result;
 use std::sync::atomic::AtomicBool;
-use std::sync::Mutex;
+use std::sync::mpsc;
 
 /// `assets/model.json`, embedded: the best of the paper's 12 configurations trained on the
 /// full paper grid, used when no `--model` is given.
@@ -110,14 +110,8 @@ pub(super) fn fit_network<const O: usize>(
 }
 
 /// The members of an ensemble, in member order, trained on at most `threads` threads.
-///
-/// Epoch by epoch: each round runs the next epoch of every member still training, spread over
-/// the threads, so that the threads stay busy while members stop at different epochs (by
-/// patience); member after member, a thread that had drawn the longer trainings ran on alone
-/// for a tenth of the time or more. Each member's result is its own training's, whatever the
-/// rounds and the threads.
-fn train_members<const I: usize, const O: usize>(
-    inputs: &[[f64; I]],
+fn train_members<const O: usize>(
+    inputs: &[[f64; 12]],
     targets: &[[f64; O]],
     config: &TrainConfig,
     threads: usize,
@@ -125,55 +119,51 @@ fn train_members<const I: usize, const O: usize>(
     stop: &AtomicBool,
 ) -> Result<Vec<Network>> {
     let count = config.members;
-    let trainings = (0..count)
-        .map(|member| Training::<I, O>::new(inputs, targets, config, member).map(Mutex::new))
-        .collect::<Result<Vec<_>>>()?;
-    // The rounds are never stopped: each member watches `stop` itself and ends with its best
-    // weights so far, so that no member is left out of the average.
-    let never = AtomicBool::new(false);
-    let mut training: Vec<usize> = (0..count).collect();
-    while !training.is_empty() {
-        let ran = crate::parallel::map_with(
-            training.len(),
-            threads,
-            &never,
-            || (),
-            |_, k| lock(&trainings[training[k]]).epoch(stop),
-            |_| {},
-        );
-        let ran = ran.into_iter().collect::<Result<Vec<bool>>>()?;
-        training = training
-            .into_iter()
-            .zip(ran)
-            .filter_map(|(member, ran)| ran.then_some(member))
-            .collect();
-        // The members' epochs summed into one report.
-        let latest: Vec<EpochProgress> = trainings
-            .iter()
-            .filter_map(|t| lock(t).last_progress())
-            .collect();
-        if let Some(last) = latest.last() {
+    let (sender, receiver) = mpsc::channel::<(usize, EpochProgress)>();
+    let members = std::thread::scope(|scope| {
+        // The map runs on its own thread so that this one can show the members' epochs as
+        // they come (`progress` is not `Send`).
+        let trainer = scope.spawn(move || {
+            // Each member watches `stop` itself and ends with its best weights so far; the
+            // map is never stopped, so that no member is left out of the average.
+            let never = AtomicBool::new(false);
+            crate::parallel::map_with(
+                count,
+                threads,
+                &never,
+                || (),
+                |_, member| {
+                    let mut report = |p: &EpochProgress| {
+                        let _ = sender.send((member, *p));
+                    };
+                    train_network(inputs, targets, config, member, &mut report, stop)
+                },
+                |_| {},
+            )
+        });
+        // The members' epochs, summed into one report on this thread; the loop ends when the
+        // trainer is done and has dropped the sender.
+        let mut latest: Vec<Option<EpochProgress>> = vec![None; count];
+        for (member, p) in receiver {
+            latest[member] = Some(p);
+            let done: usize = latest.iter().flatten().map(|p| p.epoch).sum();
+            let best = latest
+                .iter()
+                .flatten()
+                .map(|p| p.best_validation_loss)
+                .fold(f64::INFINITY, f64::min);
             progress(&EpochProgress {
-                epoch: latest.iter().map(|p| p.epoch).sum(),
+                epoch: done,
                 max_epochs: count * config.max_epochs,
-                best_validation_loss: latest
-                    .iter()
-                    .map(|p| p.best_validation_loss)
-                    .fold(f64::INFINITY, f64::min),
-                ..*last
+                best_validation_loss: best,
+                ..p
             });
         }
-    }
-    Ok(trainings
-        .into_iter()
-        .map(|t| t.into_inner().unwrap_or_else(|e| e.into_inner()).finish())
-        .collect())
-}
-
-/// The lock of a member's training (a poisoned one is still a training: its thread's panic
-/// already ends the call).
-fn lock<'m, T>(m: &'m Mutex<T>) -> std::sync::MutexGuard<'m, T> {
-    m.lock().unwrap_or_else(|e| e.into_inner())
+        trainer
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    });
+    members.into_iter().collect()
 }
 
 /// The paper's comparison (Table 1, Figure 4): 64 or 128 units x ReLU, Tanh or Sigmoid x

@@ -107,268 +107,167 @@ pub(super) fn train_network<const I: usize, const O: usize>(
     progress: &mut dyn FnMut(&EpochProgress),
     stop: &AtomicBool,
 ) -> Result<Network> {
-    let mut training = Training::<I, O>::new(inputs, targets, config, member)?;
-    while training.epoch(stop)? {
-        progress(&training.progress());
+    config.validate()?;
+    check_rows(inputs, targets)?;
+    let start = Instant::now();
+    let n = inputs.len();
+    let input_norm = Normalization::fit(config.normalization, inputs);
+    let output_norm = Normalization::fit(NormalizationKind::Zscore, targets);
+    let data = Data {
+        inputs: I,
+        outputs: O,
+        x: inputs
+            .iter()
+            .flat_map(|r| input_norm.normalize_row(r))
+            .map(|v| v as F)
+            .collect(),
+        y: targets
+            .iter()
+            .flat_map(|r| output_norm.normalize_row(r))
+            .map(|v| v as F)
+            .collect(),
+    };
+
+    let mut rng = StdRng::seed_from_u64(config.seed);
+    let layout = Layout {
+        inputs: I,
+        units: config.units,
+        outputs: O,
+    };
+    let mut params = glorot_init(layout, &mut rng);
+    // An output that never varies (landing_z, the ground height) is not trained: its weights
+    // stay 0, so it is predicted exactly and Adam's per-weight steps add no noise to it.
+    let frozen: Vec<usize> = (0..O)
+        .filter(|&o| targets.iter().all(|t| t[o] == targets[0][o]))
+        .flat_map(|o| {
+            (0..layout.units)
+                .map(move |h| layout.w2(o, h))
+                .chain([layout.b2(o)])
+        })
+        .collect();
+    for &k in &frozen {
+        params[k] = 0.0;
     }
-    Ok(training.finish())
-}
-
-/// One network's training, an epoch at a time ([`train_network`] runs it to the end; an
-/// ensemble interleaves its members' epochs, see `fit.rs`).
-pub(super) struct Training<'a, const I: usize, const O: usize> {
-    config: &'a TrainConfig,
-    start: Instant,
-    layout: Layout,
-    data: Data,
-    input_norm: Normalization,
-    output_norm: Normalization,
-    rng: StdRng,
-    frozen: Vec<usize>,
-    val_rows: Vec<usize>,
-    train_rows: Vec<usize>,
-    adam: Adam,
-    scratch: Scratch,
-    params: Vec<f64>,
-    kernel_params: Vec<F>,
-    grad: Vec<F>,
-    averaged: Vec<f64>,
-    averaged_kernel: Vec<F>,
-    best_params: Vec<f64>,
-    best_loss: f64,
-    best_epoch: usize,
-    epochs: usize,
-    last: Option<EpochProgress>,
-    stop_reason: Option<StopReason>,
-}
-
-impl<'a, const I: usize, const O: usize> Training<'a, I, O> {
-    /// Member `member` of `config` on the given rows, before its first epoch.
-    pub fn new(
-        inputs: &[[f64; I]],
-        targets: &[[f64; O]],
-        config: &'a TrainConfig,
-        member: usize,
-    ) -> Result<Self> {
-        config.validate()?;
-        check_rows(inputs, targets)?;
-        let start = Instant::now();
-        let n = inputs.len();
-        let input_norm = Normalization::fit(config.normalization, inputs);
-        let output_norm = Normalization::fit(NormalizationKind::Zscore, targets);
-        let data = Data {
-            inputs: I,
-            outputs: O,
-            x: inputs
-                .iter()
-                .flat_map(|r| input_norm.normalize_row(r))
-                .map(|v| v as F)
-                .collect(),
-            y: targets
-                .iter()
-                .flat_map(|r| output_norm.normalize_row(r))
-                .map(|v| v as F)
-                .collect(),
-        };
-
-        let mut rng = StdRng::seed_from_u64(config.seed);
-        let layout = Layout {
-            inputs: I,
-            units: config.units,
-            outputs: O,
-        };
-        let mut params = glorot_init(layout, &mut rng);
-        // An output that never varies (landing_z, the ground height) is not trained: its
-        // weights stay 0, so it is predicted exactly and Adam's per-weight steps add no noise
-        // to it.
-        let frozen: Vec<usize> = (0..O)
-            .filter(|&o| targets.iter().all(|t| t[o] == targets[0][o]))
-            .flat_map(|o| {
-                (0..layout.units)
-                    .map(move |h| layout.w2(o, h))
-                    .chain([layout.b2(o)])
-            })
-            .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.shuffle(&mut rng);
+    let n_val = ((n as f64 * config.validation_fraction).round() as usize).clamp(1, n - 1);
+    let (val_rows, train_rows) = order.split_at(n_val);
+    let val_rows = val_rows.to_vec();
+    let mut train_rows = train_rows.to_vec();
+    if member > 0 {
+        // After the validation carve-out, so that every member holds out the same rows.
+        rng = StdRng::seed_from_u64(
+            config.seed ^ (member as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        );
+        params = glorot_init(layout, &mut rng);
         for &k in &frozen {
             params[k] = 0.0;
         }
-        let mut order: Vec<usize> = (0..n).collect();
-        order.shuffle(&mut rng);
-        let n_val = ((n as f64 * config.validation_fraction).round() as usize).clamp(1, n - 1);
-        let (val_rows, train_rows) = order.split_at(n_val);
-        let val_rows = val_rows.to_vec();
-        let train_rows = train_rows.to_vec();
-        if member > 0 {
-            // After the validation carve-out, so that every member holds out the same rows.
-            rng = StdRng::seed_from_u64(
-                config.seed ^ (member as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
-            );
-            params = glorot_init(layout, &mut rng);
-            for &k in &frozen {
-                params[k] = 0.0;
-            }
-        }
-
-        let kernel_params: Vec<F> = params.iter().map(|&p| p as F).collect();
-        let mut training = Training {
-            config,
-            start,
-            layout,
-            data,
-            input_norm,
-            output_norm,
-            rng,
-            frozen,
-            val_rows,
-            train_rows,
-            adam: Adam::new(layout.len(), config.learning_rate),
-            scratch: Scratch::new(layout),
-            grad: vec![0.0 as F; layout.len()],
-            averaged: params.clone(),
-            averaged_kernel: kernel_params.clone(),
-            best_params: params.clone(),
-            kernel_params,
-            params,
-            best_loss: 0.0,
-            best_epoch: 0,
-            epochs: 0,
-            last: None,
-            stop_reason: None,
-        };
-        training.best_loss = training.validation_loss(false);
-        Ok(training)
     }
 
-    /// The validation MSE of the kernel's weights, or of the averaged ones.
-    fn validation_loss(&mut self, averaged: bool) -> f64 {
-        let weights = if averaged {
-            &self.averaged_kernel
-        } else {
-            &self.kernel_params
-        };
-        kernel::sum_squared_error::<I, O>(
-            self.layout,
-            self.config.activation,
-            weights,
-            &self.data,
-            &self.val_rows,
-            &mut self.scratch,
-        ) / (self.val_rows.len() * O) as f64
-    }
+    let mut adam = Adam::new(layout.len(), config.learning_rate);
+    let mut scratch = Scratch::new(layout);
+    let mut kernel_params: Vec<F> = params.iter().map(|&p| p as F).collect();
+    let mut grad = vec![0.0 as F; layout.len()];
+    let val_loss = |p: &[F], s: &mut Scratch| {
+        kernel::sum_squared_error::<I, O>(layout, config.activation, p, &data, &val_rows, s)
+            / (val_rows.len() * O) as f64
+    };
 
-    /// Runs the next epoch, unless the training has ended (by patience, `max_epochs`, or
-    /// `stop` found raised): whether an epoch ran.
-    pub fn epoch(&mut self, stop: &AtomicBool) -> Result<bool> {
-        let config = self.config;
-        if self.stop_reason.is_some() {
-            return Ok(false);
-        }
+    let mut best_params = params.clone();
+    let mut best_loss = val_loss(&kernel_params, &mut scratch);
+    let decay = config.weight_average_decay;
+    let mut averaged = params.clone();
+    let mut averaged_kernel = kernel_params.clone();
+    let mut best_epoch = 0;
+    let mut epochs = 0;
+    let stop_reason = loop {
         if stop.load(Ordering::Relaxed) {
-            self.stop_reason = Some(StopReason::Interrupted);
-            return Ok(false);
+            break StopReason::Interrupted;
         }
-        if self.epochs == config.max_epochs {
-            self.stop_reason = Some(StopReason::MaxEpochs);
-            return Ok(false);
+        if epochs == config.max_epochs {
+            break StopReason::MaxEpochs;
         }
-        self.epochs += 1;
-        let epochs = self.epochs;
-        self.adam
-            .set_learning_rate(learning_rate_at(config, epochs));
-        self.train_rows.shuffle(&mut self.rng);
-        let decay = config.weight_average_decay;
+        epochs += 1;
+        adam.set_learning_rate(learning_rate_at(config, epochs));
+        train_rows.shuffle(&mut rng);
         let mut sse = 0.0;
-        for batch in self.train_rows.chunks(config.batch_size) {
+        for batch in train_rows.chunks(config.batch_size) {
             sse += kernel::batch_gradient::<I, O>(
-                self.layout,
+                layout,
                 config.activation,
-                &self.kernel_params,
-                &self.data,
+                &kernel_params,
+                &data,
                 batch,
-                &mut self.grad,
-                &mut self.scratch,
+                &mut grad,
+                &mut scratch,
             );
-            for &k in &self.frozen {
-                self.grad[k] = 0.0;
+            for &k in &frozen {
+                grad[k] = 0.0;
             }
-            self.adam.step(&mut self.params, &self.grad);
-            for (k, p) in self.kernel_params.iter_mut().zip(&self.params) {
+            adam.step(&mut params, &grad);
+            for (k, p) in kernel_params.iter_mut().zip(&params) {
                 *k = *p as F;
             }
             if decay > 0.0 {
-                for (a, p) in self.averaged.iter_mut().zip(&self.params) {
+                for (a, p) in averaged.iter_mut().zip(&params) {
                     *a = decay * *a + (1.0 - decay) * *p;
                 }
             }
         }
-        let train_loss = sse / (self.train_rows.len() * O) as f64;
-        if decay > 0.0 {
-            for (k, a) in self.averaged_kernel.iter_mut().zip(&self.averaged) {
+        let train_loss = sse / (train_rows.len() * O) as f64;
+        let validated = if decay > 0.0 {
+            for (k, a) in averaged_kernel.iter_mut().zip(&averaged) {
                 *k = *a as F;
             }
-        }
-        let validation_loss = self.validation_loss(decay > 0.0);
+            &averaged_kernel
+        } else {
+            &kernel_params
+        };
+        let validation_loss = val_loss(validated, &mut scratch);
         if !(train_loss.is_finite() && validation_loss.is_finite()) {
             return Err(Error::new(format!(
                 "training diverged at epoch {epochs} (loss not finite); try a smaller learning_rate"
             )));
         }
-        if validation_loss < self.best_loss {
-            self.best_loss = validation_loss;
-            self.best_epoch = epochs;
-            self.best_params.copy_from_slice(if decay > 0.0 {
-                &self.averaged
-            } else {
-                &self.params
-            });
+        if validation_loss < best_loss {
+            best_loss = validation_loss;
+            best_epoch = epochs;
+            best_params.copy_from_slice(if decay > 0.0 { &averaged } else { &params });
         }
-        self.last = Some(EpochProgress {
+        progress(&EpochProgress {
             epoch: epochs,
             max_epochs: config.max_epochs,
             train_loss,
             validation_loss,
-            best_epoch: self.best_epoch,
-            best_validation_loss: self.best_loss,
+            best_epoch,
+            best_validation_loss: best_loss,
         });
-        if epochs - self.best_epoch >= config.patience {
-            self.stop_reason = Some(StopReason::Patience);
+        if epochs - best_epoch >= config.patience {
+            break StopReason::Patience;
         }
-        Ok(true)
-    }
+    };
 
-    /// What the last epoch was told to the progress callback.
-    pub fn progress(&self) -> EpochProgress {
-        self.last.expect("an epoch ran")
-    }
-
-    /// The last epoch's progress, if an epoch ran.
-    pub fn last_progress(&self) -> Option<EpochProgress> {
-        self.last
-    }
-
-    /// The network with the best (averaged) weights seen.
-    pub fn finish(self) -> Network {
-        let (hidden, output) = to_layers(self.layout, &self.best_params);
-        Network {
-            activation: self.config.activation,
-            input_normalization: self.input_norm,
-            output_normalization: self.output_norm,
-            hidden,
-            output,
-            trained_on: None,
-            metrics: None,
-            training: Some(TrainingInfo {
-                config: self.config.clone(),
-                train_rows: self.train_rows.len(),
-                validation_rows: self.val_rows.len(),
-                epochs: self.epochs,
-                best_epoch: self.best_epoch,
-                best_validation_loss: self.best_loss,
-                stop_reason: self.stop_reason.unwrap_or(StopReason::Interrupted),
-                seconds: self.start.elapsed().as_secs_f64(),
-            }),
-        }
-    }
+    let (hidden, output) = to_layers(layout, &best_params);
+    Ok(Network {
+        activation: config.activation,
+        input_normalization: input_norm,
+        output_normalization: output_norm,
+        hidden,
+        output,
+        trained_on: None,
+        metrics: None,
+        training: Some(TrainingInfo {
+            config: config.clone(),
+            train_rows: train_rows.len(),
+            validation_rows: val_rows.len(),
+            epochs,
+            best_epoch,
+            best_validation_loss: best_loss,
+            stop_reason,
+            seconds: start.elapsed().as_secs_f64(),
+        }),
+    })
 }
 
 fn check_rows<const I: usize, const O: usize>(
