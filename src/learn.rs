@@ -103,9 +103,9 @@ pub struct LearnOptions {
     /// its part: the accuracy asked is in % of d, the same tolerance in mm in every category,
     /// and the near-base category is the hardest for a model trained on a grid without a level
     /// at 0 (uniform goals put a quarter of the throws in A on the paper arm; a third, and
-    /// half, brought its mean down, see the README). A quarter of
-    /// them are solved and thrown, and each throw gives its three mirror images (exact, as
-    /// the grid's rows): the throws for the mirrored goals at a quarter of the time.
+    /// half, brought its mean down, see the README). A quarter of them are solved and thrown,
+    /// and each throw gives its three mirror images (exact, as the grid's rows): the throws
+    /// for the mirrored goals at a quarter of the time.
     pub aimed_throws: usize,
 }
 
@@ -130,8 +130,8 @@ const PILOT_EPOCHS: usize = 300;
 /// The aimed throws' shares of the categories A, B, C ([`LearnOptions::aimed_throws`]).
 const AIMED_SHARES: [usize; 3] = [2, 1, 1];
 
-/// The mirror images of an aimed throw, itself first: (a torques negated, b torques negated).
-const MIRRORS: [(bool, bool); 4] = [(false, false), (true, false), (false, true), (true, true)];
+/// An aimed throw and its mirror images ([`crate::dataset::MIRROR_IMAGES`]), in this order.
+const MIRROR_GROUP: usize = 1 + crate::dataset::MIRROR_IMAGES.len();
 
 /// Seeds the aimed throws' goals apart from the check's (which draws with the seed itself).
 const AIMED_STREAM: u64 = 0xA1ED_7A26_E75C_0DE5;
@@ -341,8 +341,8 @@ struct Aimed {
 /// The stage "aimed": `options.aimed_throws` throws where the thrower will aim, into
 /// `dir/aimed.csv` (dataset rows, no sidecar: they are no grid). A quarter of them are solved
 /// and thrown: goals shared over the workspace's parts in the paper's categories
-/// ([`AIMED_SHARES`]), each uniform over its part (a stream of the seed apart from the check's; see
-/// [`LearnOptions::aimed_throws`]), each solved by `aimer` (the pilot model; every other goal
+/// ([`AIMED_SHARES`]), each uniform over its part (a stream of the seed apart from the
+/// check's; see [`LearnOptions::aimed_throws`]), each solved by `aimer` (the pilot model; every other goal
 /// from the inverse's answer, the others from the centre) and thrown on the arm; each throw
 /// then gives its three mirror images ([`crate::dataset::mirror_row`], exact, as the grid's
 /// rows), the throws of the mirrored goals. `key` names the models; the digest is the rows'.
@@ -357,7 +357,7 @@ fn aimed_throws(
     let path = run.dir().join("aimed.csv");
     let count = options.aimed_throws;
     let goals = aimer.region.sample_by_category(
-        count.div_ceil(MIRRORS.len()),
+        count.div_ceil(MIRROR_GROUP),
         AIMED_SHARES,
         &mut rand::rngs::StdRng::seed_from_u64(options.seed ^ AIMED_STREAM),
     );
@@ -366,7 +366,7 @@ fn aimed_throws(
         let misses: Vec<f64> = rows
             .rows
             .iter()
-            .step_by(MIRRORS.len())
+            .step_by(MIRROR_GROUP)
             .zip(&goals)
             .map(|(row, goal)| 1e3 * (row[12] - goal[0]).hypot(row[13] - goal[1]))
             .collect();
@@ -436,7 +436,11 @@ fn aimed_throws(
             }
             let mirrored = thrown
                 .iter()
-                .flat_map(|row| MIRRORS.map(|(a, b)| crate::dataset::mirror_row(row, a, b)))
+                .flat_map(|row| {
+                    let images = crate::dataset::MIRROR_IMAGES
+                        .map(|(a, b)| crate::dataset::mirror_row(row, a, b));
+                    std::iter::once(*row).chain(images)
+                })
                 .take(count)
                 .collect();
             let rows = crate::dataset::write_rows(&path, mirrored)?;

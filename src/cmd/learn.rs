@@ -57,10 +57,10 @@ pub struct Args {
     #[arg(long, value_name = "N",
           value_parser = parse::at_most(elastoss::learn::MAX_AIMED_THROWS, "each is kept in memory"),
           help = format!("Throws at a pilot model's solutions for goals over the workspace \
-                          (half of them in the paper's category A, a quarter each in B and C), trained on with \
-                          the grid (the model then knows the arm where the searches solve); a \
-                          quarter are thrown, the others their mirror images; 0 to {}; 0: the \
-                          grid alone, as the paper [default: {}]",
+                          (half of them in the paper's category A, a quarter each in B and C), \
+                          trained on with the grid (the model then knows the arm where the \
+                          searches solve); a quarter are thrown, the others their mirror \
+                          images; 0 to {}; 0: the grid alone, as the paper [default: {}]",
                          elastoss::learn::MAX_AIMED_THROWS, elastoss::learn::AIMED_THROWS))]
     pub aimed_throws: Option<usize>,
     /// Only continue an earlier run in DIR (refused when there is none)

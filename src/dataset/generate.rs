@@ -220,7 +220,7 @@ enum Source {
 fn source_of(grid: &Grid, rows: &std::ops::Range<usize>, index: usize) -> (Source, usize) {
     let mut source = (index, false, false);
     let mut last = index;
-    for (flip_a, flip_b) in [(true, false), (false, true), (true, true)] {
+    for (flip_a, flip_b) in super::MIRROR_IMAGES {
         if let Some(mirror) = grid
             .mirror(index, flip_a, flip_b)
             .filter(|m| rows.contains(m))

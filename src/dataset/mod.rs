@@ -391,6 +391,9 @@ pub fn simulate_rows_on_threads(
     Ok(rows)
 }
 
+/// A throw's three mirror images, as `(flip_a, flip_b)` of [`mirror_row`]: in y, in x, in both.
+pub const MIRROR_IMAGES: [(bool, bool); 3] = [(true, false), (false, true), (true, true)];
+
 /// The row of the mirrored throw, from `row`: with the a torques negated (`flip_a`) a throw is
 /// its mirror image in y, with the b torques negated (`flip_b`) in x.
 ///
