@@ -55,6 +55,7 @@ pub mod render;
 pub mod reproduce;
 pub mod rod;
 pub mod scenario;
+pub mod simd;
 pub mod solve;
 pub mod stages;
 pub mod target;

@@ -45,7 +45,7 @@ impl Adam {
         let scale = self.learning_rate / (1.0 - self.beta1_t);
         let c2 = 1.0 / (1.0 - self.beta2_t);
         #[cfg(target_arch = "x86_64")]
-        if super::kernel::Build::detect() == super::kernel::Build::Avx512 {
+        if crate::simd::Isa::widest() == crate::simd::Isa::Avx512 {
             // SAFETY: the CPU supports AVX-512 (the training kernel's build), checked just above.
             return unsafe { step_avx512(scale, c2, params, grad, &mut self.m, &mut self.v) };
         }

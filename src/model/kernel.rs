@@ -11,10 +11,11 @@
 //! gradient of the block accumulates in registers too, rather than in memory row after row.
 //! The forward pass stores the rows' activations for the backward pass. Sums are taken in a
 //! fixed order and every operation is an IEEE operation on each lane (multiply-adds are fused
-//! in every build, the exponential is a polynomial, see [`exp`]), so each build (AVX-512,
-//! AVX2 + FMA, portable) gives the same bits and a run is reproducible bit for bit.
+//! in every build, the exponential is a polynomial, see [`exp`]), so each build (one per
+//! [`Isa`]: AVX-512, AVX2 + FMA, portable) gives the same bits and a run is reproducible bit for bit.
 
 use super::activation::Activation;
+use crate::simd::Isa;
 
 /// The float type of the training arithmetic. f32 doubles the SIMD width of f64 and is far
 /// more precise than the gradient noise of a 64-row batch; the optimiser's state and the
@@ -125,43 +126,6 @@ macro_rules! by_activation {
     };
 }
 
-/// Which build of the kernel a call runs: the widest the CPU has.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Build {
-    /// AVX-512: a block is one register.
-    Avx512,
-    /// AVX2 with FMA: a block is two half-width passes of 8 units.
-    Avx2,
-    /// No target features: the multiply-adds are libm's fmaf on a CPU without FMA.
-    Portable,
-}
-
-impl Build {
-    /// The widest build this CPU runs.
-    pub fn detect() -> Build {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                return Build::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                return Build::Avx2;
-            }
-        }
-        Build::Portable
-    }
-
-    /// The builds this CPU can run, widest first.
-    #[cfg(test)]
-    pub fn available() -> Vec<Build> {
-        let all = [Build::Avx512, Build::Avx2, Build::Portable];
-        let widest = all.iter().position(|&b| b == Build::detect()).unwrap_or(2);
-        all[widest..].to_vec()
-    }
-}
-
 /// Writes into `grad` the gradient of the batch's MSE (mean over rows and outputs) and returns
 /// the batch's sum of squared errors.
 pub(super) fn batch_gradient<const I: usize, const O: usize>(
@@ -174,7 +138,7 @@ pub(super) fn batch_gradient<const I: usize, const O: usize>(
     scratch: &mut Scratch,
 ) -> f64 {
     batch_gradient_on::<I, O>(
-        Build::detect(),
+        Isa::widest(),
         layout,
         activation,
         params,
@@ -185,10 +149,10 @@ pub(super) fn batch_gradient<const I: usize, const O: usize>(
     )
 }
 
-/// [`batch_gradient`] on the given build (which the CPU must support).
+/// [`batch_gradient`] on the given instruction set (which the CPU must support).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn batch_gradient_on<const I: usize, const O: usize>(
-    build: Build,
+    build: Isa,
     layout: Layout,
     activation: Activation,
     params: &[F],
@@ -207,10 +171,10 @@ pub(super) fn batch_gradient_on<const I: usize, const O: usize>(
     match build {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the caller picked a build the CPU supports.
-        Build::Avx512 => unsafe { gradient_avx512::<I, O>(activation, call, grad, scratch) },
+        Isa::Avx512 => unsafe { gradient_avx512::<I, O>(activation, call, grad, scratch) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
-        Build::Avx2 => unsafe { gradient_avx2::<I, O>(activation, call, grad, scratch) },
+        Isa::Avx2Fma => unsafe { gradient_avx2::<I, O>(activation, call, grad, scratch) },
         _ => by_activation!(activation, gradient::<I, O, 16>(call, grad, scratch)),
     }
 }
@@ -225,7 +189,7 @@ pub(super) fn sum_squared_error<const I: usize, const O: usize>(
     scratch: &mut Scratch,
 ) -> f64 {
     sum_squared_error_on::<I, O>(
-        Build::detect(),
+        Isa::widest(),
         layout,
         activation,
         params,
@@ -235,9 +199,9 @@ pub(super) fn sum_squared_error<const I: usize, const O: usize>(
     )
 }
 
-/// [`sum_squared_error`] on the given build (which the CPU must support).
+/// [`sum_squared_error`] on the given instruction set (which the CPU must support).
 pub(super) fn sum_squared_error_on<const I: usize, const O: usize>(
-    build: Build,
+    build: Isa,
     layout: Layout,
     activation: Activation,
     params: &[F],
@@ -255,10 +219,10 @@ pub(super) fn sum_squared_error_on<const I: usize, const O: usize>(
     match build {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the caller picked a build the CPU supports.
-        Build::Avx512 => unsafe { loss_avx512::<I, O>(activation, call, scratch) },
+        Isa::Avx512 => unsafe { loss_avx512::<I, O>(activation, call, scratch) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
-        Build::Avx2 => unsafe { loss_avx2::<I, O>(activation, call, scratch) },
+        Isa::Avx2Fma => unsafe { loss_avx2::<I, O>(activation, call, scratch) },
         _ => by_activation!(activation, loss::<I, O, 16>(call, scratch)),
     }
 }
@@ -670,7 +634,7 @@ mod tests {
         let batch: Vec<usize> = (0..rows).collect();
         let h = 1e-2f32;
         for activation in Activation::ALL {
-            for build in Build::available() {
+            for build in Isa::available() {
                 let mut scratch = Scratch::new(layout);
                 let mut grad = vec![0.0; layout.len()];
                 let sse = batch_gradient_on::<I, O>(
@@ -751,7 +715,7 @@ mod tests {
         let rows = CHUNK + 6;
         let (layout, data, params) = random_case(INPUTS, 64 + 5, OUTPUTS, rows, 2);
         let batch: Vec<usize> = (0..rows).rev().collect();
-        let builds = Build::available();
+        let builds = Isa::available();
         eprintln!("kernel builds: {builds:?}");
         for activation in Activation::ALL {
             let mut results = Vec::new();

@@ -23,6 +23,7 @@ pub(crate) mod lanes;
 pub mod rotation;
 
 use crate::scenario::Scenario;
+use crate::simd::Isa;
 use crate::{Error, Result};
 use rotation::{relative_rotation_vector, turn};
 
@@ -397,20 +398,20 @@ impl Rod {
         let one_rod = self.next == 1;
         let kernel = step_kernel();
         debug_assert!(
-            one_rod || self.next == kernel.lanes(),
+            one_rod || self.next == lanes_of(kernel),
             "a batch of the kernel's lanes"
         );
         let finite = match (kernel, one_rod) {
             // SAFETY (both): step_kernel() found the CPU's AVX-512F (with its FMA).
             #[cfg(target_arch = "x86_64")]
-            (StepKernel::Avx512, true) => widen(unsafe { self.step_avx512::<8, 1>() }, true),
+            (Isa::Avx512, true) => widen(unsafe { self.step_avx512::<8, 1>() }, true),
             #[cfg(target_arch = "x86_64")]
-            (StepKernel::Avx512, false) => unsafe { self.step_avx512::<8, 8>() },
+            (Isa::Avx512, false) => unsafe { self.step_avx512::<8, 8>() },
             // SAFETY (both): step_kernel() found the CPU's AVX2 and FMA.
             #[cfg(target_arch = "x86_64")]
-            (StepKernel::Avx2Fma, true) => widen(unsafe { self.step_avx2_fma::<4, 1>() }, true),
+            (Isa::Avx2Fma, true) => widen(unsafe { self.step_avx2_fma::<4, 1>() }, true),
             #[cfg(target_arch = "x86_64")]
-            (StepKernel::Avx2Fma, false) => widen(unsafe { self.step_avx2_fma::<4, 4>() }, false),
+            (Isa::Avx2Fma, false) => widen(unsafe { self.step_avx2_fma::<4, 4>() }, false),
             (_, true) => widen(self.step_kernel::<4, 1>(), true),
             (_, false) => widen(self.step_kernel::<4, 4>(), false),
         };
@@ -525,59 +526,29 @@ fn widen<const W: usize>(finite: [bool; W], one_rod: bool) -> [bool; lanes::WIDE
     }
 }
 
-/// The instructions a step is compiled for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum StepKernel {
-    /// AVX-512F: a batch's eight lanes in one register (one rod's four in a half).
-    Avx512,
-    /// AVX2 and FMA: one rod's four lanes in one register, a batch's eight in two.
-    Avx2Fma,
-    /// Whatever the target has by default (SSE2 on x86_64).
-    Portable,
-}
-
-impl StepKernel {
-    /// The f64 lanes of the kernel's register: the throws of a batch.
-    fn lanes(self) -> usize {
-        match self {
-            StepKernel::Avx512 => lanes::WIDE,
-            StepKernel::Avx2Fma | StepKernel::Portable => lanes::LANES,
-        }
+/// The f64 lanes of a step kernel's register on `isa`: the throws of a batch.
+fn lanes_of(isa: Isa) -> usize {
+    match isa {
+        Isa::Avx512 => lanes::WIDE,
+        Isa::Avx2Fma | Isa::Portable => lanes::LANES,
     }
 }
 
-/// The fastest step this CPU has, found once; `ELASTOSS_STEP_KERNEL` (`avx2` or `portable`)
-/// asks for a slower one, which is how the tests check that every path computes the same bits.
-fn step_kernel() -> StepKernel {
-    static KERNEL: std::sync::OnceLock<StepKernel> = std::sync::OnceLock::new();
+/// The fastest step this CPU has ([`Isa::widest`]), found once; `ELASTOSS_STEP_KERNEL`
+/// (`avx2` or `portable`) asks for a slower one, which is how the tests check that every path
+/// computes the same bits.
+fn step_kernel() -> Isa {
+    static KERNEL: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
     *KERNEL.get_or_init(|| {
         let asked = std::env::var("ELASTOSS_STEP_KERNEL").unwrap_or_default();
-        #[cfg(target_arch = "x86_64")]
-        {
-            let avx2 = std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma");
-            if asked != "portable"
-                && asked != "avx2"
-                && std::arch::is_x86_feature_detected!("avx512f")
-            {
-                return StepKernel::Avx512;
-            }
-            if asked != "portable" && avx2 {
-                return StepKernel::Avx2Fma;
-            }
-        }
-        let _ = asked;
-        StepKernel::Portable
+        let widest = Isa::widest();
+        Isa::from_name(&asked).map_or(widest, |asked| widest.narrower(asked))
     })
 }
 
 /// The step this process runs: "avx512", "avx2" (with FMA) or "portable".
 pub fn step_kernel_name() -> &'static str {
-    match step_kernel() {
-        StepKernel::Avx512 => "avx512",
-        StepKernel::Avx2Fma => "avx2",
-        StepKernel::Portable => "portable",
-    }
+    step_kernel().name()
 }
 
 /// Throws of one rod model stepped together, one per vector lane (see [`Rod`]), as many as the
@@ -593,7 +564,7 @@ pub struct RodBatch {
 impl RodBatch {
     /// Throws in a batch on this CPU.
     pub fn throws() -> usize {
-        step_kernel().lanes()
+        lanes_of(step_kernel())
     }
 
     /// [`RodBatch::throws`] straight rods at rest, as [`Rod::new`].
