@@ -210,7 +210,7 @@ fn a_requeued_slurm_task_resumes_its_shard() {
         .unwrap();
     assert!(setup.status.success(), "{}", text(&setup.stderr));
     let dir = scratch("slurm-requeue");
-    // 4 levels, shard 0 of 2: 2048 throws, long enough (about 15 s on one core) to requeue.
+    // 4 levels, shard 0 of 2: about 2000 rows, long enough (about 15 s on one core) to requeue.
     let levels = "0.5,0.3,0.1,-0.3";
     let batch = dir.join("shard.sbatch");
     std::fs::write(
@@ -272,13 +272,15 @@ fn a_requeued_slurm_task_resumes_its_shard() {
     }
     // The second run's log: it finished the shard, computing only what the first had not.
     let log = std::fs::read_to_string(dir.join("task.out")).unwrap();
-    let computed: usize = log
-        .split("2048 rows in part0.csv (")
-        .nth(1)
-        .and_then(|rest| rest.split(' ').next())
-        .and_then(|n| n.parse().ok())
+    let (rows, computed): (usize, usize) = log
+        .lines()
+        .find_map(|line| {
+            let (rows, rest) = line.split_once(" rows in part0.csv (")?;
+            let computed = rest.split(' ').next()?;
+            Some((rows.trim().parse().ok()?, computed.parse().ok()?))
+        })
         .unwrap_or_else(|| panic!("no end line in the task's log: {log}"));
-    assert!(computed < 2048, "the requeued task started over: {log}");
+    assert!(computed < rows, "the requeued task started over: {log}");
     let direct = dir.join("direct.csv");
     let out = Command::new(BIN)
         .args([

@@ -437,8 +437,11 @@ fn a_missing_output_folder_is_made() {
             .map(str::to_string)
             .collect()
     };
-    let range = shard.range(whole.rows);
-    assert_eq!(rows(&part.path), rows(&whole.path)[range].to_vec());
+    let grid = dataset::Grid::new(LEVELS.to_vec(), fast().actuation.tau_bound).unwrap();
+    let whole_rows = rows(&whole.path);
+    let expected: Vec<String> = shard.rows(&grid).map(|i| whole_rows[i].clone()).collect();
+    assert!(!expected.is_empty());
+    assert_eq!(rows(&part.path), expected);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -471,15 +474,66 @@ fn mirrored_rows_equal_their_own_throws_bit_for_bit() {
             let bits = |r: &dataset::Row| r.map(f64::to_bits);
             assert_eq!(bits(row), bits(thrown), "levels {levels:?}, row {index}");
         }
+        // Shards hold whole groups: together they throw what one machine throws.
+        let grid = dataset::Grid::new(levels.to_vec(), fast().actuation.tau_bound).unwrap();
+        let mut thrown = 0;
         for k in 0..3 {
             let part = dir.join(format!("part{k}.csv"));
             let _ = std::fs::remove_file(&part);
             let report = generate(&part, levels, Some(Shard::new(k, 3).unwrap()));
-            let range = Shard::new(k, 3).unwrap().range(expected.len());
-            assert_eq!(report.rows, range.len());
+            let indices: Vec<usize> = Shard::new(k, 3).unwrap().rows(&grid).collect();
+            assert_eq!(report.rows, indices.len());
+            thrown += report.thrown;
             let rows = Dataset::load(&part).unwrap().rows;
-            assert!(rows == expected[range], "levels {levels:?}, shard {k} of 3");
+            let wanted: Vec<dataset::Row> = indices.iter().map(|&i| expected[i]).collect();
+            assert!(rows == wanted, "levels {levels:?}, shard {k} of 3");
         }
+        assert_eq!(thrown, 23 * 23, "levels {levels:?}");
+        // A shard resumed from a prefix of its rows (groups begun before the cut are thrown
+        // again for their rows after it) comes to the same bytes.
+        let part = dir.join("part1.csv");
+        let resumed = dir.join("resumed.csv");
+        let _ = std::fs::remove_file(&resumed);
+        let mut options = GenerateOptions {
+            replace: false,
+            out: resumed.clone(),
+            levels: levels.to_vec(),
+            shard: Some(Shard::new(1, 3).unwrap()),
+            resume: false,
+            threads: 2,
+        };
+        let e = dataset::generate(&fast(), &options, &AtomicBool::new(true)).unwrap_err();
+        assert!(e.is_interrupted(), "{e}");
+        let text = std::fs::read_to_string(&part).unwrap();
+        let prefix: String = text
+            .lines()
+            .skip(1)
+            .take(100)
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let partial = elastoss::files::with_suffix(&resumed, ".partial");
+        let mut file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&partial)
+            .unwrap();
+        std::io::Write::write_all(&mut file, prefix.as_bytes()).unwrap();
+        drop(file);
+        options.resume = true;
+        let report = dataset::generate(&fast(), &options, &AtomicBool::new(false)).unwrap();
+        assert_eq!(report.computed, report.rows - 100);
+        assert!(
+            std::fs::read(&resumed).unwrap() == text.as_bytes(),
+            "levels {levels:?}"
+        );
+        // Their rows interleave in the grid: merged, the whole grid's bytes.
+        let merged = dir.join("merged.csv");
+        let _ = std::fs::remove_file(&merged);
+        let parts: Vec<PathBuf> = (0..3).map(|k| dir.join(format!("part{k}.csv"))).collect();
+        assert_eq!(dataset::merge(&merged, &parts).unwrap(), 729);
+        assert!(
+            std::fs::read(&merged).unwrap() == std::fs::read(&out).unwrap(),
+            "levels {levels:?}"
+        );
     }
 }
 

@@ -26,7 +26,8 @@ pub struct Args {
           help = format!("Grid levels of every actuation value (levels^6 throws; at most {} levels)",
                          dataset::MAX_LEVELS))]
     pub levels: parse::Levels,
-    /// Compute only slice K of N of the grid (counted from 0), for `elastoss merge`
+    /// Compute only part K of N of the grid (counted from 0; whole groups of mirror images, so
+    /// the parts throw no more than one machine does), for `elastoss merge`
     #[arg(long, value_name = "K/N", value_parser = parse::shard)]
     pub shard: Option<Shard>,
     /// Continue the interrupted run that left D.csv.partial

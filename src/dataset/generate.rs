@@ -66,7 +66,11 @@ pub fn generate(
 ) -> Result<GenerateReport> {
     let start = Instant::now();
     let grid = Grid::new(options.levels.clone(), scenario.actuation.tau_bound)?;
-    let range = options.shard.map_or(0..grid.len(), |s| s.range(grid.len()));
+    // The job's rows, ascending: whole groups of mirror images (all of them without a shard).
+    let groups = options.shard.map_or(0..grid.len(), |s| s.groups(&grid));
+    let job_rows: Vec<usize> = (0..grid.len())
+        .filter(|&i| groups.contains(&grid.group_first(i)))
+        .collect();
     let job = PartialJob {
         scenario: scenario.clone(),
         levels: options.levels.clone(),
@@ -94,7 +98,7 @@ pub fn generate(
         keep_complete_rows(&partial)?
     } else {
         if options.resume && finished_same_job(&options.out, &job) {
-            let rows = range.len();
+            let rows = job_rows.len();
             return Ok(GenerateReport {
                 rows,
                 computed: 0,
@@ -127,11 +131,11 @@ pub fn generate(
         }
         0
     };
-    if done > range.len() {
+    if done > job_rows.len() {
         return Err(Error::new(format!(
             "{} has {done} rows, more than the job's {}",
             partial.display(),
-            range.len()
+            job_rows.len()
         )));
     }
 
@@ -140,12 +144,11 @@ pub fn generate(
         .open(&partial)
         .map_err(|e| Error::io("open", &partial, e))?;
     let mut writer = std::io::BufWriter::new(file);
-    let first = range.start + done;
     let (written, thrown) = compute_in_order(
         scenario,
         &grid,
-        &range,
-        first,
+        &job_rows,
+        done,
         options.threads.max(1),
         stop,
         &mut writer,
@@ -163,10 +166,10 @@ pub fn generate(
         .map_err(|e| Error::io("sync", &partial, e))?;
     drop(writer);
     let total_done = done + written;
-    if total_done < range.len() {
+    if total_done < job_rows.len() {
         return Err(Error::interrupted(format!(
             "interrupted after {total_done} of {} rows, kept in {}; run again with `resume` to continue",
-            range.len(),
+            job_rows.len(),
             partial.display()
         )));
     }
@@ -177,8 +180,8 @@ pub fn generate(
         scenario: scenario.clone(),
         levels: options.levels.clone(),
         grid_rows: grid.len(),
-        first_row: range.start,
-        rows: range.len(),
+        first_row: job_rows.first().copied().unwrap_or(0),
+        rows: job_rows.len(),
         shard: options.shard,
         checksum: checksum_of_rows(&partial)?,
     };
@@ -188,7 +191,7 @@ pub fn generate(
     })?;
     let _ = std::fs::remove_file(&partial_job);
     Ok(GenerateReport {
-        rows: range.len(),
+        rows: job_rows.len(),
         computed: written,
         thrown,
         seconds: start.elapsed().as_secs_f64(),
@@ -238,30 +241,37 @@ fn source_of(grid: &Grid, rows: &std::ops::Range<usize>, index: usize) -> (Sourc
     (source, last)
 }
 
-/// Computes grid rows `first..range.end` (those before are done) on `threads` workers and
-/// writes their lines to `out` in grid order as they complete (so `out` always holds a prefix of the rows), flushing at most every
-/// 100 ms. Only the first row of each mirror group is thrown ([`source_of`]); the thrown rows
-/// are kept until their group's last row is written. The progress bar counts the throws (the
-/// time), not the rows; the rows done before count as the throws they took. Returns the numbers
-/// of rows written and thrown; stops early when `stop` is raised.
+/// Computes the job's grid rows `job_rows[done..]` (ascending; those before are done) on
+/// `threads` workers and writes their lines to `out` in grid order as they complete (so `out`
+/// always holds a prefix of the rows), flushing at most every 100 ms. Only the first row of
+/// each mirror group is thrown ([`source_of`]); the thrown rows are kept until their group's
+/// last row is written. The progress bar counts the throws (the time), not the rows; the rows
+/// done before count as the throws they took. Returns the numbers of rows written and thrown;
+/// stops early when `stop` is raised.
 #[allow(clippy::too_many_arguments)]
 fn compute_in_order(
     scenario: &Scenario,
     grid: &Grid,
-    range: &std::ops::Range<usize>,
-    first: usize,
+    job_rows: &[usize],
+    done: usize,
     threads: usize,
     stop: &AtomicBool,
     out: &mut impl Write,
 ) -> std::result::Result<(usize, usize), RunError> {
-    let rows = first..range.end;
-    let thrown_in = |rows: &std::ops::Range<usize>, within: &std::ops::Range<usize>| {
-        rows.clone()
-            .filter(|&index| source_of(grid, within, index).0 == Source::Thrown)
+    // A job holds whole groups, so a group's rows lie at or after its first row, and the rows
+    // of this run at or after its first: within those, each group's first is thrown (a resumed
+    // run throws again a group's first that was written before).
+    let (before, rows) = job_rows.split_at(done);
+    let end = grid.len();
+    let thrown_in = |rows: &[usize], from: usize| {
+        rows.iter()
+            .copied()
+            .filter(|&index| source_of(grid, &(from..end), index).0 == Source::Thrown)
             .collect::<Vec<usize>>()
     };
-    let thrown = thrown_in(&rows, &rows);
-    let thrown_before = thrown_in(&(range.start..first), range).len();
+    let first = rows.first().copied().unwrap_or(end);
+    let thrown = thrown_in(rows, first);
+    let thrown_before = thrown_in(before, before.first().copied().unwrap_or(end)).len();
     let mut progress = Progress::new(
         "dataset",
         "throws",
@@ -281,7 +291,8 @@ fn compute_in_order(
     };
     // Thrown rows whose group has rows still to write.
     let mut kept: std::collections::HashMap<usize, Result<Row>> = Default::default();
-    let mut next = rows.start;
+    // The position in `rows` of the next row to write.
+    let mut next = 0;
     let mut line = String::with_capacity(480);
     let mut last_flush = Instant::now();
     let mut written = 0;
@@ -298,11 +309,12 @@ fn compute_in_order(
             throws_done += simulated.len();
             kept.extend(batch_rows(b).iter().copied().zip(simulated));
             // Every row before the next batch's first is now thrown or a mirror of one.
-            let until = thrown.get((b + 1) * batch).copied().unwrap_or(rows.end);
-            while next < until {
-                let (source, last) = source_of(grid, &rows, next);
+            let until = thrown.get((b + 1) * batch).copied().unwrap_or(end);
+            while next < rows.len() && rows[next] < until {
+                let index = rows[next];
+                let (source, last) = source_of(grid, &(first..end), index);
                 let of = match source {
-                    Source::Thrown => next,
+                    Source::Thrown => index,
                     Source::Mirror { of, .. } => of,
                 };
                 let row = match &kept[&of] {
@@ -310,9 +322,9 @@ fn compute_in_order(
                         Source::Thrown => *row,
                         Source::Mirror { flip_a, flip_b, .. } => mirror_row(row, flip_a, flip_b),
                     },
-                    Err(e) => return Err(failed(next, e)),
+                    Err(e) => return Err(failed(index, e)),
                 };
-                if last == next {
+                if last == index {
                     kept.remove(&of);
                 }
                 line.clear();

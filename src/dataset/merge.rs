@@ -68,19 +68,6 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
         if shard.count != count {
             return Err(mismatch("the shard count differs"));
         }
-        let range = shard.range(sidecar.grid_rows);
-        if sidecar.first_row != range.start || sidecar.rows != range.len() {
-            return Err(Error::new(format!(
-                "{}: holds rows {}..{} but shard {}/{} is rows {}..{}",
-                path.display(),
-                sidecar.first_row,
-                sidecar.first_row + sidecar.rows,
-                shard.index,
-                count,
-                range.start,
-                range.end
-            )));
-        }
         if let Some(&other) = slots.get(&shard.index) {
             return Err(Error::new(format!(
                 "shard {}/{count} is given twice: {} and {}",
@@ -108,14 +95,24 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
     let mut rows = 0;
     let mut line = String::new();
     writeln!(writer, "{HEADER}").map_err(|e| Error::io("write", out, e))?;
-    for slot in slots.values() {
-        for row in &parts[*slot].2.rows {
-            line.clear();
-            super::format_row(row, &mut line);
-            checksum.update(line.as_bytes());
-            writer.write_bytes(line.as_bytes())?;
-            rows += 1;
-        }
+    // A shard holds whole groups of mirror images, so the shards' rows interleave: each grid
+    // row is taken from the shard whose groups hold it, in grid order.
+    let grid = super::Grid::new(first.levels.clone(), first.scenario.actuation.tau_bound)?;
+    let mut owner: Vec<(usize, usize)> = Vec::with_capacity(first.grid_rows);
+    for (k, &slot) in slots.values().enumerate() {
+        let shard = super::Shard::new(k, count)?;
+        owner.extend(shard.rows(&grid).zip(std::iter::repeat(slot)));
+    }
+    owner.sort_unstable();
+    let mut next_of_part = vec![0; parts.len()];
+    for (_, slot) in owner {
+        let row = &parts[slot].2.rows[next_of_part[slot]];
+        next_of_part[slot] += 1;
+        line.clear();
+        super::format_row(row, &mut line);
+        checksum.update(line.as_bytes());
+        writer.write_bytes(line.as_bytes())?;
+        rows += 1;
     }
     writer.sync()?;
     let sidecar = Sidecar {

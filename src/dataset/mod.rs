@@ -161,6 +161,16 @@ impl Grid {
         Some(mirror)
     }
 
+    /// The first row of `index`'s group of mirror images (the row and its images
+    /// [`Grid::mirror`] by [`MIRROR_IMAGES`]): the one row of the group that is thrown, the
+    /// others being its images ([`mirror_row`]).
+    pub fn group_first(&self, index: usize) -> usize {
+        MIRROR_IMAGES
+            .iter()
+            .filter_map(|&(flip_a, flip_b)| self.mirror(index, flip_a, flip_b))
+            .fold(index, usize::min)
+    }
+
     /// The forward set of grid row `index`: a1 varies slowest, b3 fastest.
     pub fn tau(&self, index: usize) -> Tau {
         let base = self.levels.len();
@@ -174,7 +184,7 @@ impl Grid {
     }
 }
 
-/// One of N contiguous slices of the grid, K in 0..N.
+/// One of N parts of the grid, K in 0..N: whole groups of mirror images ([`Shard::groups`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
     pub index: usize,
@@ -182,7 +192,7 @@ pub struct Shard {
 }
 
 impl Shard {
-    /// Slice `index` of `count` (0 <= index < count).
+    /// Part `index` of `count` (0 <= index < count).
     pub fn new(index: usize, count: usize) -> Result<Shard> {
         if index >= count {
             return Err(Error::invalid(
@@ -193,15 +203,34 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
-    /// The grid rows of this shard: [K total / N, (K + 1) total / N) (empty for a shard
-    /// that is not one, K >= N).
-    pub fn range(&self, total: usize) -> Range<usize> {
+    /// This shard's groups of mirror images ([`Grid::group_first`]), as the range of their
+    /// first rows: of the grid's G groups in grid order, groups [K G / N, (K + 1) G / N)
+    /// (none for a shard that is not one, K >= N). A shard holds whole groups, so it throws
+    /// only their first rows, as one machine does, and the shards' throws differ by at most
+    /// one. On a grid without mirror images every row is its own group: contiguous slices.
+    pub fn groups(&self, grid: &Grid) -> Range<usize> {
         if self.count == 0 || self.index >= self.count {
             return 0..0;
         }
-        // In 128 bits: K * total may not fit in 64.
-        let at = |k: usize| (k as u128 * total as u128 / self.count as u128) as usize;
-        at(self.index)..at(self.index + 1)
+        let firsts = || (0..grid.len()).filter(|&i| grid.group_first(i) == i);
+        let groups = firsts().count();
+        // In 128 bits: K * G may not fit in 64.
+        let at = |k: usize| (k as u128 * groups as u128 / self.count as u128) as usize;
+        let (from, to) = (at(self.index), at(self.index + 1));
+        let mut firsts = firsts().skip(from);
+        let start = firsts.next().unwrap_or(grid.len());
+        let end = if to > from {
+            firsts.nth(to - from - 1).unwrap_or(grid.len())
+        } else {
+            start
+        };
+        start..end
+    }
+
+    /// The grid rows of this shard ([`Shard::groups`]), ascending.
+    pub fn rows<'g>(&self, grid: &'g Grid) -> impl Iterator<Item = usize> + 'g {
+        let groups = self.groups(grid);
+        (0..grid.len()).filter(move |&i| groups.contains(&grid.group_first(i)))
     }
 }
 
@@ -214,7 +243,7 @@ pub struct Sidecar {
     pub levels: Vec<f64>,
     /// Rows in the whole grid.
     pub grid_rows: usize,
-    /// Grid index of the file's first row.
+    /// Grid index of the file's first row (0 when it has none).
     pub first_row: usize,
     /// Rows in the file.
     pub rows: usize,
@@ -262,8 +291,8 @@ impl Sidecar {
                 ),
             ));
         }
-        let range = match self.shard {
-            None => 0..self.grid_rows,
+        let (first_row, rows) = match self.shard {
+            None => (0, self.grid_rows),
             Some(shard) => {
                 if shard.count == 0 || shard.index >= shard.count || shard.count > MAX_GRID_ROWS {
                     return Err(Error::invalid(
@@ -274,18 +303,18 @@ impl Sidecar {
                         ),
                     ));
                 }
-                shard.range(self.grid_rows)
+                let mut rows = shard.rows(&grid);
+                let first = rows.next();
+                (first.unwrap_or(0), first.map_or(0, |_| 1 + rows.count()))
             }
         };
-        if self.first_row != range.start || self.rows != range.len() {
+        if self.first_row != first_row || self.rows != rows {
             return Err(Error::invalid(
                 "first_row, rows",
                 format!(
-                    "rows {}.. ({} of them) are not the grid's rows {}..{}{}",
-                    self.first_row,
+                    "{} rows from row {} are not the grid's {rows} rows from row {first_row}{}",
                     self.rows,
-                    range.start,
-                    range.end,
+                    self.first_row,
                     self.shard
                         .map(|s| format!(" of shard {}/{}", s.index, s.count))
                         .unwrap_or_default()
