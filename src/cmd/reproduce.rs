@@ -11,8 +11,9 @@ use std::path::PathBuf;
 ///
 /// Finished stages are kept in DIR/manifest.json with checksums: the same command again
 /// reuses every stage whose inputs and outputs are unchanged, and an interrupted run resumes.
-/// The defaults are the paper's experiment (about 31 minutes on 2 cores); --quick is a
-/// minute's version for trying it out (its numbers are not the paper's experiment).
+/// The defaults are the paper's experiment (about 6 minutes on 2 cores on a quiet day);
+/// --quick is a minute's version for trying it out (its numbers are not the paper's
+/// experiment).
 #[derive(clap::Args, Debug)]
 pub struct Args {
     #[command(flatten)]
