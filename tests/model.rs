@@ -876,6 +876,65 @@ fn an_ensemble_does_not_depend_on_the_threads_it_trains_on() {
     );
 }
 
+/// The sweep trains its configurations several at a time; its results, best model and
+/// checkpoints do not depend on the threads, and a stop before the start is an interruption
+/// that leaves no checkpoint.
+#[test]
+fn a_sweep_does_not_depend_on_the_threads_it_trains_on() {
+    let data = synthetic_dataset(300, 5);
+    let base = TrainConfig {
+        units: 8,
+        max_epochs: 5,
+        patience: 5,
+        ..TrainConfig::default()
+    };
+    let configs = elastoss::model::sweep_configurations(&base);
+    let dir = temp_dir("sweep-threads");
+    let strip = |r: &elastoss::model::SweepResult| {
+        (
+            r.configuration.clone(),
+            r.test_mean_mm.to_bits(),
+            r.test_max_mm.to_bits(),
+            r.epochs,
+        )
+    };
+    let mut runs = Vec::new();
+    for threads in [1, 2, 3] {
+        let checkpoints = dir.join(format!("t{threads}"));
+        let sweep =
+            elastoss::model::run_sweep(&data, &configs, Some(&checkpoints), threads, &no_stop())
+                .unwrap();
+        assert_eq!((sweep.results.len(), sweep.reused), (12, 0));
+        let mut names: Vec<_> = std::fs::read_dir(&checkpoints)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        names.sort();
+        let files: Vec<_> = names
+            .iter()
+            .map(|p| Model::load(p).unwrap().hidden.clone())
+            .collect();
+        assert_eq!(files.len(), 12);
+        runs.push((
+            sweep.results.iter().map(strip).collect::<Vec<_>>(),
+            sweep.best,
+            sweep.best_model.hidden.clone(),
+            files,
+        ));
+    }
+    assert!(runs[1] == runs[0] && runs[2] == runs[0]);
+    // Again on the first run's checkpoints: every configuration reused.
+    let again =
+        elastoss::model::run_sweep(&data, &configs, Some(&dir.join("t1")), 2, &no_stop()).unwrap();
+    assert_eq!(again.reused, 12);
+    let stopped = dir.join("stopped");
+    let e = elastoss::model::run_sweep(&data, &configs, Some(&stopped), 2, &AtomicBool::new(true))
+        .unwrap_err();
+    assert!(e.is_interrupted(), "{e}");
+    assert_eq!(std::fs::read_dir(&stopped).unwrap().count(), 0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn the_shipped_model_file_is_saved_back_byte_for_byte() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/model.json");

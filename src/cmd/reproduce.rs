@@ -11,7 +11,7 @@ use std::path::PathBuf;
 ///
 /// Finished stages are kept in DIR/manifest.json with checksums: the same command again
 /// reuses every stage whose inputs and outputs are unchanged, and an interrupted run resumes.
-/// The defaults are the paper's experiment (about 6 minutes on 2 cores on a quiet day);
+/// The defaults are the paper's experiment (about 4 minutes on 2 cores on a quiet day);
 /// --quick is a minute's version for trying it out (its numbers are not the paper's
 /// experiment).
 #[derive(clap::Args, Debug)]

@@ -118,7 +118,14 @@ pub fn run(args: Args) -> Outcome {
         vec![config]
     };
     elastoss::interrupt::install_ctrl_c_handler();
-    let sweep = model::run_sweep(&data, &configs, None, elastoss::interrupt::stop_flag())?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let sweep = model::run_sweep(
+        &data,
+        &configs,
+        None,
+        cores,
+        elastoss::interrupt::stop_flag(),
+    )?;
     // The model last: once it is there, so are the sweep's table and figure (a run stopped
     // before it is run again whole; one stopped after it is done). A failure on the way (a
     // full disk) removes the table and figure this run added, leaving the previous state.

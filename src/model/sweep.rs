@@ -1,13 +1,14 @@
 //! The paper's comparison of configurations (Table 1, Figure 4) as one library call, used by
 //! `elastoss train --sweep` and `elastoss reproduce`: each configuration is trained with
-//! [`fit`], its held-out errors tabled, and the best (lowest test mean) kept.
+//! [`super::fit`], its held-out errors tabled, and the best (lowest test mean) kept.
 
-use super::{fit, label, EpochBar, Model, TrainConfig};
+use super::{fit_with_threads, label, EpochProgress, Model, TrainConfig};
 use crate::dataset::Dataset;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
 
 /// One configuration's line of the comparison table (the `*.sweep.json` rows).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -61,17 +62,20 @@ pub struct Sweep {
     pub reused: usize,
 }
 
-/// Trains every configuration on `data` and keeps the best.
+/// Trains every configuration on `data` on `threads` threads, as many configurations at a
+/// time (the threads left over go to one configuration's ensemble members), and keeps the
+/// best. The results do not depend on `threads`.
 ///
 /// With `checkpoints`, each trained configuration is saved there as it finishes
 /// (`NN-<label>.json`) and a configuration whose checkpoint exists, was trained on the same
 /// rows (checksum) and with the same configuration is loaded instead of trained again, so an
 /// interrupted sweep resumes where it stopped. An interruption (`stop`) is an error: a sweep
-/// with configurations missing has no best.
+/// with configurations missing has no best. One bar shows the epochs of all configurations.
 pub fn run_sweep(
     data: &Dataset,
     configs: &[TrainConfig],
     checkpoints: Option<&Path>,
+    threads: usize,
     stop: &AtomicBool,
 ) -> Result<Sweep> {
     if configs.is_empty() {
@@ -80,37 +84,78 @@ pub fn run_sweep(
     if let Some(dir) = checkpoints {
         std::fs::create_dir_all(dir).map_err(|e| Error::io("create", dir, e))?;
     }
-    let mut models = Vec::with_capacity(configs.len());
-    let mut reused = 0;
-    for (k, config) in configs.iter().enumerate() {
-        let name = label(config);
-        let checkpoint = checkpoints.map(|dir| checkpoint_path(dir, k, &name));
-        if let Some(model) = checkpoint
-            .as_deref()
-            .and_then(|path| reusable(path, data, config))
-        {
-            models.push(model);
-            reused += 1;
-            continue;
+    let checkpoint = |k: usize| checkpoints.map(|dir| checkpoint_path(dir, k, &label(&configs[k])));
+    let mut models: Vec<Option<Model>> = (0..configs.len())
+        .map(|k| checkpoint(k).and_then(|path| reusable(&path, data, &configs[k])))
+        .collect();
+    let reused = models.iter().flatten().count();
+    let todo: Vec<usize> = (0..configs.len())
+        .filter(|&k| models[k].is_none())
+        .collect();
+    let epochs: usize = todo
+        .iter()
+        .map(|&k| configs[k].members * configs[k].max_epochs)
+        .sum();
+    let mut bar = crate::progress::Progress::new(
+        &format!("train {} configurations", todo.len()),
+        "epochs",
+        epochs as u64,
+        0,
+    );
+    // The cores go to configurations first, and what is left to each one's members.
+    let at_once = threads.max(1).min(todo.len().max(1));
+    let per_configuration = (threads / at_once).max(1);
+    let (sender, receiver) = mpsc::channel::<(usize, usize)>();
+    let trained = std::thread::scope(|scope| {
+        // The map runs on its own thread so that this one can show the epochs as they come.
+        let todo = &todo;
+        let trainer = scope.spawn(move || {
+            crate::parallel::map_with(
+                todo.len(),
+                at_once,
+                stop,
+                || (),
+                |_, i| {
+                    let k = todo[i];
+                    let mut report = |p: &EpochProgress| {
+                        let _ = sender.send((i, p.epoch));
+                    };
+                    let model =
+                        fit_with_threads(data, &configs[k], per_configuration, &mut report, stop)?;
+                    // Stopped mid-training: its best weights so far are no result.
+                    if stop.load(Ordering::Relaxed) {
+                        return Ok(None);
+                    }
+                    if let Some(path) = checkpoint(k) {
+                        model.save(&path)?;
+                    }
+                    Ok(Some(model))
+                },
+                |_| {},
+            )
+        });
+        let mut latest = vec![0; todo.len()];
+        for (i, epoch) in receiver {
+            latest[i] = epoch;
+            bar.update(latest.iter().sum::<usize>() as u64);
         }
-        let mut bar = EpochBar::new(
-            &format!("train {}/{} {name}", k + 1, configs.len()),
-            config.members * config.max_epochs,
-        );
-        let model = fit(data, config, &mut |p| bar.update(p), stop)?;
-        bar.finish();
-        if stop.load(Ordering::Relaxed) {
-            return Err(Error::interrupted(format!(
-                "sweep: interrupted while training {name}; {} of {} configurations done",
-                k,
-                configs.len()
-            )));
-        }
-        if let Some(path) = &checkpoint {
-            model.save(path)?;
-        }
-        models.push(model);
+        let trained = trainer
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        bar.finish(latest.iter().sum::<usize>() as u64);
+        trained
+    });
+    for (&k, model) in todo.iter().zip(trained) {
+        models[k] = model?;
     }
+    let done = models.iter().flatten().count();
+    if done < configs.len() {
+        return Err(Error::interrupted(format!(
+            "sweep: interrupted; {done} of {} configurations done",
+            configs.len()
+        )));
+    }
+    let mut models: Vec<Model> = models.into_iter().flatten().collect();
     let results = models
         .iter()
         .map(SweepResult::of)

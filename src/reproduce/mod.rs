@@ -183,7 +183,13 @@ pub fn reproduce(
             Some((results, Model::from_json(&model_text).ok()?))
         },
         || {
-            let sweep = model::run_sweep(&data, &configs, Some(&dir.join("sweep")), stop)?;
+            let sweep = model::run_sweep(
+                &data,
+                &configs,
+                Some(&dir.join("sweep")),
+                options.threads,
+                stop,
+            )?;
             let text = serde_json::to_vec_pretty(&sweep.results).expect("results serialise");
             crate::files::write_atomically(&sweep_path, &text)?;
             model::sweep_figure(&dir.join("sweep.png"), &sweep.results)?;
