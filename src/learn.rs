@@ -538,17 +538,9 @@ pub fn learn(
                     .then(|| serde_json::from_slice::<Vec<SweepResult>>(&text).ok())?
             },
             || {
-                let sweep = model::run_sweep(
-                    &data,
-                    &configs,
-                    Some(&dir.join("sweep")),
-                    options.threads,
-                    stop,
-                )?;
-                let text = serde_json::to_vec_pretty(&sweep.results).expect("results serialise");
-                crate::files::write_atomically(&sweep_path, &text)?;
-                model::sweep_figure(&dir.join("sweep.png"), &sweep.results)?;
-                Ok((sweep.results, digest(&text)))
+                let (sweep, table) =
+                    model::run_sweep_in(dir, &data, &configs, options.threads, stop)?;
+                Ok((sweep.results, digest(&table)))
             },
         )?;
         let best = results

@@ -49,7 +49,7 @@ pub use release::{
     ReleaseModel,
 };
 pub use split::{split_rows, Split, SPLIT_FORMAT};
-pub use sweep::{run_sweep, sweep_figure, Sweep, SweepResult};
+pub use sweep::{run_sweep, run_sweep_in, sweep_figure, Sweep, SweepResult};
 pub use train::{learning_rate_at, train, train_member, EpochBar, EpochProgress};
 
 /// Network inputs: tau_ru a1, a2, a3, b1, b2, b3, then tau a1, a2, a3, b1, b2, b3.

@@ -171,6 +171,23 @@ pub fn run_sweep(
     })
 }
 
+/// [`run_sweep`] for a run's folder (`reproduce`, `learn --sweep`): its checkpoints in
+/// `dir/sweep/`, then its table `dir/sweep.json` and its figure `dir/sweep.png` written.
+/// Returns the sweep and the table's bytes.
+pub fn run_sweep_in(
+    dir: &Path,
+    data: &Dataset,
+    configs: &[TrainConfig],
+    threads: usize,
+    stop: &AtomicBool,
+) -> Result<(Sweep, Vec<u8>)> {
+    let sweep = run_sweep(data, configs, Some(&dir.join("sweep")), threads, stop)?;
+    let table = serde_json::to_vec_pretty(&sweep.results).expect("results serialise");
+    crate::files::write_atomically(&dir.join("sweep.json"), &table)?;
+    sweep_figure(&dir.join("sweep.png"), &sweep.results)?;
+    Ok((sweep, table))
+}
+
 fn checkpoint_path(dir: &Path, index: usize, label: &str) -> PathBuf {
     dir.join(format!("{:02}-{}.json", index + 1, label.replace(' ', "-")))
 }

@@ -183,16 +183,7 @@ pub fn reproduce(
             Some((results, Model::from_json(&model_text).ok()?))
         },
         || {
-            let sweep = model::run_sweep(
-                &data,
-                &configs,
-                Some(&dir.join("sweep")),
-                options.threads,
-                stop,
-            )?;
-            let text = serde_json::to_vec_pretty(&sweep.results).expect("results serialise");
-            crate::files::write_atomically(&sweep_path, &text)?;
-            model::sweep_figure(&dir.join("sweep.png"), &sweep.results)?;
+            let (sweep, _) = model::run_sweep_in(dir, &data, &configs, options.threads, stop)?;
             let model_text = sweep.best_model.to_json()?;
             crate::files::write_atomically(&model_path, model_text.as_bytes())?;
             Ok((
