@@ -12,7 +12,8 @@
 //! The forward pass stores the rows' activations for the backward pass. Sums are taken in a
 //! fixed order and every operation is an IEEE operation on each lane (multiply-adds are fused
 //! in every build, the exponential is a polynomial, see [`exp`]), so each build (one per
-//! [`Isa`]: AVX-512, AVX2 + FMA, portable) gives the same bits and a run is reproducible bit for bit.
+//! [`Isa`]: AVX-512, AVX2 + FMA, portable) gives the same bits and a run is reproducible bit
+//! for bit.
 
 use super::activation::Activation;
 use crate::simd::Isa;
