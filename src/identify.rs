@@ -28,6 +28,10 @@ pub const MAX_OBSERVATIONS: usize = 10_000;
 /// Correlation of two estimates above which the observations are said not to separate them.
 pub const INSEPARABLE_CORRELATION: f64 = 0.98;
 
+/// Moves of the fitted release by a whole step, each with its own fit of the continuous
+/// parameters, at most (see [`identify`]).
+const RELEASE_MOVES: usize = 8;
+
 /// One throw seen on the arm: what was thrown and where it landed on the ground.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Observation {
@@ -429,8 +433,9 @@ pub fn identify(
         x[k] = best.release_step as f64 + by - nominal_step;
         x
     };
-    let jacobian_at = |best: &Trial| -> Result<DMatrix<f64>> {
-        let probes = (0..unknowns)
+    // The Jacobian of the misses in the first `columns` unknowns (all, or the continuous ones).
+    let jacobian_in = |best: &Trial, columns: usize| -> Result<DMatrix<f64>> {
+        let probes = (0..columns)
             .map(|j| {
                 if j == k {
                     return release_moved(best, steps[j]);
@@ -440,7 +445,7 @@ pub fn identify(
                 x
             })
             .collect();
-        let mut jacobian = DMatrix::zeros(best.r.len(), unknowns);
+        let mut jacobian = DMatrix::zeros(best.r.len(), columns);
         for (j, probe) in evaluate(probes).into_iter().enumerate() {
             let probe = probe
                 .ok_or_else(|| Error::new("a throw diverged while probing the fit's Jacobian"))?;
@@ -448,6 +453,7 @@ pub fn identify(
         }
         Ok(jacobian)
     };
+    let jacobian_at = |best: &Trial| jacobian_in(best, unknowns);
     let Some(nominal_trial) = evaluate(vec![vec![0.0; unknowns]]).pop().flatten() else {
         return Err(Error::new(
             "the nominal arm diverges on an observed actuation: nothing to fit from",
@@ -472,61 +478,94 @@ pub fn identify(
             }
         }
     }
-    let mut lambda = 1e-3;
-    let mut iterations = 0;
-    // The Jacobian and the unknowns it was taken at.
-    let mut jacobian = DMatrix::zeros(best.r.len(), unknowns);
-    let mut jacobian_at_x = None;
-    while iterations < options.max_iterations && best.cost > 0.0 {
-        iterations += 1;
-        let before = best.cost;
-        jacobian = jacobian_at(&best)?;
-        jacobian_at_x = Some(best.x.clone());
-        let a = jacobian.transpose() * &jacobian;
-        let g = jacobian.transpose() * &best.r;
-        // Levenberg-Marquardt: damp the Gauss-Newton step until it lowers the cost.
-        for _ in 0..12 {
-            let mut damped = a.clone();
-            for j in 0..unknowns {
-                damped[(j, j)] += lambda * a[(j, j)].max(f64::MIN_POSITIVE);
-            }
-            let Some(step) = damped.lu().solve(&(-&g)) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let x: Vec<f64> = best.x.iter().zip(step.iter()).map(|(x, s)| x + s).collect();
-            match evaluate(vec![x]).pop().flatten() {
-                Some(trial) if trial.cost < best.cost => {
-                    best = trial;
-                    lambda = (lambda / 3.0).max(1e-12);
-                    break;
+    // Levenberg-Marquardt from `start` for at most `max_iterations`: with the release free
+    // (a continuous shift, thrown at the nearest step, and the steps either side tried after
+    // each iteration), or held at `start`'s step (only the continuous unknowns move). Returns
+    // the best trial, the iterations run and whether it stopped at `max_iterations` still
+    // improving.
+    let levenberg_marquardt =
+        |start: Trial, release_free: bool, max_iterations: usize| -> Result<(Trial, usize, bool)> {
+            let free = if release_free { unknowns } else { k };
+            let mut best = start;
+            let mut lambda = 1e-3;
+            let mut iterations = 0;
+            while iterations < max_iterations && best.cost > 0.0 {
+                iterations += 1;
+                let before = best.cost;
+                let jacobian = jacobian_in(&best, free)?;
+                let a = jacobian.transpose() * &jacobian;
+                let g = jacobian.transpose() * &best.r;
+                // Damp the Gauss-Newton step until it lowers the cost.
+                for _ in 0..12 {
+                    let mut damped = a.clone();
+                    for j in 0..free {
+                        damped[(j, j)] += lambda * a[(j, j)].max(f64::MIN_POSITIVE);
+                    }
+                    let Some(step) = damped.lu().solve(&(-&g)) else {
+                        lambda *= 10.0;
+                        continue;
+                    };
+                    let mut x = best.x.clone();
+                    for (x, s) in x.iter_mut().zip(step.iter()) {
+                        *x += s;
+                    }
+                    match evaluate(vec![x]).pop().flatten() {
+                        Some(trial) if trial.cost < best.cost => {
+                            best = trial;
+                            lambda = (lambda / 3.0).max(1e-12);
+                            break;
+                        }
+                        _ => lambda *= 4.0,
+                    }
                 }
-                _ => lambda *= 4.0,
+                if release_free && fit_release {
+                    // The nearest whole steps either side of the one thrown.
+                    let probes = [-1.0, 1.0]
+                        .into_iter()
+                        .map(|by| release_moved(&best, by))
+                        .collect();
+                    if let Some(better) = evaluate(probes)
+                        .into_iter()
+                        .flatten()
+                        .filter(|t| t.cost < best.cost)
+                        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+                    {
+                        best = better;
+                    }
+                }
+                if before - best.cost <= 1e-12 * before {
+                    return Ok((best, iterations, false));
+                }
+            }
+            let stalled = best.cost > 0.0;
+            Ok((best, iterations, stalled))
+        };
+    let (mut best, mut iterations, mut stalled) =
+        levenberg_marquardt(best, true, options.max_iterations)?;
+    if fit_release {
+        // Near the optimum a whole release step is made up for by the continuous parameters
+        // (stiffness most), so the fit can settle a step away from the arm's release: the step
+        // either side, each with its own fit of the continuous parameters, may hold a lower
+        // minimum that no single step from here reaches. Moved while one is lower.
+        for _ in 0..RELEASE_MOVES {
+            let neighbours = evaluate([-1.0, 1.0].map(|by| release_moved(&best, by)).to_vec());
+            let mut moved = false;
+            for start in neighbours.into_iter().flatten() {
+                let (trial, more, cut) = levenberg_marquardt(start, false, options.max_iterations)?;
+                iterations += more;
+                if trial.cost < best.cost {
+                    best = trial;
+                    stalled = cut;
+                    moved = true;
+                }
+            }
+            if !moved {
+                break;
             }
         }
-        if fit_release {
-            // The nearest whole steps either side of the one thrown.
-            let probes = [-1.0, 1.0]
-                .into_iter()
-                .map(|by| release_moved(&best, by))
-                .collect();
-            if let Some(better) = evaluate(probes)
-                .into_iter()
-                .flatten()
-                .filter(|t| t.cost < best.cost)
-                .min_by(|a, b| a.cost.total_cmp(&b.cost))
-            {
-                best = better;
-            }
-        }
-        if before - best.cost <= 1e-12 * before {
-            break;
-        }
     }
-    // At the optimum, unless the last iteration left it where its Jacobian was taken.
-    if jacobian_at_x.as_ref() != Some(&best.x) {
-        jacobian = jacobian_at(&best)?;
-    }
+    // The Jacobian at the optimum, the release's column included.
+    let jacobian = jacobian_at(&best)?;
 
     // The covariance at the optimum, on its Jacobian (the release's column included, so that
     // its correlation with the others counts).
@@ -576,9 +615,10 @@ pub fn identify(
     if fit_release {
         parameters.insert(Parameter::Release.field().to_string(), fitted.release_s);
     }
-    if iterations == options.max_iterations {
+    if stalled {
         warnings.push(format!(
-            "stopped after {iterations} iterations, still improving"
+            "stopped after {} iterations, still improving",
+            options.max_iterations
         ));
     }
     let misses: Vec<f64> = (0..observations.len())

@@ -101,6 +101,53 @@ fn twenty_throws_identify_a_mismatched_arm() {
     }
 }
 
+/// One release step is nearly made up for by the continuous parameters: a fit that starts one
+/// step late, at the best the others can do there (a local minimum the Levenberg-Marquardt
+/// steps and the single-step probes do not leave), still comes to the arm's release and
+/// values, by fitting the others anew at the steps either side.
+#[test]
+fn a_fit_started_a_release_step_away_finds_the_release() {
+    use elastoss::identify::Parameter;
+    let nominal = Scenario::paper();
+    let real = real_arm();
+    let observations = observe(&real, &actuations(&nominal, 20, 17));
+    let mut late = real.clone();
+    late.release_s += real.time_step_s;
+    assert_eq!(late.release_step(), real.release_step() + 1);
+    let continuous = IdentifyOptions {
+        parameters: vec![Parameter::Stiffness, Parameter::Damping, Parameter::Torque],
+        ..IdentifyOptions::default()
+    };
+    let compensated = identify(&late, &observations, &continuous).unwrap();
+    assert!(
+        compensated.residual_mm > 0.05,
+        "one step late is a real miss: {} mm rms",
+        compensated.residual_mm
+    );
+    let fit = identify(
+        &nominal,
+        &observations,
+        &IdentifyOptions {
+            start: Some(compensated.scenario.clone()),
+            ..IdentifyOptions::default()
+        },
+    )
+    .unwrap();
+    eprintln!(
+        "one step late: {:.3} mm rms -> {:.2e} mm, {} iterations, {} throws",
+        compensated.residual_mm, fit.residual_mm, fit.iterations, fit.throws
+    );
+    assert_eq!(fit.scenario.release_step(), real.release_step());
+    assert!(fit.residual_mm < 0.01, "rms {} mm", fit.residual_mm);
+    let relative = |a: f64, b: f64| ((a - b) / b).abs();
+    assert!(
+        relative(
+            fit.scenario.rod.youngs_modulus_pa,
+            real.rod.youngs_modulus_pa
+        ) < 5e-3
+    );
+}
+
 /// An arm that differs where the fit cannot move (the element count and radius) is fitted
 /// as well as it can be, and the residual says how far it stays.
 #[test]
