@@ -32,6 +32,15 @@ pub const INSEPARABLE_CORRELATION: f64 = 0.98;
 /// parameters, at most (see [`identify`]).
 const RELEASE_MOVES: usize = 8;
 
+/// Iterations at most of the continuous parameters' fit at a neighbouring release step: it
+/// starts next to its minimum (a step is a small change for them), and most neighbours are
+/// worse, so their fits are kept short.
+const NEIGHBOUR_ITERATIONS: usize = 10;
+
+/// The observations' rms miss in mm below which a fit cut at its iteration limit is not
+/// reported as still improving (a nanometre: far below any landing measurement).
+const SETTLED_MM: f64 = 1e-6;
+
 /// One throw seen on the arm: what was thrown and where it landed on the ground.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Observation {
@@ -551,7 +560,11 @@ pub fn identify(
             let neighbours = evaluate([-1.0, 1.0].map(|by| release_moved(&best, by)).to_vec());
             let mut moved = false;
             for start in neighbours.into_iter().flatten() {
-                let (trial, more, cut) = levenberg_marquardt(start, false, options.max_iterations)?;
+                let (trial, more, cut) = levenberg_marquardt(
+                    start,
+                    false,
+                    options.max_iterations.min(NEIGHBOUR_ITERATIONS),
+                )?;
                 iterations += more;
                 if trial.cost < best.cost {
                     best = trial;
@@ -615,7 +628,9 @@ pub fn identify(
     if fit_release {
         parameters.insert(Parameter::Release.field().to_string(), fitted.release_s);
     }
-    if stalled {
+    let rms = |cost: f64| 1e3 * (cost / observations.len() as f64).sqrt();
+    // A fit that still creeps at a nanometre's miss has nothing left to find.
+    if stalled && rms(best.cost) > SETTLED_MM {
         warnings.push(format!(
             "stopped after {} iterations, still improving",
             options.max_iterations
@@ -624,7 +639,6 @@ pub fn identify(
     let misses: Vec<f64> = (0..observations.len())
         .map(|k| best.r[2 * k].hypot(best.r[2 * k + 1]))
         .collect();
-    let rms = |cost: f64| 1e3 * (cost / observations.len() as f64).sqrt();
     let mut scenario = fitted;
     scenario.name = format!("{}-identified", nominal.name);
     scenario.validate()?;
