@@ -1,4 +1,5 @@
-//! One parallel map over indices, for the dataset, the evaluation and ensemble training.
+//! One parallel map over indices, for the dataset, the evaluation, ensemble training and the
+//! sweep.
 //!
 //! At most `threads` workers take indices in increasing order from a shared counter, each
 //! with its own state (a solver, a simulator, a buffer) made by `init` on first use, and
@@ -55,6 +56,45 @@ pub fn map_with<S, T: Send>(
     });
     let Ok(_) = sunk;
     results
+}
+
+/// [`map_with`] (no per-worker state) run on a thread of its own, so that the items can
+/// report progress while they work: `work(i, report)` may call `report(p)` any number of
+/// times, and each `(i, p)` reaches `on_report` on the calling thread as it comes. For a
+/// caller whose progress display is not `Send` (a bar, the workbench's sink) over long items
+/// (an ensemble's members, a sweep's configurations). The results in index order.
+pub fn map_reporting<T: Send, P: Send>(
+    n: usize,
+    threads: usize,
+    stop: &AtomicBool,
+    work: impl Fn(usize, &mut dyn FnMut(P)) -> T + Sync + Send,
+    mut on_report: impl FnMut(usize, P),
+) -> Vec<T> {
+    let (sender, receiver) = mpsc::channel::<(usize, P)>();
+    std::thread::scope(|scope| {
+        let worker = scope.spawn(move || {
+            map_with(
+                n,
+                threads,
+                stop,
+                || (),
+                |_, i| {
+                    let mut report = |p: P| {
+                        let _ = sender.send((i, p));
+                    };
+                    work(i, &mut report)
+                },
+                |_| {},
+            )
+        });
+        // Ends when the worker is done and has dropped the sender.
+        for (i, p) in receiver {
+            on_report(i, p);
+        }
+        worker
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })
 }
 
 /// Raises the flag when dropped: the workers stop after their current item also when the

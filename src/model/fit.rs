@@ -10,7 +10,6 @@ use super::{
 use crate::dataset::{Dataset, RowParts};
 use crate::Result;
 use std::sync::atomic::AtomicBool;
-use std::sync::mpsc;
 
 /// `assets/model.json`, embedded: the best of the paper's 12 configurations trained on the
 /// full paper grid, used when no `--model` is given.
@@ -119,32 +118,17 @@ fn train_members<const O: usize>(
     stop: &AtomicBool,
 ) -> Result<Vec<Network>> {
     let count = config.members;
-    let (sender, receiver) = mpsc::channel::<(usize, EpochProgress)>();
-    let members = std::thread::scope(|scope| {
-        // The map runs on its own thread so that this one can show the members' epochs as
-        // they come (`progress` is not `Send`).
-        let trainer = scope.spawn(move || {
-            // Each member watches `stop` itself and ends with its best weights so far; the
-            // map is never stopped, so that no member is left out of the average.
-            let never = AtomicBool::new(false);
-            crate::parallel::map_with(
-                count,
-                threads,
-                &never,
-                || (),
-                |_, member| {
-                    let mut report = |p: &EpochProgress| {
-                        let _ = sender.send((member, *p));
-                    };
-                    train_network(inputs, targets, config, member, &mut report, stop)
-                },
-                |_| {},
-            )
-        });
-        // The members' epochs, summed into one report on this thread; the loop ends when the
-        // trainer is done and has dropped the sender.
-        let mut latest: Vec<Option<EpochProgress>> = vec![None; count];
-        for (member, p) in receiver {
+    // Each member watches `stop` itself and ends with its best weights so far; the map is
+    // never stopped, so that no member is left out of the average.
+    let never = AtomicBool::new(false);
+    // The members' epochs, summed into one report on this thread (`progress` is not `Send`).
+    let mut latest: Vec<Option<EpochProgress>> = vec![None; count];
+    let members = crate::parallel::map_reporting(
+        count,
+        threads,
+        &never,
+        |member, report| train_network(inputs, targets, config, member, &mut |p| report(*p), stop),
+        |member, p: EpochProgress| {
             latest[member] = Some(p);
             let done: usize = latest.iter().flatten().map(|p| p.epoch).sum();
             let best = latest
@@ -158,11 +142,8 @@ fn train_members<const O: usize>(
                 best_validation_loss: best,
                 ..p
             });
-        }
-        trainer
-            .join()
-            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
-    });
+        },
+    );
     members.into_iter().collect()
 }
 

@@ -8,7 +8,6 @@ use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc;
 
 /// One configuration's line of the comparison table (the `*.sweep.json` rows).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -105,46 +104,35 @@ pub fn run_sweep(
     // The cores go to configurations first, and what is left to each one's members.
     let at_once = threads.max(1).min(todo.len().max(1));
     let per_configuration = (threads / at_once).max(1);
-    let (sender, receiver) = mpsc::channel::<(usize, usize)>();
-    let trained = std::thread::scope(|scope| {
-        // The map runs on its own thread so that this one can show the epochs as they come.
-        let todo = &todo;
-        let trainer = scope.spawn(move || {
-            crate::parallel::map_with(
-                todo.len(),
-                at_once,
+    let mut latest = vec![0; todo.len()];
+    let trained = crate::parallel::map_reporting(
+        todo.len(),
+        at_once,
+        stop,
+        |i, report| {
+            let k = todo[i];
+            let model = fit_with_threads(
+                data,
+                &configs[k],
+                per_configuration,
+                &mut |p: &EpochProgress| report(p.epoch),
                 stop,
-                || (),
-                |_, i| {
-                    let k = todo[i];
-                    let mut report = |p: &EpochProgress| {
-                        let _ = sender.send((i, p.epoch));
-                    };
-                    let model =
-                        fit_with_threads(data, &configs[k], per_configuration, &mut report, stop)?;
-                    // Stopped mid-training: its best weights so far are no result.
-                    if stop.load(Ordering::Relaxed) {
-                        return Ok(None);
-                    }
-                    if let Some(path) = checkpoint(k) {
-                        model.save(&path)?;
-                    }
-                    Ok(Some(model))
-                },
-                |_| {},
-            )
-        });
-        let mut latest = vec![0; todo.len()];
-        for (i, epoch) in receiver {
+            )?;
+            // Stopped mid-training: its best weights so far are no result.
+            if stop.load(Ordering::Relaxed) {
+                return Ok(None);
+            }
+            if let Some(path) = checkpoint(k) {
+                model.save(&path)?;
+            }
+            Ok(Some(model))
+        },
+        |i, epoch| {
             latest[i] = epoch;
             bar.update(latest.iter().sum::<usize>() as u64);
-        }
-        let trained = trainer
-            .join()
-            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        bar.finish(latest.iter().sum::<usize>() as u64);
-        trained
-    });
+        },
+    );
+    bar.finish(latest.iter().sum::<usize>() as u64);
     for (&k, model) in todo.iter().zip(trained) {
         models[k] = model?;
     }
