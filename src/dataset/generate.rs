@@ -67,10 +67,10 @@ pub fn generate(
     let start = Instant::now();
     let grid = Grid::new(options.levels.clone(), scenario.actuation.tau_bound)?;
     // The job's rows, ascending: whole groups of mirror images (all of them without a shard).
-    let groups = options.shard.map_or(0..grid.len(), |s| s.groups(&grid));
-    let job_rows: Vec<usize> = (0..grid.len())
-        .filter(|&i| groups.contains(&grid.group_first(i)))
-        .collect();
+    let job_rows: Vec<usize> = match options.shard {
+        Some(shard) => shard.rows(&grid).collect(),
+        None => (0..grid.len()).collect(),
+    };
     let job = PartialJob {
         scenario: scenario.clone(),
         levels: options.levels.clone(),

@@ -96,16 +96,16 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
     let mut line = String::new();
     writeln!(writer, "{HEADER}").map_err(|e| Error::io("write", out, e))?;
     // A shard holds whole groups of mirror images, so the shards' rows interleave: each grid
-    // row is taken from the shard whose groups hold it, in grid order.
+    // row, in grid order, is the next row of the shard whose groups hold it (the shards'
+    // groups follow one another in grid order).
     let grid = super::Grid::new(first.levels.clone(), first.scenario.actuation.tau_bound)?;
-    let mut owner: Vec<(usize, usize)> = Vec::with_capacity(first.grid_rows);
-    for (k, &slot) in slots.values().enumerate() {
-        let shard = super::Shard::new(k, count)?;
-        owner.extend(shard.rows(&grid).zip(std::iter::repeat(slot)));
-    }
-    owner.sort_unstable();
+    let groups: Vec<std::ops::Range<usize>> = (0..count)
+        .map(|k| super::Shard::new(k, count).map(|shard| shard.groups(&grid)))
+        .collect::<Result<_>>()?;
     let mut next_of_part = vec![0; parts.len()];
-    for (_, slot) in owner {
+    for index in 0..grid.len() {
+        let group = grid.group_first(index);
+        let slot = slots[&groups.partition_point(|g| g.end <= group)];
         let row = &parts[slot].2.rows[next_of_part[slot]];
         next_of_part[slot] += 1;
         line.clear();
