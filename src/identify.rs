@@ -462,7 +462,6 @@ pub fn identify(
         }
         Ok(jacobian)
     };
-    let jacobian_at = |best: &Trial| jacobian_in(best, unknowns);
     let Some(nominal_trial) = evaluate(vec![vec![0.0; unknowns]]).pop().flatten() else {
         return Err(Error::new(
             "the nominal arm diverges on an observed actuation: nothing to fit from",
@@ -578,7 +577,7 @@ pub fn identify(
         }
     }
     // The Jacobian at the optimum, the release's column included.
-    let jacobian = jacobian_at(&best)?;
+    let jacobian = jacobian_in(&best, unknowns)?;
 
     // The covariance at the optimum, on its Jacobian (the release's column included, so that
     // its correlation with the others counts).
